@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(platoon LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PLATOON_TESTS "Build the tests" ON)
+option(PLATOON_BENCH "Build the benchmarks" ON)
+option(PLATOON_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(PLATOON_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(Boost 1.74 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# The one shared game model: knows no solver.
+add_library(platoon_model
+  model/road_tree.cpp model/json_reader.cpp model/instance.cpp model/game.cpp
+  model/evaluation.cpp model/game_state.cpp model/generator.cpp)
+target_include_directories(platoon_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(platoon_model PUBLIC Boost::boost nlohmann_json::nlohmann_json)
+
+# Every solver family, each in its own folder, found through the registry.
+add_library(platoon_solvers
+  solvers/registry.cpp solvers/solution_json.cpp
+  solvers/best_response/best_response.cpp)
+target_link_libraries(platoon_solvers PUBLIC platoon_model Threads::Threads)
+
+add_library(platoon_cli_lib cli/commands.cpp)
+target_link_libraries(platoon_cli_lib PUBLIC platoon_solvers CLI11::CLI11)
+
+add_executable(platoon cli/main.cpp)
+target_link_libraries(platoon PRIVATE platoon_cli_lib)
+
+if(PLATOON_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PLATOON_BENCH)
+  add_subdirectory(bench)
+endif()

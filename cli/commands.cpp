@@ -1,0 +1,108 @@
+#include "cli/commands.hpp"
+
+#include <cstdio>
+#include <iomanip>
+#include <sstream>
+
+#include "model/errors.hpp"
+#include "model/game_state.hpp"
+#include "model/json_reader.hpp"
+#include "solvers/registry.hpp"
+#include "solvers/solution_json.hpp"
+
+namespace platoon::cli {
+namespace {
+
+/// A readable report of one solution, for people rather than scripts.
+std::string text_report(const Game& game, const std::string& solver, const Result& result) {
+  const Evaluation ev = evaluate(game, result.profile);
+  std::ostringstream out;
+  out << std::fixed;
+  out << "instance " << game.instance().name << ": " << game.vehicle_count() << " vehicles, "
+      << game.slot_count() << " slots\n";
+  out << "solver   " << solver << " -> " << to_string(result.status) << " in " << result.stats.rounds
+      << " rounds, " << result.stats.moves << " moves\n\n";
+  out << "vehicle  destination  preferred   departure   utility\n";
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    const Vehicle& v = game.vehicle(i);
+    out << std::left << std::setw(9) << v.id << std::setw(13) << game.network().node_name(v.destination) << std::right
+        << std::setprecision(1) << std::setw(9) << v.preferred << std::setw(12)
+        << game.slot_time(result.profile[static_cast<std::size_t>(i)]) << std::setprecision(4) << std::setw(10)
+        << ev.utilities[static_cast<std::size_t>(i)] << "\n";
+  }
+  out << "\nplatoons\n";
+  if (ev.platoons.empty()) out << "  (none: every vehicle leaves alone)\n";
+  for (const Platoon& p : ev.platoons) {
+    out << "  at " << std::setprecision(1) << game.slot_time(p.slot) << ":";
+    for (int i : p.vehicles) out << " " << game.vehicle(i).id;
+    out << "\n";
+  }
+  out << std::setprecision(4) << "\nwelfare " << ev.welfare << " = fuel saving " << ev.fuel_saving
+      << " - deviation cost " << ev.deviation_cost << "\npotential " << ev.potential
+      << "\nnon-platooning share " << ev.non_platooning_share << "\n";
+  if (!result.trace.empty()) {
+    out << "\nmoves (round: vehicle from -> to, potential after)\n";
+    for (const Move& m : result.trace) {
+      out << "  " << m.round << ": " << game.vehicle(m.vehicle).id << " " << std::setprecision(1) << game.slot_time(m.from)
+          << " -> " << game.slot_time(m.to) << std::setprecision(4) << ", " << m.potential << "\n";
+    }
+  }
+  return out.str();
+}
+
+}  // namespace
+
+int run_generate(const GenerateArgs& args, std::ostream& out) {
+  out << instance_to_json(generate_instance(args.options));
+  return 0;
+}
+
+int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>* cancel) {
+  const SolverEntry* solver = find_solver(args.solver);
+  if (solver == nullptr) {
+    throw InvalidInput("--solver", "unknown solver \"" + args.solver + "\" (known: " + solver_names() + ")");
+  }
+  const Game game(load_instance(args.file));
+  Hooks hooks;
+  hooks.cancel = cancel;
+  const Result result = solver->solve(game, args.options, hooks);
+  const std::string text = args.format == "text" ? text_report(game, solver->name, result)
+                                                 : solution_to_json(game, solver->name, result, args.options.trace).dump(2) + "\n";
+  out << text;
+  return result.status == Status::limit_reached ? 3 : 0;
+}
+
+int run_evaluate(const EvaluateArgs& args, std::ostream& out) {
+  const Game game(load_instance(args.instance));
+  Profile profile;
+  try {
+    profile = parse_solution_profile(game, read_text_file(args.solution, kMaxInstanceBytes));
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(args.solution + ": " + e.path(), e.reason());
+  }
+  const Evaluation ev = evaluate(game, profile);
+  nlohmann::ordered_json report;
+  report["format"] = "platoon-evaluation/1";
+  report["instance"] = game.instance().name;
+  const nlohmann::ordered_json figures = profile_to_json(game, profile, ev);
+  for (const auto& [key, value] : figures.items()) report[key] = value;
+  const std::vector<Improvement> better = improvements(game, profile);
+  report["equilibrium"] = better.empty();
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const Improvement& imp : better) {
+    list.push_back({{"vehicle", game.vehicle(imp.vehicle).id},
+                    {"from", game.slot_time(profile[static_cast<std::size_t>(imp.vehicle)])},
+                    {"to", game.slot_time(imp.slot)},
+                    {"gain", imp.gain}});
+  }
+  report["improvements"] = std::move(list);
+  out << report.dump(2) << "\n";
+  return 0;
+}
+
+int run_list_solvers(std::ostream& out) {
+  for (const SolverEntry& e : registered_solvers()) out << std::left << std::setw(20) << e.name << e.description << "\n";
+  return 0;
+}
+
+}  // namespace platoon::cli

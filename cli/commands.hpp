@@ -1,0 +1,35 @@
+#pragma once
+/// The subcommands of `platoon`. Each returns the exit status (0 done, 2 bad input,
+/// 3 limit reached) and writes its output only once it is complete.
+
+#include <atomic>
+#include <ostream>
+#include <string>
+
+#include "model/generator.hpp"
+#include "solvers/solver.hpp"
+
+namespace platoon::cli {
+
+struct GenerateArgs {
+  GeneratorOptions options;
+};
+int run_generate(const GenerateArgs& args, std::ostream& out);
+
+struct SolveArgs {
+  std::string file;
+  std::string solver = "best-response";
+  Options options;
+  std::string format = "json";
+};
+int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>* cancel);
+
+struct EvaluateArgs {
+  std::string instance;
+  std::string solution;
+};
+int run_evaluate(const EvaluateArgs& args, std::ostream& out);
+
+int run_list_solvers(std::ostream& out);
+
+}  // namespace platoon::cli

@@ -1,0 +1,73 @@
+// The `platoon` command: parses arguments, calls the library, maps errors to exit codes.
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include "cli/commands.hpp"
+#include "model/errors.hpp"
+
+namespace {
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_interrupt(int) { g_interrupted.store(true); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace platoon::cli;
+  CLI::App app{"platoon: exact optimisation and benchmarking of the multi-fleet platoon matching game"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("platoon 0.1"));
+
+  GenerateArgs gen;
+  auto* generate = app.add_subcommand("generate", "print a random instance (the paper's set-up or a random tree)");
+  generate->add_option("--network", gen.options.network, "paper or random")->check(CLI::IsMember({"paper", "random"}))->capture_default_str();
+  generate->add_option("--nodes", gen.options.nodes, "random tree: number of nodes, origin included")->check(CLI::Range(2, 10'000'000))->capture_default_str();
+  generate->add_option("--vehicles", gen.options.vehicles, "number of vehicles")->required()->check(CLI::Range(1, 5'000'000));
+  generate->add_option("--alpha", gen.options.alpha, "preferred times are U(0, alpha) seconds")->required()->check(CLI::Range(0.0, 1e9));
+  generate->add_option("--window", gen.options.window, "window half-width, seconds")->check(CLI::Range(0.0, 1e9))->capture_default_str();
+  generate->add_option("--seed", gen.options.seed, "random seed")->capture_default_str();
+
+  SolveArgs sol;
+  auto* solve = app.add_subcommand("solve", "solve an instance and print the solution (JSON)");
+  solve->add_option("file", sol.file, "instance file")->required();
+  solve->add_option("--solver", sol.solver, "solver name (see `platoon solvers`)")->capture_default_str();
+  solve->add_option("--time-limit", sol.options.limits.time_seconds, "seconds; 0 for none")->check(CLI::Range(0.0, 1e9));
+  solve->add_option("--node-limit", sol.options.limits.nodes, "search nodes (sweeps for the dynamics); 0 for none")->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
+  solve->add_flag("--trace", sol.options.trace, "record every move of the dynamics");
+  solve->add_option("--format", sol.format, "json or text")->check(CLI::IsMember({"json", "text"}))->capture_default_str();
+
+  EvaluateArgs ev;
+  auto* evaluate = app.add_subcommand("evaluate", "recompute every figure of a solution and list improvements");
+  evaluate->add_option("file", ev.instance, "instance file")->required();
+  evaluate->add_option("solution", ev.solution, "solution file (platoon-solution/1)")->required();
+
+  auto* solvers = app.add_subcommand("solvers", "list the registered solvers");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "platoon: " << e.what() << "\n(run `platoon --help` for usage)\n";
+    return 2;
+  }
+
+  std::signal(SIGINT, on_interrupt);
+  try {
+    if (*generate) return run_generate(gen, std::cout);
+    if (*solve) return run_solve(sol, std::cout, &g_interrupted);
+    if (*evaluate) return run_evaluate(ev, std::cout);
+    if (*solvers) return run_list_solvers(std::cout);
+  } catch (const platoon::InvalidInput& e) {
+    std::cerr << "platoon: " << e.what() << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "platoon: out of memory\n";
+    return 4;
+  }
+  return 0;
+}

@@ -1,0 +1,276 @@
+#include "model/game_state.hpp"
+
+#include <algorithm>
+#include <bit>
+
+namespace platoon {
+namespace {
+
+// Dense counts up to 4M entries (16 MB); above that, only the non-zero entries are kept.
+constexpr std::uint64_t kDenseLimit = std::uint64_t{1} << 22;
+// Branch bitsets up to 4M words (32 MB).
+constexpr std::uint64_t kBitsLimit = std::uint64_t{1} << 22;
+
+std::size_t hash_slot(std::uint64_t key, int shift) {
+  return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> shift);
+}
+
+}  // namespace
+
+bool PlatoonCounts::fits_dense(int slots, int edges) {
+  return static_cast<std::uint64_t>(slots) * static_cast<std::uint64_t>(edges) <= kDenseLimit;
+}
+
+PlatoonCounts::PlatoonCounts(int slots, int edges, bool dense) : edges_(edges), dense_(dense) {
+  const std::uint64_t cells = static_cast<std::uint64_t>(slots) * static_cast<std::uint64_t>(edges);
+  if (dense_) {
+    dense_counts_.assign(static_cast<std::size_t>(cells), 0);
+  } else {
+    keys_.assign(1024, 0);
+    values_.assign(1024, 0);
+    shift_ = 64 - 10;
+  }
+}
+
+std::size_t PlatoonCounts::find(std::uint64_t k) const {
+  const std::size_t mask = keys_.size() - 1;
+  std::size_t at = hash_slot(k, shift_);
+  while (keys_[at] != 0 && keys_[at] != k) at = (at + 1) & mask;
+  return at;
+}
+
+int PlatoonCounts::get(int slot, int edge) const {
+  if (dense_) return dense_counts_[static_cast<std::size_t>(key(slot, edge) - 1)];
+  const std::size_t at = find(key(slot, edge));
+  return keys_[at] == 0 ? 0 : values_[at];
+}
+
+int PlatoonCounts::add(int slot, int edge, int delta) {
+  if (dense_) return dense_counts_[static_cast<std::size_t>(key(slot, edge) - 1)] += delta;
+  const std::uint64_t k = key(slot, edge);
+  std::size_t at = find(k);
+  if (keys_[at] == 0) {
+    // Entries are never removed (a zero count stays), so probing never meets a hole.
+    if (2 * (used_ + 1) > keys_.size()) {
+      grow();
+      at = find(k);
+    }
+    keys_[at] = k;
+    ++used_;
+  }
+  return values_[at] += delta;
+}
+
+void PlatoonCounts::grow() {
+  std::vector<std::uint64_t> old_keys(keys_.size() * 2, 0);
+  std::vector<std::int32_t> old_values(values_.size() * 2, 0);
+  old_keys.swap(keys_);
+  old_values.swap(values_);
+  --shift_;
+  for (std::size_t k = 0; k < old_keys.size(); ++k) {
+    if (old_keys[k] == 0) continue;
+    const std::size_t at = find(old_keys[k]);
+    keys_[at] = old_keys[k];
+    values_[at] = old_values[k];
+  }
+}
+
+GameState::GameState(const Game& game, Profile start, Storage storage)
+    : game_(game),
+      profile_(std::move(start)),
+      counts_(game.slot_count(), game.network().edge_count(),
+              storage == Storage::dense ||
+                  (storage == Storage::automatic && PlatoonCounts::fits_dense(game.slot_count(), game.network().edge_count()))),
+      occupancy_(static_cast<std::size_t>(game.slot_count()), 0) {
+  game_.check_profile(profile_);
+  const std::size_t branches = game_.network().root_edges().size();
+  words_per_branch_ = (static_cast<std::size_t>(game_.slot_count()) + 63) / 64;
+  branch_bits_ = storage != Storage::sparse && branches * words_per_branch_ <= kBitsLimit;
+  if (branch_bits_) branch_occupied_.assign(branches * words_per_branch_, 0);
+  for (int i = 0; i < game_.vehicle_count(); ++i) {
+    const int slot = slot_of(i);
+    for (int e : game_.path(i)) counts_.add(slot, e, 1);
+    ++occupancy_[static_cast<std::size_t>(slot)];
+    if (branch_bits_) {
+      const std::size_t w = static_cast<std::size_t>(game_.root_branch(i)) * words_per_branch_ + static_cast<std::size_t>(slot) / 64;
+      branch_occupied_[w] |= std::uint64_t{1} << (slot % 64);
+    }
+  }
+}
+
+void GameState::move(int i, int slot) {
+  const int from = slot_of(i);
+  if (from == slot) return;
+  const auto path = game_.path(i);
+  for (int e : path) {
+    counts_.add(from, e, -1);
+    counts_.add(slot, e, 1);
+  }
+  --occupancy_[static_cast<std::size_t>(from)];
+  ++occupancy_[static_cast<std::size_t>(slot)];
+  profile_[static_cast<std::size_t>(i)] = slot;
+  if (branch_bits_) {
+    const std::size_t base = static_cast<std::size_t>(game_.root_branch(i)) * words_per_branch_;
+    if (counts_.get(from, path.front()) == 0) {
+      branch_occupied_[base + static_cast<std::size_t>(from) / 64] &= ~(std::uint64_t{1} << (from % 64));
+    }
+    branch_occupied_[base + static_cast<std::size_t>(slot) / 64] |= std::uint64_t{1} << (slot % 64);
+  }
+}
+
+bool GameState::shared(int i, int slot) const {
+  return counts_.get(slot, game_.path(i).front()) > (slot_of(i) == slot ? 1 : 0);
+}
+
+template <class Fn>
+void GameState::for_each_shared(int i, int lo, int hi, Fn&& fn) const {
+  if (lo > hi) return;
+  if (!branch_bits_) {
+    for (int t = lo; t <= hi; ++t) {
+      if (shared(i, t)) fn(t);
+    }
+    return;
+  }
+  const std::uint64_t* bits = branch_occupied_.data() + static_cast<std::size_t>(game_.root_branch(i)) * words_per_branch_;
+  const int own = slot_of(i);
+  for (int w = lo / 64; w <= hi / 64; ++w) {
+    std::uint64_t word = bits[w];
+    if (w == lo / 64) word &= ~std::uint64_t{0} << (lo % 64);
+    if (w == hi / 64 && hi % 64 != 63) word &= (std::uint64_t{1} << (hi % 64 + 1)) - 1;
+    while (word != 0) {
+      const int t = w * 64 + std::countr_zero(word);
+      word &= word - 1;
+      if (t != own || shared(i, t)) fn(t);
+    }
+  }
+}
+
+double GameState::value(int i, int slot, Objective objective) const {
+  const std::vector<double>& h = game_.marginals(objective);
+  const int self = slot_of(i) == slot ? 1 : 0;
+  double shared_gain = 0;
+  // Others on a deeper edge also use every shallower one, so the shared part of the
+  // path is a prefix: stop at the first edge nobody else takes.
+  for (int e : game_.path(i)) {
+    const int others = counts_.get(slot, e) - self;
+    if (others <= 0) break;
+    shared_gain += (h[static_cast<std::size_t>(others)] - h[0]) * game_.edge_length(e);
+  }
+  return shared_gain + h[0] * game_.path_length(i) - game_.deviation(i, slot);
+}
+
+BestResponse GameState::best_response(int i, Objective objective) const {
+  const int current = slot_of(i);
+  const int lo = game_.first_slot(i);
+  const int hi = game_.last_slot(i);
+  const int p = game_.preferred_slot(i);
+  const double now = value(i, current, objective);
+  if (lo == hi) return {current, now, now};
+
+  const double alone = game_.marginals(objective)[0] * game_.path_length(i);
+  const double bound = game_.marginal_max(objective) * game_.path_length(i);
+  auto beta = [&](int t) { return game_.deviation(i, t); };
+  double best = now;
+
+  // Unshared slots are all worth `alone - beta`; beta falls towards t_i and rises after
+  // it, so the best of them is the nearest unshared slot on either side of p.
+  int left_alone = -1;
+  for (int t = p; t >= lo; --t) {
+    if (!shared(i, t)) {
+      left_alone = t;
+      break;
+    }
+  }
+  int right_alone = -1;
+  for (int t = p; t <= hi; ++t) {
+    if (!shared(i, t)) {
+      right_alone = t;
+      break;
+    }
+  }
+  if (left_alone >= 0) best = std::max(best, alone - beta(left_alone));
+  if (right_alone >= 0) best = std::max(best, alone - beta(right_alone));
+
+  // Shared slots, visited outward from p so that beta grows along each side and a side
+  // stops once even the best platoon (bound) cannot come within tolerance of `best`.
+  std::vector<std::pair<int, double>>& shared_slots = scratch_;
+  shared_slots.clear();
+  for_each_shared(i, lo, hi, [&](int t) { shared_slots.emplace_back(t, 0.0); });
+  const auto split = std::lower_bound(shared_slots.begin(), shared_slots.end(), std::pair<int, double>(p, -1e308));
+  std::ptrdiff_t left = (split - shared_slots.begin()) - 1;
+  std::size_t right = static_cast<std::size_t>(split - shared_slots.begin());
+  std::size_t evaluated_left = static_cast<std::size_t>(left + 1);  // first evaluated index on the left
+  std::size_t evaluated_right = right;                               // one past the last on the right
+  bool left_open = left >= 0;
+  bool right_open = right < shared_slots.size();
+  while (left_open || right_open) {
+    const double beta_left = left_open ? beta(shared_slots[static_cast<std::size_t>(left)].first) : 0;
+    const double beta_right = right_open ? beta(shared_slots[right].first) : 0;
+    const bool take_left = left_open && (!right_open || beta_left <= beta_right);
+    auto& [t, v] = shared_slots[take_left ? static_cast<std::size_t>(left) : right];
+    const double b = take_left ? beta_left : beta_right;
+    if (bound - b < best - kTolerance) {
+      (take_left ? left_open : right_open) = false;
+      continue;
+    }
+    v = value(i, t, objective);
+    best = std::max(best, v);
+    if (take_left) {
+      evaluated_left = static_cast<std::size_t>(left);
+      left_open = --left >= 0;
+    } else {
+      evaluated_right = ++right;
+      right_open = right < shared_slots.size();
+    }
+  }
+  if (best <= now + kTolerance) return {current, now, now};
+
+  // The earliest slot within tolerance of the best.
+  const double threshold = best - kTolerance;
+  int choice = hi + 1;
+  double choice_value = 0;
+  for (std::size_t k = evaluated_left; k < evaluated_right; ++k) {
+    if (shared_slots[k].second >= threshold) {
+      choice = shared_slots[k].first;
+      choice_value = shared_slots[k].second;
+      break;
+    }
+  }
+  // Unshared slots before p qualify on a contiguous run [q, p] (beta non-increasing).
+  if (left_alone >= 0 && alone - beta(left_alone) >= threshold) {
+    int q_lo = lo;
+    int q_hi = left_alone;
+    while (q_lo < q_hi) {
+      const int mid = q_lo + (q_hi - q_lo) / 2;
+      if (alone - beta(mid) >= threshold) {
+        q_hi = mid;
+      } else {
+        q_lo = mid + 1;
+      }
+    }
+    for (int t = q_lo; t <= left_alone && t < choice; ++t) {
+      if (!shared(i, t)) {
+        choice = t;
+        choice_value = alone - beta(t);
+        break;
+      }
+    }
+  }
+  if (right_alone >= 0 && right_alone < choice && alone - beta(right_alone) >= threshold) {
+    choice = right_alone;
+    choice_value = alone - beta(right_alone);
+  }
+  return {choice, choice_value, now};
+}
+
+std::vector<Improvement> improvements(const Game& game, const Profile& profile) {
+  GameState state(game, profile);
+  std::vector<Improvement> out;
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    const BestResponse r = state.best_response(i, Objective::utility);
+    if (r.slot != state.slot_of(i)) out.push_back({i, r.slot, r.value - r.current});
+  }
+  return out;
+}
+
+}  // namespace platoon

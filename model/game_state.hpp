@@ -1,0 +1,98 @@
+#pragma once
+/// The incremental game state shared by all solvers: a profile with the platoon sizes
+/// n(e, slot) kept up to date, so that a move costs O(|P(i)|) and a best response costs
+/// about (slots shared with others in the window) x |P(i)|.
+
+#include <cstdint>
+#include <vector>
+
+#include "model/evaluation.hpp"
+#include "model/game.hpp"
+
+namespace platoon {
+
+/// n(e, slot) for every edge and slot: a dense array when slots x edges is small, an
+/// open-addressing hash of the non-zero entries otherwise (memory O(sum |P(i)|)).
+class PlatoonCounts {
+ public:
+  PlatoonCounts(int slots, int edges, bool dense);
+  /// Whether slots x edges is small enough for the dense array.
+  static bool fits_dense(int slots, int edges);
+  int get(int slot, int edge) const;
+  /// Adds `delta` and returns the new count.
+  int add(int slot, int edge, int delta);
+
+ private:
+  std::uint64_t key(int slot, int edge) const {
+    return static_cast<std::uint64_t>(slot) * static_cast<std::uint64_t>(edges_) + static_cast<std::uint64_t>(edge) + 1;
+  }
+  std::size_t find(std::uint64_t key) const;
+  void grow();
+
+  int edges_;
+  bool dense_;
+  std::vector<std::int32_t> dense_counts_;
+  std::vector<std::uint64_t> keys_;  // 0: empty
+  std::vector<std::int32_t> values_;
+  std::size_t used_ = 0;
+  int shift_ = 0;
+};
+
+/// What a vehicle's best response (SPEC §2) is, and what it is worth.
+struct BestResponse {
+  int slot = -1;        ///< the slot the rule picks (the current one if nothing gains)
+  double value = 0;     ///< value of `slot`
+  double current = 0;   ///< value of the current slot
+};
+
+/// How GameState stores its counts: chosen by size, or forced (tests cover both paths).
+enum class Storage { automatic, dense, sparse };
+
+/// Not thread-safe (best_response uses scratch space): one state per thread.
+class GameState {
+ public:
+  GameState(const Game& game, Profile start, Storage storage = Storage::automatic);
+
+  const Game& game() const { return game_; }
+  const Profile& profile() const { return profile_; }
+  int slot_of(int i) const { return profile_[static_cast<std::size_t>(i)]; }
+  int count(int slot, int edge) const { return counts_.get(slot, edge); }
+  /// How many vehicles chose `slot`.
+  int occupancy(int slot) const { return occupancy_[static_cast<std::size_t>(slot)]; }
+
+  /// Moves vehicle i to `slot` (one of its actions): O(|P(i)|).
+  void move(int i, int slot);
+
+  /// Value of `slot` for vehicle i, the others fixed: u_i when objective is utility;
+  /// for welfare, W with i at `slot` minus W without i.
+  double value(int i, int slot, Objective objective) const;
+  /// u_i(s) at the current profile.
+  double utility(int i) const { return value(i, slot_of(i), Objective::utility); }
+
+  /// The best response of i with the exact rule of SPEC §2 (tolerance, earliest slot
+  /// among the near-best); the same choice as plain_best_response, much faster.
+  BestResponse best_response(int i, Objective objective) const;
+
+ private:
+  /// Whether some other vehicle takes i's first edge at `slot`.
+  bool shared(int i, int slot) const;
+  /// Calls fn(slot) for each slot in [lo, hi] where others take i's first edge, ascending.
+  template <class Fn>
+  void for_each_shared(int i, int lo, int hi, Fn&& fn) const;
+
+  const Game& game_;
+  Profile profile_;
+  PlatoonCounts counts_;
+  std::vector<int> occupancy_;
+  // One bit per (root branch, slot): someone of that branch left at that slot. Kept only
+  // when it fits in a modest array; otherwise shared() asks the counts.
+  bool branch_bits_ = false;
+  std::size_t words_per_branch_ = 0;
+  std::vector<std::uint64_t> branch_occupied_;
+  mutable std::vector<std::pair<int, double>> scratch_;
+};
+
+/// Every vehicle with an improvement on its utility: empty exactly at an NE.
+std::vector<Improvement> improvements(const Game& game, const Profile& profile);
+
+}  // namespace platoon

@@ -1,0 +1,177 @@
+#include "model/instance.hpp"
+
+#include <filesystem>
+#include <sstream>
+#include <unordered_map>
+
+#include "model/errors.hpp"
+#include "model/json_reader.hpp"
+
+namespace platoon {
+namespace {
+
+using nlohmann::json;
+
+std::string number_text(double x) {
+  std::ostringstream out;
+  out.precision(17);
+  out << x;
+  return out.str();
+}
+
+RoadTree read_network(ObjectReader& top) {
+  ObjectReader net(top.required("network"), "network");
+  const std::string origin = net.required_string("origin");
+  const json& edges = json_array(net.required("edges"), "network.edges");
+  std::vector<RoadSegment> segments;
+  segments.reserve(edges.size());
+  for (std::size_t k = 0; k < edges.size(); ++k) {
+    ObjectReader e(edges[k], json_path("network.edges", k));
+    RoadSegment seg;
+    seg.from = e.required_string("from");
+    seg.to = e.required_string("to");
+    seg.length = json_number(e.required("length"), e.path_of("length"));
+    e.finish();
+    segments.push_back(std::move(seg));
+  }
+  net.finish();
+  if (segments.empty()) throw InvalidInput("network.edges", "needs at least one edge");
+  return RoadTree::build(origin, segments, "network");
+}
+
+std::shared_ptr<const SavingModel> read_saving(ObjectReader& top) {
+  ObjectReader s(top.required("saving"), "saving");
+  const std::string model = s.required_string("model");
+  std::shared_ptr<const SavingModel> out;
+  if (model == "follower") {
+    out = std::make_shared<FollowerSaving>(s.required_number("kp", 0.0));
+  } else if (model == "table") {
+    const json& values = json_array(s.required("values"), "saving.values");
+    if (values.empty()) throw InvalidInput("saving.values", "needs at least one value");
+    std::vector<double> f;
+    for (std::size_t k = 0; k < values.size(); ++k) f.push_back(json_number(values[k], json_path("saving.values", k), 0.0));
+    out = std::make_shared<TableSaving>(std::move(f));
+  } else {
+    throw InvalidInput("saving.model", "unknown model \"" + model + "\" (expected follower or table)");
+  }
+  s.finish();
+  return out;
+}
+
+std::shared_ptr<const DeviationCost> read_deviation(ObjectReader& top) {
+  ObjectReader d(top.required("deviation"), "deviation");
+  const std::string model = d.required_string("model");
+  std::shared_ptr<const DeviationCost> out;
+  if (model == "linear") {
+    out = std::make_shared<LinearDeviation>(d.required_number("kt", 0.0));
+  } else if (model == "asymmetric") {
+    const double early = d.required_number("early", 0.0);
+    const double late = d.required_number("late", 0.0);
+    out = std::make_shared<AsymmetricDeviation>(early, late);
+  } else {
+    throw InvalidInput("deviation.model", "unknown model \"" + model + "\" (expected linear or asymmetric)");
+  }
+  d.finish();
+  return out;
+}
+
+std::vector<Vehicle> read_vehicles(ObjectReader& top, const RoadTree& network) {
+  const json& list = json_array(top.required("vehicles"), "vehicles");
+  if (list.empty()) throw InvalidInput("vehicles", "needs at least one vehicle");
+  if (list.size() > kMaxVehicles) {
+    throw InvalidInput("vehicles", "has " + std::to_string(list.size()) + " vehicles, more than the limit of " +
+                                       std::to_string(kMaxVehicles));
+  }
+  std::vector<Vehicle> vehicles;
+  vehicles.reserve(list.size());
+  std::unordered_map<std::string, std::size_t> seen;
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const std::string at = json_path("vehicles", k);
+    ObjectReader v(list[k], at);
+    Vehicle out;
+    out.id = v.required_string("id");
+    if (out.id.empty()) throw InvalidInput(v.path_of("id"), "must be a non-empty string");
+    if (auto [it, fresh] = seen.emplace(out.id, k); !fresh) {
+      throw InvalidInput(v.path_of("id"), "duplicate id \"" + out.id + "\" (also vehicles[" + std::to_string(it->second) + "])");
+    }
+    const std::string destination = v.required_string("destination");
+    out.destination = network.find_node(destination);
+    if (out.destination < 0) throw InvalidInput(v.path_of("destination"), "unknown node \"" + destination + "\"");
+    if (out.destination == network.root()) {
+      throw InvalidInput(v.path_of("destination"), "is the origin \"" + destination + "\"");
+    }
+    out.preferred = v.required_number("preferred");
+    const json& window = json_array(v.required("window"), v.path_of("window"));
+    if (window.size() != 2) throw InvalidInput(v.path_of("window"), "must be [earliest, latest]");
+    out.earliest = json_number(window[0], json_path(v.path_of("window"), 0));
+    out.latest = json_number(window[1], json_path(v.path_of("window"), 1));
+    if (out.earliest > out.latest) {
+      throw InvalidInput(v.path_of("window"), "earliest " + number_text(out.earliest) + " is after latest " +
+                                                  number_text(out.latest));
+    }
+    if (out.preferred < out.earliest || out.preferred > out.latest) {
+      throw InvalidInput(v.path_of("window"), "preferred " + number_text(out.preferred) + " lies outside [" +
+                                                  number_text(out.earliest) + ", " + number_text(out.latest) + "]");
+    }
+    out.fleet = v.optional_string("fleet", "");
+    v.finish();
+    vehicles.push_back(std::move(out));
+  }
+  return vehicles;
+}
+
+}  // namespace
+
+Instance parse_instance(const std::string& text, const std::string& default_name) {
+  const json doc = parse_strict_json(text);
+  ObjectReader top(doc, "");
+  const std::string format = top.required_string("format");
+  if (format != "platoon-instance/1") {
+    throw InvalidInput("format", "expected \"platoon-instance/1\", got \"" + format + "\"");
+  }
+  Instance instance;
+  instance.name = top.optional_string("name", default_name);
+  instance.network = read_network(top);
+  instance.saving = read_saving(top);
+  instance.deviation = read_deviation(top);
+  instance.vehicles = read_vehicles(top, instance.network);
+  top.finish();
+  return instance;
+}
+
+Instance load_instance(const std::string& file) {
+  const std::string text = read_text_file(file, kMaxInstanceBytes);
+  try {
+    return parse_instance(text, std::filesystem::path(file).stem().string());
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(file + ": " + (e.path().empty() ? "(top)" : e.path()), e.reason());
+  }
+}
+
+std::string instance_to_json(const Instance& instance) {
+  nlohmann::ordered_json out;
+  out["format"] = "platoon-instance/1";
+  out["name"] = instance.name;
+  const RoadTree& net = instance.network;
+  nlohmann::ordered_json edges = nlohmann::ordered_json::array();
+  for (int e = 0; e < net.edge_count(); ++e) {
+    const RoadSegment& seg = net.segment(e);
+    edges.push_back({{"from", seg.from}, {"to", seg.to}, {"length", seg.length}});
+  }
+  out["network"] = {{"origin", net.node_name(net.root())}, {"edges", std::move(edges)}};
+  out["saving"] = instance.saving->to_json();
+  out["deviation"] = instance.deviation->to_json();
+  nlohmann::ordered_json vehicles = nlohmann::ordered_json::array();
+  for (const Vehicle& v : instance.vehicles) {
+    nlohmann::ordered_json item = {{"id", v.id},
+                                   {"destination", net.node_name(v.destination)},
+                                   {"preferred", v.preferred},
+                                   {"window", {v.earliest, v.latest}}};
+    if (!v.fleet.empty()) item["fleet"] = v.fleet;
+    vehicles.push_back(std::move(item));
+  }
+  out["vehicles"] = std::move(vehicles);
+  return out.dump(2) + "\n";
+}
+
+}  // namespace platoon

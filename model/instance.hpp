@@ -1,0 +1,45 @@
+#pragma once
+/// An instance of the platoon matching game as read from a file (SPEC §3).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "model/deviation_cost.hpp"
+#include "model/road_tree.hpp"
+#include "model/saving_model.hpp"
+
+namespace platoon {
+
+struct Vehicle {
+  std::string id;
+  int destination = -1;   ///< node of the road tree, never the root
+  double preferred = 0;   ///< t_i, seconds
+  double earliest = 0;    ///< lo_i
+  double latest = 0;      ///< hi_i
+  std::string fleet;      ///< owner; empty: a fleet of its own
+};
+
+struct Instance {
+  std::string name;
+  RoadTree network;
+  std::shared_ptr<const SavingModel> saving;
+  std::shared_ptr<const DeviationCost> deviation;
+  std::vector<Vehicle> vehicles;
+};
+
+/// Largest instance file the loader reads, and most vehicles it accepts.
+inline constexpr std::size_t kMaxInstanceBytes = std::size_t{512} << 20;
+inline constexpr std::size_t kMaxVehicles = 5'000'000;
+
+/// Parses an instance (`platoon-instance/1`). `default_name` is used when the file has no
+/// `name`. Throws InvalidInput naming the JSON path and the reason.
+Instance parse_instance(const std::string& text, const std::string& default_name);
+
+/// Reads and parses a file; the default name is the file name without `.json`.
+Instance load_instance(const std::string& file);
+
+/// The instance as `platoon-instance/1` JSON text (round-trip precision).
+std::string instance_to_json(const Instance& instance);
+
+}  // namespace platoon

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The single list of what platoon needs: Debian 12 packages only.
+# Does nothing when everything is already installed.
+set -euo pipefail
+
+packages=(
+  build-essential cmake
+  libboost-graph-dev       # the road tree
+  nlohmann-json3-dev       # instance, solution and config files
+  libcli11-dev             # the command line
+  libgtest-dev libgmock-dev googletest  # tests
+  libbenchmark-dev         # bench/
+  coinor-libcbc-dev        # MILP engine of the exact solvers
+  python3 python3-matplotlib  # plots of the study
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "install-deps: installing ${missing[*]}" >&2
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

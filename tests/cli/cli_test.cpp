@@ -1,0 +1,157 @@
+// The `platoon` command end to end: exit codes, messages, generate -> solve -> evaluate.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandRun {
+  int status;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("platoon-cli-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  CommandRun run(const std::string& args) {
+    const fs::path out = dir_ / "stdout";
+    const fs::path err = dir_ / "stderr";
+    const std::string command = std::string(PLATOON_BINARY) + " " + args + " >" + out.string() + " 2>" + err.string();
+    const int raw = std::system(command.c_str());
+    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
+  }
+  fs::path write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+  fs::path dir_;
+};
+
+TEST_F(Cli, GenerateSolveEvaluateRoundTrip) {
+  CommandRun gen = run("generate --network paper --vehicles 10 --alpha 1500 --seed 7");
+  ASSERT_EQ(gen.status, 0) << gen.err;
+  const fs::path inst = write("inst.json", gen.out);
+  for (const char* solver : {"best-response", "cooperative-local"}) {
+    CommandRun sol = run("solve " + inst.string() + " --solver " + solver);
+    ASSERT_EQ(sol.status, 0) << sol.err;
+    const auto solution = nlohmann::json::parse(sol.out);
+    EXPECT_EQ(solution["format"], "platoon-solution/1");
+    EXPECT_EQ(solution["solver"], solver);
+    EXPECT_EQ(solution["departures"].size(), 10u);
+    const fs::path file = write("sol.json", sol.out);
+    CommandRun ev = run("evaluate " + inst.string() + " " + file.string());
+    ASSERT_EQ(ev.status, 0) << ev.err;
+    const auto report = nlohmann::json::parse(ev.out);
+    // evaluate recomputes the same figures from the departures alone.
+    EXPECT_EQ(report["welfare"], solution["welfare"]);
+    EXPECT_EQ(report["potential"], solution["potential"]);
+    EXPECT_EQ(report["departures"], solution["departures"]);
+    if (std::string(solver) == "best-response") {
+      EXPECT_TRUE(report["equilibrium"].get<bool>());
+      EXPECT_TRUE(report["improvements"].empty());
+    }
+  }
+}
+
+TEST_F(Cli, EvaluateListsImprovementsAwayFromEquilibrium) {
+  const fs::path inst = write("two.json", R"({"format":"platoon-instance/1",
+    "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":1000}]},
+    "saving":{"model":"follower","kp":0.01},"deviation":{"model":"linear","kt":0.1},
+    "vehicles":[{"id":"A","destination":"v2","preferred":0,"window":[0,100]},
+                {"id":"B","destination":"v2","preferred":10,"window":[0,100]}]})");
+  const fs::path sol = write("sol.json", R"({"format":"platoon-solution/1","departures":{"A":0,"B":10}})");
+  CommandRun ev = run("evaluate " + inst.string() + " " + sol.string());
+  ASSERT_EQ(ev.status, 0) << ev.err;
+  const auto report = nlohmann::json::parse(ev.out);
+  EXPECT_FALSE(report["equilibrium"].get<bool>());
+  ASSERT_EQ(report["improvements"].size(), 2u);
+  EXPECT_EQ(report["improvements"][0]["vehicle"], "A");
+  EXPECT_EQ(report["improvements"][0]["to"], 10.0);
+  EXPECT_NEAR(report["improvements"][0]["gain"].get<double>(), 4.0, 1e-12);
+}
+
+TEST_F(Cli, TraceListsMovesWithRoundTripTimes) {
+  CommandRun gen = run("generate --network paper --vehicles 10 --alpha 1500 --seed 11");
+  const fs::path inst = write("inst.json", gen.out);
+  CommandRun sol = run("solve " + inst.string() + " --trace");
+  ASSERT_EQ(sol.status, 0) << sol.err;
+  const auto solution = nlohmann::json::parse(sol.out);
+  ASSERT_TRUE(solution.contains("trace"));
+  EXPECT_EQ(solution["trace"].size(), solution["stats"]["moves"].get<std::size_t>());
+  const auto instance = nlohmann::json::parse(gen.out);
+  // Departures are slots: each equals some vehicle's preferred time bit for bit.
+  for (auto& [id, time] : solution["departures"].items()) {
+    bool found = false;
+    for (const auto& v : instance["vehicles"]) found = found || v["preferred"] == time;
+    EXPECT_TRUE(found) << id;
+  }
+}
+
+TEST_F(Cli, BadInputExitsTwoWithOneMessageAndNothingOnStdout) {
+  const fs::path bad = write("bad.json", R"({"format":"platoon-instance/1","network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":5}]},
+    "saving":{"model":"follower","kp":5e-5},"deviation":{"model":"linear","kt":0.015},
+    "vehicles":[{"id":"1","destination":"v2","preferred":812.5,"window":[900,1900]}]})");
+  CommandRun r = run("solve " + bad.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_NE(r.err.find("vehicles[0].window: preferred 812.5 lies outside [900, 1900]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(bad.string()), std::string::npos) << r.err;
+
+  CommandRun missing = run("solve " + (dir_ / "nope.json").string());
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_NE(missing.err.find("cannot open"), std::string::npos);
+
+  CommandRun unknown = run("solve " + bad.string() + " --solver simplex");
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_NE(unknown.err.find("unknown solver"), std::string::npos) << unknown.err;
+
+  CommandRun args = run("generate --vehicles -3 --alpha 10");
+  EXPECT_EQ(args.status, 2);
+  EXPECT_TRUE(args.out.empty());
+  CommandRun nothing = run("");
+  EXPECT_EQ(nothing.status, 2);
+  CommandRun bogus = run("frobnicate");
+  EXPECT_EQ(bogus.status, 2);
+}
+
+TEST_F(Cli, BadSolutionFileIsRejectedWithItsPath) {
+  CommandRun gen = run("generate --vehicles 3 --alpha 100 --seed 1");
+  const fs::path inst = write("inst.json", gen.out);
+  const fs::path sol = write("sol.json", R"({"format":"platoon-solution/1","departures":{"1":123456}})");
+  CommandRun r = run("evaluate " + inst.string() + " " + sol.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("departures.1"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
+}
+
+TEST_F(Cli, ShippedInstancesSolve) {
+  for (const auto& entry : fs::directory_iterator(fs::path(PLATOON_SOURCE_DIR) / "instances")) {
+    if (entry.path().extension() != ".json") continue;
+    CommandRun r = run("solve " + entry.path().string());
+    EXPECT_EQ(r.status, 0) << entry.path() << ": " << r.err;
+  }
+}
+
+}  // namespace

@@ -1,0 +1,63 @@
+#include "tests/support.hpp"
+
+#include <memory>
+
+namespace platoon::testing {
+
+Instance random_small_instance(Rng& rng, int max_vehicles, int max_nodes) {
+  const int nodes = 2 + static_cast<int>(rng.below(static_cast<std::uint64_t>(max_nodes - 1)));
+  std::vector<RoadSegment> segments;
+  for (int k = 1; k < nodes; ++k) {
+    const auto parent = rng.below(static_cast<std::uint64_t>(k));
+    // Lengths of a few whole kilometres plus a fraction, so that ties are rare but possible.
+    segments.push_back({"n" + std::to_string(parent), "n" + std::to_string(k),
+                        1000.0 * static_cast<double>(1 + rng.below(5)) + (rng.below(2) ? 0.0 : rng.uniform(0, 500))});
+  }
+  Instance inst;
+  inst.name = "random-small";
+  inst.network = RoadTree::build("n0", segments);
+  if (rng.below(2) == 0) {
+    inst.saving = std::make_shared<FollowerSaving>(1e-3 * (0.5 + rng.uniform()));
+  } else {
+    std::vector<double> table;
+    const int k = 1 + static_cast<int>(rng.below(4));
+    for (int j = 0; j < k; ++j) table.push_back(rng.below(4) == 0 ? 0.0 : 1e-3 * rng.uniform());
+    inst.saving = std::make_shared<TableSaving>(table);
+  }
+  if (rng.below(2) == 0) {
+    inst.deviation = std::make_shared<LinearDeviation>(rng.uniform(0.0, 0.2));
+  } else {
+    inst.deviation = std::make_shared<AsymmetricDeviation>(rng.below(4) == 0 ? 0.0 : rng.uniform(0.0, 0.2),
+                                                           rng.uniform(0.0, 0.3));
+  }
+  const int vehicles = 1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(max_vehicles)));
+  for (int i = 0; i < vehicles; ++i) {
+    Vehicle v;
+    v.id = "x" + std::to_string(i);
+    v.destination = inst.network.find_node("n" + std::to_string(1 + rng.below(static_cast<std::uint64_t>(nodes - 1))));
+    v.preferred = 10.0 * static_cast<double>(rng.below(6));
+    v.earliest = v.preferred - 10.0 * static_cast<double>(rng.below(4));
+    v.latest = v.preferred + 10.0 * static_cast<double>(rng.below(4));
+    inst.vehicles.push_back(v);
+  }
+  return inst;
+}
+
+Game game_from_json(const std::string& text) { return Game(parse_instance(text, "test")); }
+
+long long profile_count(const Game& game) {
+  long long total = 1;
+  for (int i = 0; i < game.vehicle_count(); ++i) total *= game.action_count(i);
+  return total;
+}
+
+Profile decode_profile(const Game& game, long long code) {
+  Profile s(static_cast<std::size_t>(game.vehicle_count()));
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    s[static_cast<std::size_t>(i)] = game.first_slot(i) + static_cast<int>(code % game.action_count(i));
+    code /= game.action_count(i);
+  }
+  return s;
+}
+
+}  // namespace platoon::testing

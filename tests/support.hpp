@@ -1,0 +1,26 @@
+#pragma once
+// Helpers shared by the tests: small random games of every kind the model allows.
+
+#include <string>
+
+#include "model/game.hpp"
+#include "model/generator.hpp"
+#include "model/instance.hpp"
+
+namespace platoon::testing {
+
+/// A small random game: a random tree, preferred times on a coarse grid (so that ties
+/// repeat), random windows, a follower or a non-monotone table saving, linear or
+/// asymmetric deviation. Sizes: 1..max_vehicles vehicles, 2..max_nodes nodes.
+Instance random_small_instance(Rng& rng, int max_vehicles = 6, int max_nodes = 7);
+
+/// Parses an instance from JSON text (for hand-written cases).
+Game game_from_json(const std::string& text);
+
+/// The profile whose vehicle i takes the k-th slot of its action set, k = digits of
+/// `code` in the mixed radix of the action counts.
+Profile decode_profile(const Game& game, long long code);
+/// Number of profiles (product of action counts).
+long long profile_count(const Game& game);
+
+}  // namespace platoon::testing
