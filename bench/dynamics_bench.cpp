@@ -1,3 +1,114 @@
-// placeholder, replaced below
+// Benchmarks of the dynamics: best response on 100,000 vehicles, the speed-up of the
+// incremental best response over the from-scratch one, and every registered solver over N
+// on the paper's set-up. Solvers are found through the registry, as the tests find them.
 #include <benchmark/benchmark.h>
-BENCHMARK_MAIN();
+#include <sys/resource.h>
+
+#include <chrono>
+#include <map>
+#include <memory>
+
+#include "model/generator.hpp"
+#include "solvers/registry.hpp"
+
+namespace {
+
+using namespace platoon;
+
+/// Peak resident memory of this process so far, in MiB.
+double peak_rss_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
+/// The large set-up: a random tree of 10,000 nodes, edges 5-50 km, preferred
+/// times U(0, 86400), windows +-500 s, the paper's kp and kt.
+const Game& large_game(int vehicles) {
+  static std::map<int, std::unique_ptr<Game>> cache;
+  auto& slot = cache[vehicles];
+  if (!slot) {
+    GeneratorOptions o;
+    o.network = "random";
+    o.nodes = 10000;
+    o.vehicles = vehicles;
+    o.alpha = 86400;
+    o.window = 500;
+    o.seed = 1;
+    slot = std::make_unique<Game>(generate_instance(o));
+  }
+  return *slot;
+}
+
+void run_solver(benchmark::State& state, const Game& game, const std::string& name, const Options& options) {
+  const SolverEntry* solver = find_solver(name);
+  Result result;
+  for (auto _ : state) {
+    result = solver->solve(game, options, Hooks{});
+    benchmark::DoNotOptimize(result.profile.data());
+  }
+  state.counters["rounds"] = static_cast<double>(result.stats.rounds);
+  state.counters["moves"] = static_cast<double>(result.stats.moves);
+  state.counters["peak_rss_MiB"] = peak_rss_mib();
+}
+
+void BM_BestResponseLarge(benchmark::State& state) {
+  run_solver(state, large_game(static_cast<int>(state.range(0))), "best-response", Options{});
+}
+BENCHMARK(BM_BestResponseLarge)->Arg(100000)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+
+/// Both best responses on the same game in one run: counters give each one's seconds and
+/// the ratio.
+void BM_IncrementalSpeedup(benchmark::State& state) {
+  const Game& game = large_game(static_cast<int>(state.range(0)));
+  const SolverEntry* solver = find_solver("best-response");
+  Options plain;
+  plain.incremental = false;
+  double plain_seconds = 0;
+  double fast_seconds = 0;
+  for (auto _ : state) {
+    auto start = std::chrono::steady_clock::now();
+    const Result a = solver->solve(game, plain, Hooks{});
+    auto middle = std::chrono::steady_clock::now();
+    const Result b = solver->solve(game, Options{}, Hooks{});
+    auto end = std::chrono::steady_clock::now();
+    if (a.profile != b.profile) state.SkipWithError("the two best responses disagree");
+    plain_seconds += std::chrono::duration<double>(middle - start).count();
+    fast_seconds += std::chrono::duration<double>(end - middle).count();
+  }
+  state.counters["plain_s"] = plain_seconds / static_cast<double>(state.iterations());
+  state.counters["incremental_s"] = fast_seconds / static_cast<double>(state.iterations());
+  state.counters["speedup"] = plain_seconds / fast_seconds;
+}
+BENCHMARK(BM_IncrementalSpeedup)->Arg(2000)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+
+/// Every registered solver on the paper's set-up (alpha 1500), over N.
+void register_solver_families() {
+  for (const SolverEntry& entry : registered_solvers()) {
+    auto* bench = benchmark::RegisterBenchmark(("BM_Solver/" + entry.name).c_str(), [name = entry.name](benchmark::State& state) {
+      GeneratorOptions o;
+      o.vehicles = static_cast<int>(state.range(0));
+      o.alpha = 1500;
+      o.seed = 1;
+      const Game game(generate_instance(o));
+      Options options;
+      options.limits.time_seconds = 60;
+      run_solver(state, game, name, options);
+    });
+    bench->Unit(benchmark::kMillisecond);
+    for (int n : {5, 10, 15, 20, 30, 50}) bench->Arg(n);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_solver_families();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

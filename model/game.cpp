@@ -28,7 +28,10 @@ Game::Game(Instance instance) : instance_(std::move(instance)) {
     auto& offset = path_offset_[static_cast<std::size_t>(v.destination)];
     if (offset >= 0) continue;
     offset = static_cast<int>(path_edges_.size());
-    for (int e : tree.path_to(v.destination)) path_edges_.push_back(e);
+    for (int e : tree.path_to(v.destination)) {
+      path_edges_.push_back(e);
+      path_edge_lengths_.push_back(tree.length(e));
+    }
   }
 
   saving_.assign(static_cast<std::size_t>(n) + 1, 0.0);
@@ -55,6 +58,12 @@ int Game::find_slot(double time) const {
 std::span<const int> Game::path(int i) const {
   const int node = vehicle(i).destination;
   return {path_edges_.data() + path_offset_[static_cast<std::size_t>(node)],
+          static_cast<std::size_t>(network().depth(node))};
+}
+
+std::span<const double> Game::path_lengths(int i) const {
+  const int node = vehicle(i).destination;
+  return {path_edge_lengths_.data() + path_offset_[static_cast<std::size_t>(node)],
           static_cast<std::size_t>(network().depth(node))};
 }
 

@@ -45,6 +45,8 @@ class Game {
 
   /// P(i): the edges from the origin to i's destination, origin side first.
   std::span<const int> path(int i) const;
+  /// d(e) for the edges of P(i), in the same order.
+  std::span<const double> path_lengths(int i) const;
   double path_length(int i) const { return network().path_length(vehicle(i).destination); }
   /// Which edge out of the origin i takes (index into RoadTree::root_edges()).
   int root_branch(int i) const { return network().root_branch(vehicle(i).destination); }
@@ -84,6 +86,7 @@ class Game {
   std::vector<ActionRange> actions_;
   std::vector<int> path_offset_;  // per node; paths stored once per destination
   std::vector<int> path_edges_;
+  std::vector<double> path_edge_lengths_;
   std::vector<double> saving_;
   std::vector<double> potential_term_;
   std::vector<double> utility_marginal_;

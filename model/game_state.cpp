@@ -6,8 +6,8 @@
 namespace platoon {
 namespace {
 
-// Dense counts up to 4M entries (16 MB); above that, only the non-zero entries are kept.
-constexpr std::uint64_t kDenseLimit = std::uint64_t{1} << 22;
+// Dense rows up to 16M cells (64 MB) unless forced.
+constexpr std::uint64_t kDenseCells = std::uint64_t{1} << 24;
 // Branch bitsets up to 4M words (32 MB).
 constexpr std::uint64_t kBitsLimit = std::uint64_t{1} << 22;
 
@@ -17,70 +17,85 @@ std::size_t hash_slot(std::uint64_t key, int shift) {
 
 }  // namespace
 
-bool PlatoonCounts::fits_dense(int slots, int edges) {
-  return static_cast<std::uint64_t>(slots) * static_cast<std::uint64_t>(edges) <= kDenseLimit;
-}
-
-PlatoonCounts::PlatoonCounts(int slots, int edges, bool dense) : edges_(edges), dense_(dense) {
-  const std::uint64_t cells = static_cast<std::uint64_t>(slots) * static_cast<std::uint64_t>(edges);
-  if (dense_) {
-    dense_counts_.assign(static_cast<std::size_t>(cells), 0);
-  } else {
-    keys_.assign(1024, 0);
-    values_.assign(1024, 0);
-    shift_ = 64 - 10;
+PlatoonCounts::PlatoonCounts(int slots, const std::vector<int>& traffic, std::uint64_t dense_cells)
+    : slots_(static_cast<std::size_t>(slots)), row_(traffic.size(), -1) {
+  std::vector<int> order;
+  for (std::size_t e = 0; e < traffic.size(); ++e) {
+    if (traffic[e] > 0) order.push_back(static_cast<int>(e));
   }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return traffic[static_cast<std::size_t>(a)] > traffic[static_cast<std::size_t>(b)];
+  });
+  const std::uint64_t rows = slots_ == 0 ? 0 : std::min<std::uint64_t>(order.size(), dense_cells / slots_);
+  for (std::uint64_t r = 0; r < rows; ++r) row_[static_cast<std::size_t>(order[r])] = static_cast<int>(r);
+  dense_.assign(static_cast<std::size_t>(rows) * slots_, 0);
+  table_.assign(1024, Entry{0, 0});
+  shift_ = 64 - 10;
 }
 
 std::size_t PlatoonCounts::find(std::uint64_t k) const {
-  const std::size_t mask = keys_.size() - 1;
+  const std::size_t mask = table_.size() - 1;
   std::size_t at = hash_slot(k, shift_);
-  while (keys_[at] != 0 && keys_[at] != k) at = (at + 1) & mask;
+  while (table_[at].key != 0 && table_[at].key != k) at = (at + 1) & mask;
   return at;
 }
 
-int PlatoonCounts::get(int slot, int edge) const {
-  if (dense_) return dense_counts_[static_cast<std::size_t>(key(slot, edge) - 1)];
-  const std::size_t at = find(key(slot, edge));
-  return keys_[at] == 0 ? 0 : values_[at];
+int PlatoonCounts::sparse_get(int slot, int edge) const {
+  const Entry& entry = table_[find(key(slot, edge))];
+  return entry.key == 0 ? 0 : entry.value;
 }
 
 int PlatoonCounts::add(int slot, int edge, int delta) {
-  if (dense_) return dense_counts_[static_cast<std::size_t>(key(slot, edge) - 1)] += delta;
+  const int row = row_[static_cast<std::size_t>(edge)];
+  if (row >= 0) return dense_[static_cast<std::size_t>(row) * slots_ + static_cast<std::size_t>(slot)] += delta;
   const std::uint64_t k = key(slot, edge);
   std::size_t at = find(k);
-  if (keys_[at] == 0) {
+  if (table_[at].key == 0) {
     // Entries are never removed (a zero count stays), so probing never meets a hole.
-    if (2 * (used_ + 1) > keys_.size()) {
+    if (2 * (used_ + 1) > table_.size()) {
       grow();
       at = find(k);
     }
-    keys_[at] = k;
+    table_[at].key = k;
     ++used_;
   }
-  return values_[at] += delta;
+  return table_[at].value += delta;
 }
 
 void PlatoonCounts::grow() {
-  std::vector<std::uint64_t> old_keys(keys_.size() * 2, 0);
-  std::vector<std::int32_t> old_values(values_.size() * 2, 0);
-  old_keys.swap(keys_);
-  old_values.swap(values_);
+  std::vector<Entry> old(table_.size() * 2, Entry{0, 0});
+  old.swap(table_);
   --shift_;
-  for (std::size_t k = 0; k < old_keys.size(); ++k) {
-    if (old_keys[k] == 0) continue;
-    const std::size_t at = find(old_keys[k]);
-    keys_[at] = old_keys[k];
-    values_[at] = old_values[k];
+  for (const Entry& entry : old) {
+    if (entry.key != 0) table_[find(entry.key)] = entry;
   }
 }
+
+namespace {
+
+std::vector<int> edge_traffic(const Game& game) {
+  std::vector<int> traffic(static_cast<std::size_t>(game.network().edge_count()), 0);
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    for (int e : game.path(i)) ++traffic[static_cast<std::size_t>(e)];
+  }
+  return traffic;
+}
+
+std::uint64_t dense_budget(Storage storage) {
+  switch (storage) {
+    case Storage::dense: return ~std::uint64_t{0};
+    case Storage::sparse: return 0;
+    case Storage::automatic: break;
+  }
+  return kDenseCells;
+}
+
+}  // namespace
 
 GameState::GameState(const Game& game, Profile start, Storage storage)
     : game_(game),
       profile_(std::move(start)),
-      counts_(game.slot_count(), game.network().edge_count(),
-              storage == Storage::dense ||
-                  (storage == Storage::automatic && PlatoonCounts::fits_dense(game.slot_count(), game.network().edge_count()))),
+      counts_(game.slot_count(), edge_traffic(game), dense_budget(storage)),
       occupancy_(static_cast<std::size_t>(game.slot_count()), 0) {
   game_.check_profile(profile_);
   const std::size_t branches = game_.network().root_edges().size();
@@ -145,18 +160,25 @@ void GameState::for_each_shared(int i, int lo, int hi, Fn&& fn) const {
   }
 }
 
-double GameState::value(int i, int slot, Objective objective) const {
-  const std::vector<double>& h = game_.marginals(objective);
-  const int self = slot_of(i) == slot ? 1 : 0;
+GameState::Mover GameState::mover(int i) const {
+  return {i, slot_of(i), game_.path(i), game_.path_lengths(i), game_.path_length(i)};
+}
+
+double GameState::value(const Mover& m, int slot, const std::vector<double>& h) const {
+  const int self = m.slot == slot ? 1 : 0;
   double shared_gain = 0;
   // Others on a deeper edge also use every shallower one, so the shared part of the
   // path is a prefix: stop at the first edge nobody else takes.
-  for (int e : game_.path(i)) {
-    const int others = counts_.get(slot, e) - self;
+  for (std::size_t k = 0; k < m.edges.size(); ++k) {
+    const int others = counts_.get(slot, m.edges[k]) - self;
     if (others <= 0) break;
-    shared_gain += (h[static_cast<std::size_t>(others)] - h[0]) * game_.edge_length(e);
+    shared_gain += (h[static_cast<std::size_t>(others)] - h[0]) * m.lengths[k];
   }
-  return shared_gain + h[0] * game_.path_length(i) - game_.deviation(i, slot);
+  return shared_gain + h[0] * m.length - game_.deviation(m.vehicle, slot);
+}
+
+double GameState::value(int i, int slot, Objective objective) const {
+  return value(mover(i), slot, game_.marginals(objective));
 }
 
 BestResponse GameState::best_response(int i, Objective objective) const {
@@ -164,10 +186,12 @@ BestResponse GameState::best_response(int i, Objective objective) const {
   const int lo = game_.first_slot(i);
   const int hi = game_.last_slot(i);
   const int p = game_.preferred_slot(i);
-  const double now = value(i, current, objective);
+  const Mover m = mover(i);
+  const std::vector<double>& h = game_.marginals(objective);
+  const double now = value(m, current, h);
   if (lo == hi) return {current, now, now};
 
-  const double alone = game_.marginals(objective)[0] * game_.path_length(i);
+  const double alone = h[0] * m.length;
   const double bound = game_.marginal_max(objective) * game_.path_length(i);
   auto beta = [&](int t) { return game_.deviation(i, t); };
   double best = now;
@@ -213,7 +237,7 @@ BestResponse GameState::best_response(int i, Objective objective) const {
       (take_left ? left_open : right_open) = false;
       continue;
     }
-    v = value(i, t, objective);
+    v = value(m, t, h);
     best = std::max(best, v);
     if (take_left) {
       evaluated_left = static_cast<std::size_t>(left);

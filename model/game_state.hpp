@@ -4,6 +4,7 @@
 /// about (slots shared with others in the window) x |P(i)|.
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "model/evaluation.hpp"
@@ -11,29 +12,38 @@
 
 namespace platoon {
 
-/// n(e, slot) for every edge and slot: a dense array when slots x edges is small, an
-/// open-addressing hash of the non-zero entries otherwise (memory O(sum |P(i)|)).
+/// n(e, slot) for every edge and slot. The busiest edges (those near the origin, which
+/// every best response reads first) get a dense row over all slots, as many as a memory
+/// budget allows; the others keep only their non-zero entries in an open-addressing hash,
+/// so memory stays O(rows x slots + sum |P(i)|).
 class PlatoonCounts {
  public:
-  PlatoonCounts(int slots, int edges, bool dense);
-  /// Whether slots x edges is small enough for the dense array.
-  static bool fits_dense(int slots, int edges);
-  int get(int slot, int edge) const;
+  /// `traffic[e]` ranks the edges for dense rows; `dense_cells` caps rows x slots.
+  PlatoonCounts(int slots, const std::vector<int>& traffic, std::uint64_t dense_cells);
+  int get(int slot, int edge) const {
+    const int row = row_[static_cast<std::size_t>(edge)];
+    if (row >= 0) return dense_[static_cast<std::size_t>(row) * slots_ + static_cast<std::size_t>(slot)];
+    return sparse_get(slot, edge);
+  }
   /// Adds `delta` and returns the new count.
   int add(int slot, int edge, int delta);
 
  private:
+  struct Entry {
+    std::uint64_t key;  // 0: empty
+    std::int32_t value;
+  };
   std::uint64_t key(int slot, int edge) const {
-    return static_cast<std::uint64_t>(slot) * static_cast<std::uint64_t>(edges_) + static_cast<std::uint64_t>(edge) + 1;
+    return static_cast<std::uint64_t>(slot) * row_.size() + static_cast<std::uint64_t>(edge) + 1;
   }
+  int sparse_get(int slot, int edge) const;
   std::size_t find(std::uint64_t key) const;
   void grow();
 
-  int edges_;
-  bool dense_;
-  std::vector<std::int32_t> dense_counts_;
-  std::vector<std::uint64_t> keys_;  // 0: empty
-  std::vector<std::int32_t> values_;
+  std::size_t slots_;
+  std::vector<int> row_;  // dense row of each edge, or -1
+  std::vector<std::int32_t> dense_;
+  std::vector<Entry> table_;
   std::size_t used_ = 0;
   int shift_ = 0;
 };
@@ -45,7 +55,8 @@ struct BestResponse {
   double current = 0;   ///< value of the current slot
 };
 
-/// How GameState stores its counts: chosen by size, or forced (tests cover both paths).
+/// How GameState stores its counts: dense rows within a 64 MB budget, or forced all
+/// dense or all sparse (tests cover every path).
 enum class Storage { automatic, dense, sparse };
 
 /// Not thread-safe (best_response uses scratch space): one state per thread.
@@ -74,6 +85,16 @@ class GameState {
   BestResponse best_response(int i, Objective objective) const;
 
  private:
+  /// What a best response reads of vehicle i, gathered once.
+  struct Mover {
+    int vehicle;
+    int slot;                      // current slot
+    std::span<const int> edges;    // P(i)
+    std::span<const double> lengths;
+    double length;                 // sum of lengths
+  };
+  Mover mover(int i) const;
+  double value(const Mover& m, int slot, const std::vector<double>& h) const;
   /// Whether some other vehicle takes i's first edge at `slot`.
   bool shared(int i, int slot) const;
   /// Calls fn(slot) for each slot in [lo, hi] where others take i's first edge, ascending.

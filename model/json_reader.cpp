@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <fstream>
-#include <memory>
 #include <sstream>
 
 #include "model/errors.hpp"
@@ -22,43 +21,58 @@ std::string describe_number(double x) {
   return out.str();
 }
 
-/// Follows the parser's events to know the JSON path of each key, so that a duplicate
-/// key is reported where it is.
-class DuplicateKeyGuard {
+/// A SAX pass that builds nothing: it follows the parser to know the JSON path of each
+/// key, rejects duplicate keys there, and turns parse errors into InvalidInput. (The DOM
+/// parser's callback variant would do the same but is quadratic in array length.)
+class StrictChecker {
  public:
-  /// Where the parser is now: the innermost key or array element.
-  std::string where() const {
-    if (frames_.empty()) return "(top)";
-    const Frame& top = frames_.back();
-    const std::string inner = path();
-    return top.is_object ? json_path(inner, top.key) : json_path(inner, static_cast<std::size_t>(top.index + 1));
-  }
-  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
-    using Event = nlohmann::json::parse_event_t;
-    switch (event) {
-      case Event::object_start:
-      case Event::array_start:
-        count_element();
-        frames_.push_back({event == Event::object_start, {}, {}, -1});
-        break;
-      case Event::object_end:
-      case Event::array_end:
-        frames_.pop_back();
-        break;
-      case Event::key: {
-        Frame& top = frames_.back();
-        std::string key = parsed.get<std::string>();
-        if (!top.keys.insert(key).second) {
-          throw InvalidInput(json_path(path(), key), "duplicate key");
-        }
-        top.key = std::move(key);
-        break;
-      }
-      case Event::value:
-        count_element();
-        break;
-    }
+  bool null() { return element(); }
+  bool boolean(bool) { return element(); }
+  bool number_integer(nlohmann::json::number_integer_t) { return element(); }
+  bool number_unsigned(nlohmann::json::number_unsigned_t) { return element(); }
+  bool number_float(nlohmann::json::number_float_t, const std::string&) { return element(); }
+  bool string(std::string&) { return element(); }
+  bool binary(nlohmann::json::binary_t&) { return element(); }
+  bool start_object(std::size_t) {
+    element();
+    frames_.push_back({true, {}, {}, -1});
     return true;
+  }
+  bool end_object() {
+    frames_.pop_back();
+    return true;
+  }
+  bool start_array(std::size_t) {
+    element();
+    frames_.push_back({false, {}, {}, -1});
+    return true;
+  }
+  bool end_array() {
+    frames_.pop_back();
+    return true;
+  }
+  bool key(std::string& key) {
+    Frame& top = frames_.back();
+    if (!top.keys.insert(key).second) throw InvalidInput(json_path(outer_path(), key), "duplicate key");
+    top.key = key;
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::json::exception& e) {
+    std::string what = e.what();
+    if (e.id == 406) {
+      // A number too large for a double ("1e999"): nlohmann gives no position, we do.
+      const auto close = what.find("] ");
+      throw InvalidInput(where(), close == std::string::npos ? what : what.substr(close + 2));
+    }
+    // nlohmann says "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
+    const std::string marker = "parse error at ";
+    const auto at = what.find(marker);
+    if (at != std::string::npos) {
+      what = what.substr(at + marker.size());
+      const auto colon = what.find(": ");
+      if (colon != std::string::npos) throw InvalidInput(what.substr(0, colon), "invalid JSON: " + what.substr(colon + 2));
+    }
+    throw InvalidInput("", "invalid JSON: " + what);
   }
 
  private:
@@ -68,21 +82,25 @@ class DuplicateKeyGuard {
     std::string key;
     long index;
   };
-  void count_element() {
+  bool element() {
     if (!frames_.empty() && !frames_.back().is_object) ++frames_.back().index;
+    return true;
   }
-  /// Path of the object the parser is in (the innermost frame).
-  std::string path() const {
+  /// Path of the innermost container.
+  std::string outer_path() const {
     std::string out;
     for (std::size_t k = 0; k + 1 < frames_.size(); ++k) {
       const Frame& f = frames_[k];
-      if (f.is_object) {
-        out = json_path(out, f.key);
-      } else {
-        out = json_path(out, static_cast<std::size_t>(f.index));
-      }
+      out = f.is_object ? json_path(out, f.key) : json_path(out, static_cast<std::size_t>(f.index));
     }
     return out;
+  }
+  /// Path of the value being read.
+  std::string where() const {
+    if (frames_.empty()) return "(top)";
+    const Frame& top = frames_.back();
+    return top.is_object ? json_path(outer_path(), top.key)
+                         : json_path(outer_path(), static_cast<std::size_t>(top.index + 1));
   }
   std::vector<Frame> frames_;
 };
@@ -97,33 +115,10 @@ std::string json_path(const std::string& base, std::size_t index) {
 }
 
 nlohmann::json parse_strict_json(const std::string& text) {
-  // The parser copies its callback; the guard itself is shared so that its position is
-  // still known when the parser throws.
-  auto guard = std::make_shared<DuplicateKeyGuard>();
-  auto callback = [guard](int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
-    return (*guard)(depth, event, parsed);
-  };
-  try {
-    return nlohmann::json::parse(text, callback, /*allow_exceptions=*/true, /*ignore_comments=*/false);
-  } catch (const nlohmann::json::out_of_range& e) {
-    // A number too large for a double ("1e999"): no position from nlohmann, so use ours.
-    std::string what = e.what();
-    const auto close = what.find("] ");
-    throw InvalidInput(guard->where(), close == std::string::npos ? what : what.substr(close + 2));
-  } catch (const nlohmann::json::parse_error& e) {
-    // nlohmann says "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
-    std::string what = e.what();
-    const std::string marker = "parse error at ";
-    auto at = what.find(marker);
-    if (at != std::string::npos) {
-      what = what.substr(at + marker.size());
-      auto colon = what.find(": ");
-      if (colon != std::string::npos) {
-        throw InvalidInput(what.substr(0, colon), "invalid JSON: " + what.substr(colon + 2));
-      }
-    }
-    throw InvalidInput("", "invalid JSON: " + what);
-  }
+  StrictChecker checker;
+  nlohmann::json::sax_parse(text, &checker, nlohmann::json::input_format_t::json, /*strict=*/true,
+                            /*ignore_comments=*/false);
+  return nlohmann::json::parse(text);
 }
 
 std::string read_text_file(const std::string& file, std::size_t max_bytes) {

@@ -11,10 +11,23 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-Json departures_json(const Game& game, const Profile& profile) {
+/// Appends a member whose key is known to be new. ordered_json looks keys up linearly,
+/// which makes `object[key] = value` quadratic over 100,000 vehicle ids.
+void append_member(Json& object, const std::string& key, Json value) {
+  auto& members = static_cast<std::vector<std::pair<const std::string, Json>>&>(object.get_ref<Json::object_t&>());
+  members.emplace_back(key, std::move(value));
+}
+
+/// One member per vehicle, keyed by id, in file order.
+template <class ValueOf>
+Json per_vehicle(const Game& game, ValueOf value_of) {
   Json out = Json::object();
-  for (int i = 0; i < game.vehicle_count(); ++i) out[game.vehicle(i).id] = game.slot_time(profile[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < game.vehicle_count(); ++i) append_member(out, game.vehicle(i).id, value_of(static_cast<std::size_t>(i)));
   return out;
+}
+
+Json departures_json(const Game& game, const Profile& profile) {
+  return per_vehicle(game, [&](std::size_t i) { return game.slot_time(profile[i]); });
 }
 
 Json optional_number(const std::optional<double>& x) { return x ? Json(*x) : Json(nullptr); }
@@ -24,9 +37,7 @@ Json optional_number(const std::optional<double>& x) { return x ? Json(*x) : Jso
 Json profile_to_json(const Game& game, const Profile& profile, const Evaluation& ev) {
   Json out;
   out["departures"] = departures_json(game, profile);
-  Json utilities = Json::object();
-  for (int i = 0; i < game.vehicle_count(); ++i) utilities[game.vehicle(i).id] = ev.utilities[static_cast<std::size_t>(i)];
-  out["utilities"] = std::move(utilities);
+  out["utilities"] = per_vehicle(game, [&](std::size_t i) { return ev.utilities[i]; });
   out["welfare"] = ev.welfare;
   out["potential"] = ev.potential;
   out["fuel_saving"] = ev.fuel_saving;

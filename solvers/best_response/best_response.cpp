@@ -3,8 +3,39 @@
 #include "model/evaluation.hpp"
 #include "model/game_state.hpp"
 
+#include <algorithm>
+
 namespace platoon {
 namespace {
+
+/// Latest change per slot, with range maxima: tells whether anything moved inside a
+/// vehicle's window since its last best response. A vehicle whose window is unchanged
+/// would answer the same again (a best response is stable against an unchanged rest), so
+/// skipping it leaves the sweep's outcome exactly as Algorithm 1 defines it.
+class SlotChanges {
+ public:
+  explicit SlotChanges(int slots) {
+    while (size_ < slots) size_ *= 2;
+    tree_.assign(2 * static_cast<std::size_t>(size_), -1);
+  }
+  void mark(int slot, std::int64_t stamp) {
+    for (std::size_t k = static_cast<std::size_t>(slot + size_); k >= 1; k /= 2) tree_[k] = stamp;
+  }
+  /// Latest stamp in [lo, hi].
+  std::int64_t latest(int lo, int hi) const {
+    std::int64_t out = -1;
+    for (std::size_t l = static_cast<std::size_t>(lo + size_), r = static_cast<std::size_t>(hi + size_) + 1; l < r;
+         l /= 2, r /= 2) {
+      if (l & 1) out = std::max(out, tree_[l++]);
+      if (r & 1) out = std::max(out, tree_[--r]);
+    }
+    return out;
+  }
+
+ private:
+  int size_ = 1;
+  std::vector<std::int64_t> tree_;
+};
 
 Result run_sweeps(const Game& game, const Options& options, const Hooks& hooks, Objective objective,
                   Status converged) {
@@ -13,6 +44,10 @@ Result run_sweeps(const Game& game, const Options& options, const Hooks& hooks, 
   Result result;
   const bool record = options.trace || hooks.on_move;
   double potential = record ? evaluate(game, state.profile()).potential : 0.0;
+  // Stamps grow with every move, so a newer mark always overwrites an older maximum.
+  SlotChanges changes(game.slot_count());
+  std::vector<std::int64_t> answered(static_cast<std::size_t>(game.vehicle_count()), -1);
+  std::int64_t clock = 0;
   bool changed = true;
   while (changed) {
     if (std::string why = watch.stop_reason(); !why.empty()) {
@@ -28,7 +63,9 @@ Result run_sweeps(const Game& game, const Options& options, const Hooks& hooks, 
     for (int i = 0; i < game.vehicle_count(); ++i) {
       int to;
       if (options.incremental) {
+        if (changes.latest(game.first_slot(i), game.last_slot(i)) < answered[static_cast<std::size_t>(i)]) continue;
         to = state.best_response(i, objective).slot;
+        answered[static_cast<std::size_t>(i)] = clock + (to != state.slot_of(i) ? 1 : 0) + 1;
       } else {
         to = plain_best_response(game, state.profile(), i, objective).slot;
       }
@@ -39,6 +76,9 @@ Result run_sweeps(const Game& game, const Options& options, const Hooks& hooks, 
         potential += state.value(i, to, Objective::utility) - state.value(i, from, Objective::utility);
       }
       state.move(i, to);
+      ++clock;
+      changes.mark(from, clock);
+      changes.mark(to, clock);
       ++result.stats.moves;
       changed = true;
       if (record) {
