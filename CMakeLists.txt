@@ -23,19 +23,26 @@ find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CBC REQUIRED IMPORTED_TARGET cbc osi-clp)
 
 # The one shared game model: knows no solver.
 add_library(platoon_model
   model/road_tree.cpp model/json_reader.cpp model/instance.cpp model/game.cpp
-  model/evaluation.cpp model/game_state.cpp model/generator.cpp)
+  model/evaluation.cpp model/game_state.cpp model/generator.cpp model/subgames.cpp)
 target_include_directories(platoon_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(platoon_model PUBLIC Boost::boost nlohmann_json::nlohmann_json)
 
 # Every solver family, each in its own folder, found through the registry.
 add_library(platoon_solvers
   solvers/registry.cpp solvers/solution_json.cpp
-  solvers/best_response/best_response.cpp)
+  solvers/best_response/best_response.cpp
+  solvers/exact/dynamic_program.cpp
+  solvers/enumeration/enumerate.cpp
+  solvers/milp/milp.cpp)
 target_link_libraries(platoon_solvers PUBLIC platoon_model Threads::Threads)
+# CBC stays behind solvers/milp/: only that folder includes COIN-OR headers.
+target_link_libraries(platoon_solvers PRIVATE PkgConfig::CBC)
 
 add_library(platoon_cli_lib cli/commands.cpp)
 target_link_libraries(platoon_cli_lib PUBLIC platoon_solvers CLI11::CLI11)

@@ -84,6 +84,36 @@ void BM_IncrementalSpeedup(benchmark::State& state) {
 BENCHMARK(BM_IncrementalSpeedup)->Arg(2000)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
+/// The exact work of the paper's study: all pure NE (with W*) and max Phi for N = 10,
+/// alpha 0..1500 step 100, 100 seeds each: 1,600 instances per iteration.
+void BM_PaperStudyExact(benchmark::State& state) {
+  std::vector<Game> games;
+  for (int alpha = 0; alpha <= 1500; alpha += 100) {
+    for (int seed = 1; seed <= 100; ++seed) {
+      GeneratorOptions o;
+      o.vehicles = 10;
+      o.alpha = alpha;
+      o.seed = static_cast<std::uint64_t>(seed);
+      games.emplace_back(generate_instance(o));
+    }
+  }
+  const SolverEntry* enumerate = find_solver("enumerate");
+  const SolverEntry* potential = find_solver("potential-max");
+  double equilibria = 0;
+  for (auto _ : state) {
+    equilibria = 0;
+    for (const Game& game : games) {
+      const Result a = enumerate->solve(game, Options{}, Hooks{});
+      const Result b = potential->solve(game, Options{}, Hooks{});
+      if (a.status != Status::optimal || b.status != Status::optimal) state.SkipWithError("not solved");
+      equilibria += a.equilibria->count;
+    }
+  }
+  state.counters["instances"] = static_cast<double>(games.size());
+  state.counters["mean_NE"] = equilibria / static_cast<double>(games.size());
+}
+BENCHMARK(BM_PaperStudyExact)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
+
 /// Every registered solver on the paper's set-up (alpha 1500), over N.
 void register_solver_families() {
   for (const SolverEntry& entry : registered_solvers()) {

@@ -62,10 +62,15 @@ int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>*
   if (solver == nullptr) {
     throw InvalidInput("--solver", "unknown solver \"" + args.solver + "\" (known: " + solver_names() + ")");
   }
+  if (!args.options.write_mps.empty() && args.options.engine != "milp") {
+    throw InvalidInput("--write-mps", "needs --engine milp");
+  }
   const Game game(load_instance(args.file));
+  Options options = args.options;
+  options.limits.memory_bytes = static_cast<std::size_t>(args.memory_mib * 1024 * 1024);
   Hooks hooks;
   hooks.cancel = cancel;
-  const Result result = solver->solve(game, args.options, hooks);
+  const Result result = solver->solve(game, options, hooks);
   const std::string text = args.format == "text" ? text_report(game, solver->name, result)
                                                  : solution_to_json(game, solver->name, result, args.options.trace).dump(2) + "\n";
   out << text;

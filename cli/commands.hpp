@@ -21,6 +21,7 @@ struct SolveArgs {
   std::string solver = "best-response";
   Options options;
   std::string format = "json";
+  double memory_mib = 4096;
 };
 int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>* cancel);
 

@@ -34,6 +34,11 @@ int main(int argc, char** argv) {
   solve->add_option("--time-limit", sol.options.limits.time_seconds, "seconds; 0 for none")->check(CLI::Range(0.0, 1e9));
   solve->add_option("--node-limit", sol.options.limits.nodes, "search nodes (sweeps for the dynamics); 0 for none")->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
   solve->add_flag("--trace", sol.options.trace, "record every move of the dynamics");
+  solve->add_option("--engine", sol.options.engine, "exact solvers: dp (dynamic program) or milp (CBC)")
+      ->check(CLI::IsMember({"dp", "milp"}))->capture_default_str();
+  solve->add_option("--write-mps", sol.options.write_mps, "optimum/potential-max with --engine milp: also write the MILP here");
+  solve->add_option("--memory-limit", sol.memory_mib, "exact solvers: MiB of search state before giving up")
+      ->check(CLI::Range(1.0, 1e7))->capture_default_str();
   solve->add_option("--format", sol.format, "json or text")->check(CLI::IsMember({"json", "text"}))->capture_default_str();
 
   EvaluateArgs ev;

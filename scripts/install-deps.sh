@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake
+  build-essential cmake pkg-config
   libboost-graph-dev       # the road tree
   nlohmann-json3-dev       # instance, solution and config files
   libcli11-dev             # the command line

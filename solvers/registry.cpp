@@ -1,6 +1,8 @@
 #include "solvers/registry.hpp"
 
 #include "solvers/best_response/best_response.hpp"
+#include "solvers/enumeration/enumerate.hpp"
+#include "solvers/exact/exact.hpp"
 
 namespace platoon {
 
@@ -19,6 +21,9 @@ const std::vector<SolverEntry>& registered_solvers() {
   static const std::vector<SolverEntry> entries = {
       {"best-response", "best-response dynamics, the paper's Algorithm 1 (an NE)", solve_best_response, false},
       {"cooperative-local", "the paper's cooperative solution: sweeps maximising W", solve_cooperative_local, false},
+      {"enumerate", "every pure NE, with W*, the price of anarchy and of stability", solve_enumerate, true},
+      {"potential-max", "a profile maximising the potential (an NE), proven", solve_potential_max, true},
+      {"optimum", "the social optimum W*, proven (--engine dp or milp)", solve_optimum, true},
   };
   return entries;
 }

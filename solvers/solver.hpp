@@ -29,7 +29,7 @@ struct Options {
   Limits limits;
   bool trace = false;        ///< dynamics: record every move
   bool incremental = true;   ///< dynamics: false uses the from-scratch reference best response
-  std::string engine = "bnb";  ///< exact solvers: "bnb" (branch and bound) or "milp" (CBC)
+  std::string engine = "dp";   ///< exact solvers: "dp" (dynamic program) or "milp" (CBC)
   std::string write_mps;     ///< exact MILP solvers: also write the model to this MPS file
 };
 

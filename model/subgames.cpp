@@ -1,0 +1,72 @@
+#include "model/subgames.hpp"
+
+#include <algorithm>
+#include <numeric>
+
+namespace platoon {
+
+std::vector<std::vector<int>> independent_subgames(const Game& game) {
+  const int n = game.vehicle_count();
+  std::vector<int> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  // Within one branch out of the origin, sorted by first slot, a vehicle joins the running
+  // group while its window starts before the group's windows end.
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    if (game.root_branch(a) != game.root_branch(b)) return game.root_branch(a) < game.root_branch(b);
+    if (game.first_slot(a) != game.first_slot(b)) return game.first_slot(a) < game.first_slot(b);
+    return a < b;
+  });
+  std::vector<std::vector<int>> groups;
+  int branch = -1;
+  int reach = -1;
+  for (int i : order) {
+    if (groups.empty() || game.root_branch(i) != branch || game.first_slot(i) > reach) {
+      groups.emplace_back();
+      branch = game.root_branch(i);
+      reach = -1;
+    }
+    groups.back().push_back(i);
+    reach = std::max(reach, game.last_slot(i));
+  }
+  for (auto& g : groups) std::sort(g.begin(), g.end());
+  std::sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
+  return groups;
+}
+
+}  // namespace platoon
+
+namespace platoon {
+
+Subgame make_subgame(const Game& game, const std::vector<int>& members) {
+  Subgame sub;
+  sub.vehicles = members;
+  sub.first_slot = game.slot_count();
+  for (int i : members) {
+    sub.first_slot = std::min(sub.first_slot, game.first_slot(i));
+    sub.last_slot = std::max(sub.last_slot, game.last_slot(i));
+  }
+  std::vector<int> local(static_cast<std::size_t>(game.network().edge_count()), -1);
+  for (int i : members) {
+    std::vector<int> path;
+    std::vector<double> lengths;
+    for (int e : game.path(i)) {
+      int& id = local[static_cast<std::size_t>(e)];
+      if (id < 0) id = sub.edge_count++;
+      path.push_back(id);
+      lengths.push_back(game.edge_length(e));
+    }
+    sub.paths.push_back(std::move(path));
+    sub.lengths.push_back(std::move(lengths));
+  }
+  sub.starts.assign(static_cast<std::size_t>(sub.slot_span()), 0);
+  sub.ends.assign(static_cast<std::size_t>(sub.slot_span()), 0);
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    const std::uint64_t bit = std::uint64_t{1} << k;
+    sub.starts[static_cast<std::size_t>(game.first_slot(members[k]) - sub.first_slot)] |= bit;
+    sub.ends[static_cast<std::size_t>(game.last_slot(members[k]) - sub.first_slot)] |= bit;
+    sub.all |= bit;
+  }
+  return sub;
+}
+
+}  // namespace platoon

@@ -1,0 +1,366 @@
+#include "solvers/enumeration/enumerate.hpp"
+
+#include <bit>
+#include <cmath>
+
+#include "model/evaluation.hpp"
+#include "model/subgames.hpp"
+#include "solvers/best_response/best_response.hpp"
+#include "solvers/exact/exact.hpp"
+
+namespace platoon {
+namespace {
+
+/// The NE of one sub-game: members' slots, W and Phi of the sub-game alone.
+struct LocalEquilibrium {
+  std::vector<int> slots;
+  double welfare;
+  double potential;
+};
+
+struct LocalSet {
+  std::vector<LocalEquilibrium> listed;
+  double count = 0;
+  LocalEquilibrium best{{}, -1e308, 0};
+  LocalEquilibrium worst{{}, 1e308, 0};
+};
+
+class SubgameSearch {
+ public:
+  SubgameSearch(const Game& game, const Subgame& sub, const Limits& limits, const StopWatch& watch,
+                std::int64_t& nodes)
+      : game_(game), sub_(sub), limits_(limits), watch_(watch), nodes_(nodes),
+        f_(game.marginals(Objective::utility)),
+        counts_(static_cast<std::size_t>(sub.slot_span()) * static_cast<std::size_t>(sub.edge_count), 0),
+        slot_(static_cast<std::size_t>(sub.size()), -1),
+        stay_(static_cast<std::size_t>(sub.size()), 0.0),
+        users_(static_cast<std::size_t>(sub.edge_count), 0),
+        best_share_(static_cast<std::size_t>(game.vehicle_count()) + 1, 0.0) {
+    for (int m = 0; m < sub.size(); ++m) {
+      for (int e : sub.paths[static_cast<std::size_t>(m)]) users_[static_cast<std::size_t>(e)] |= std::uint64_t{1} << m;
+    }
+    worst_share_.assign(best_share_.size(), 1e308);
+    for (int n = 1; n <= game.vehicle_count(); ++n) {
+      best_share_[static_cast<std::size_t>(n)] = std::max(best_share_[static_cast<std::size_t>(n) - 1], game.saving(n));
+      worst_share_[static_cast<std::size_t>(n)] = std::min(worst_share_[static_cast<std::size_t>(n) - 1], game.saving(n));
+    }
+  }
+
+  /// Fills `out`; false (with `message`) when a limit stopped the search.
+  bool run(LocalSet& out, std::string& message) {
+    out_ = &out;
+    message_ = &message;
+    undecided_ = sub_.all;
+    best_before_.assign(static_cast<std::size_t>(sub_.slot_span()) + 1,
+                        std::vector<double>(static_cast<std::size_t>(sub_.size()), -1e308));
+    const std::size_t span = static_cast<std::size_t>(sub_.slot_span()) + 1;
+    least_cost_.assign(static_cast<std::size_t>(sub_.size()) * span, 1e308);
+    for (int m = 0; m < sub_.size(); ++m) {
+      const int vehicle = sub_.vehicles[static_cast<std::size_t>(m)];
+      for (int k = window_end(m) - 1; k >= 0; --k) {
+        const double after = game_.deviation(vehicle, sub_.first_slot + k + 1);
+        least_cost_[static_cast<std::size_t>(m) * span + static_cast<std::size_t>(k)] =
+            std::min(after, least_cost_[static_cast<std::size_t>(m) * span + static_cast<std::size_t>(k) + 1]);
+      }
+    }
+    return at_slot(0, 0);
+  }
+
+ private:
+  int* counts_at(int k) { return counts_.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(sub_.edge_count); }
+
+  /// u of member m if it were at slot index k, given the counts there (`inside`: m is counted).
+  double value(int m, int k, bool inside) {
+    const int* c = counts_at(k);
+    const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+    const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+    const int self = inside ? 1 : 0;
+    double v = -game_.deviation(sub_.vehicles[static_cast<std::size_t>(m)], sub_.first_slot + k);
+    for (std::size_t j = 0; j < path.size(); ++j) v += f_[static_cast<std::size_t>(c[path[j]] - self)] * lengths[j];
+    return v;
+  }
+  int window_start(int m) const { return game_.first_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot; }
+  int window_end(int m) const { return game_.last_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot; }
+
+  void place(int m, int k, int delta) {
+    int* c = counts_at(k);
+    for (int e : sub_.paths[static_cast<std::size_t>(m)]) c[e] += delta;
+  }
+
+  /// With the group at slot index k final, the comparisons with slot k are exact: members
+  /// there stay at v(k) and must not gain by going back to a decided slot; members decided
+  /// before must not gain by coming to k; everyone else remembers the best of the decided
+  /// slots (`best_before`) in `next`. False when some vehicle would certainly move.
+  bool consistent(int k, std::uint64_t group, std::vector<double>& next) {
+    const std::vector<double>& before = best_before_[static_cast<std::size_t>(k)];
+    next = before;
+    for (int m = 0; m < sub_.size(); ++m) {
+      if (window_start(m) > k || window_end(m) < k) continue;
+      const bool inside = (group >> m) & 1;
+      const double v = value(m, k, inside);
+      const int s = slot_[static_cast<std::size_t>(m)];
+      if (inside) {
+        stay_[static_cast<std::size_t>(m)] = v;
+        if (before[static_cast<std::size_t>(m)] > v + kTolerance) return false;
+        if (floor_after(m, k) > v + kTolerance) return false;
+      } else if (s >= 0) {
+        if (v > stay_[static_cast<std::size_t>(m)] + kTolerance) return false;
+      } else {
+        next[static_cast<std::size_t>(m)] = std::max(before[static_cast<std::size_t>(m)], v);
+      }
+    }
+    return true;
+  }
+
+  /// A member that waits past slot k will leave later, at a utility no better than what the
+  /// largest platoon still possible on each of its edges could give. If some decided slot
+  /// in its window already beats that, it will certainly want to move: no NE below.
+  bool waiting_can_stay(int k, std::uint64_t waiting, std::uint64_t undecided, const std::vector<double>& best_now) {
+    for (std::uint64_t w = waiting; w != 0; w &= w - 1) {
+      const int m = std::countr_zero(w);
+      const int end = window_end(m);
+      std::uint64_t rivals = 0;
+      for (std::uint64_t u = undecided & ~(std::uint64_t{1} << m); u != 0; u &= u - 1) {
+        const int r = std::countr_zero(u);
+        if (window_start(r) <= end) rivals |= std::uint64_t{1} << r;
+      }
+      double ceiling = 0;
+      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+      const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+      for (std::size_t j = 0; j < path.size(); ++j) {
+        const int cap = 1 + std::popcount(users_[static_cast<std::size_t>(path[j])] & rivals);
+        ceiling += best_share_[static_cast<std::size_t>(cap)] * lengths[j];
+      }
+      if (best_now[static_cast<std::size_t>(m)] > ceiling - least_cost_after(m, k) + kTolerance) return false;
+    }
+    return true;
+  }
+
+  /// A lower bound on what m would get at some slot of its window after slot index k:
+  /// however many join it there, it saves at least min f(1..n) per metre of each edge.
+  double floor_after(int m, int k) const {
+    if (k >= window_end(m)) return -1e308;
+    double floor = 0;
+    const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+    const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+    for (std::size_t j = 0; j < path.size(); ++j) {
+      floor += worst_share_[static_cast<std::size_t>(std::popcount(users_[static_cast<std::size_t>(path[j])]))] * lengths[j];
+    }
+    return floor - least_cost_after(m, k);
+  }
+
+  /// min beta_m over the slots of m's window after slot index k.
+  double least_cost_after(int m, int k) const {
+    return least_cost_[static_cast<std::size_t>(m) * static_cast<std::size_t>(sub_.slot_span() + 1) + static_cast<std::size_t>(k)];
+  }
+
+  bool check_limits() {
+    if (limits_.nodes > 0 && nodes_ >= limits_.nodes) {
+      *message_ = "node limit reached";
+      return false;
+    }
+    if ((nodes_ & 1023) == 0) {
+      if (std::string why = watch_.stop_reason(); !why.empty()) {
+        *message_ = why;
+        return false;
+      }
+    }
+    return true;
+  }
+
+  bool at_slot(int k, std::uint64_t waiting) {
+    if (k == sub_.slot_span()) {
+      record();
+      return true;
+    }
+    const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
+    const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
+    std::vector<int> free;
+    for (std::uint64_t rest = available & ~must; rest != 0; rest &= rest - 1) free.push_back(std::countr_zero(rest));
+    for (std::uint64_t m = must; m != 0; m &= m - 1) {
+      place(std::countr_zero(m), k, 1);
+      slot_[static_cast<std::size_t>(std::countr_zero(m))] = k;
+    }
+    const bool ok = choose(k, free, 0, must, available & ~must);
+    for (std::uint64_t m = must; m != 0; m &= m - 1) {
+      place(std::countr_zero(m), k, -1);
+      slot_[static_cast<std::size_t>(std::countr_zero(m))] = -1;
+    }
+    return ok;
+  }
+
+  bool choose(int k, const std::vector<int>& free, std::size_t next, std::uint64_t group, std::uint64_t waiting) {
+    if (next == free.size()) {
+      ++nodes_;
+      if (!check_limits()) return false;
+      std::vector<double>& next = best_before_[static_cast<std::size_t>(k) + 1];
+      if (!consistent(k, group, next)) return true;
+      if (!waiting_can_stay(k, waiting, undecided_ & ~group, next)) return true;
+      const std::uint64_t saved = undecided_;
+      undecided_ &= ~group;
+      const bool ok = at_slot(k + 1, waiting);
+      undecided_ = saved;
+      return ok;
+    }
+    const int m = free[next];
+    const std::uint64_t bit = std::uint64_t{1} << m;
+    if (!choose(k, free, next + 1, group, waiting)) return false;
+    place(m, k, 1);
+    slot_[static_cast<std::size_t>(m)] = k;
+    const bool ok = choose(k, free, next + 1, group | bit, waiting & ~bit);
+    place(m, k, -1);
+    slot_[static_cast<std::size_t>(m)] = -1;
+    return ok;
+  }
+
+  void record() {
+    LocalEquilibrium e;
+    e.slots.resize(static_cast<std::size_t>(sub_.size()));
+    for (int m = 0; m < sub_.size(); ++m) e.slots[static_cast<std::size_t>(m)] = sub_.first_slot + slot_[static_cast<std::size_t>(m)];
+    // W and Phi of the sub-game from its final counts.
+    double fuel = 0, deviation = 0, edge_potential = 0;
+    for (int m = 0; m < sub_.size(); ++m) {
+      const double beta = game_.deviation(sub_.vehicles[static_cast<std::size_t>(m)], e.slots[static_cast<std::size_t>(m)]);
+      fuel += stay_[static_cast<std::size_t>(m)] + beta;
+      deviation += beta;
+    }
+    for (int k = 0; k < sub_.slot_span(); ++k) {
+      const int* c = counts_at(k);
+      for (int e2 = 0; e2 < sub_.edge_count; ++e2) {
+        if (c[e2] > 0) edge_potential += game_.potential_term(c[e2]) * edge_length_of(e2);
+      }
+    }
+    e.welfare = fuel - deviation;
+    e.potential = edge_potential - deviation;
+    out_->count += 1;
+    if (e.welfare > out_->best.welfare) out_->best = e;
+    if (e.welfare < out_->worst.welfare) out_->worst = e;
+    if (out_->listed.size() < kMaxListedEquilibria) out_->listed.push_back(std::move(e));
+  }
+
+  double edge_length_of(int local_edge) {
+    if (local_lengths_.empty()) {
+      local_lengths_.assign(static_cast<std::size_t>(sub_.edge_count), 0.0);
+      for (int m = 0; m < sub_.size(); ++m) {
+        for (std::size_t j = 0; j < sub_.paths[static_cast<std::size_t>(m)].size(); ++j) {
+          local_lengths_[static_cast<std::size_t>(sub_.paths[static_cast<std::size_t>(m)][j])] = sub_.lengths[static_cast<std::size_t>(m)][j];
+        }
+      }
+    }
+    return local_lengths_[static_cast<std::size_t>(local_edge)];
+  }
+
+  const Game& game_;
+  const Subgame& sub_;
+  const Limits& limits_;
+  const StopWatch& watch_;
+  std::int64_t& nodes_;
+  const std::vector<double>& f_;  // f(m + 1) at index m
+  std::vector<int> counts_;       // per slot index and local edge
+  std::vector<int> slot_;         // per member: slot index, -1 undecided
+  std::vector<double> stay_;      // per decided member: its utility
+  std::vector<double> local_lengths_;
+  std::vector<std::uint64_t> users_;   // per local edge: members that traverse it
+  std::vector<double> best_share_;     // max f(j) over 1 <= j <= n
+  std::vector<double> worst_share_;    // min f(j) over 1 <= j <= n
+  std::uint64_t undecided_ = 0;        // members without a slot yet
+  // best_before_[k][m]: m's best value at a decided slot before slot index k (m undecided).
+  std::vector<std::vector<double>> best_before_;
+  std::vector<double> least_cost_;     // per member and slot index, see least_cost_after
+  LocalSet* out_ = nullptr;
+  std::string* message_ = nullptr;
+};
+
+}  // namespace
+
+std::optional<double> welfare_ratio(double optimum, double welfare) {
+  if (welfare > 0) return optimum / welfare;
+  if (std::abs(optimum) <= kTolerance) return 1.0;
+  return std::nullopt;
+}
+
+Result solve_enumerate(const Game& game, const Options& options, const Hooks& hooks) {
+  const StopWatch watch(options.limits, hooks.cancel);
+  Result result;
+  const std::vector<std::vector<int>> groups = independent_subgames(game);
+  std::vector<LocalSet> sets(groups.size());
+  std::string message;
+  for (std::size_t g = 0; g < groups.size() && message.empty(); ++g) {
+    if (static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
+      message = "a sub-game of " + std::to_string(groups[g].size()) + " vehicles exceeds the exact search's " +
+                std::to_string(kMaxSubgameVehicles);
+      break;
+    }
+    const Subgame sub = make_subgame(game, groups[g]);
+    SubgameSearch search(game, sub, options.limits, watch, result.stats.nodes);
+    search.run(sets[g], message);
+  }
+  const bool complete = message.empty();
+
+  EquilibriumSummary summary;
+  summary.count = 1;
+  bool all_listed = true;
+  bool any_missing = false;
+  double best_w = 0, worst_w = 0;
+  Profile best = game.preferred_profile();
+  Profile worst = best;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const LocalSet& set = sets[g];
+    summary.count *= set.count;
+    if (set.count == 0) {
+      any_missing = true;
+      continue;
+    }
+    all_listed = all_listed && set.count == static_cast<double>(set.listed.size());
+    best_w += set.best.welfare;
+    worst_w += set.worst.welfare;
+    for (std::size_t k = 0; k < groups[g].size(); ++k) {
+      best[static_cast<std::size_t>(groups[g][k])] = set.best.slots[k];
+      worst[static_cast<std::size_t>(groups[g][k])] = set.worst.slots[k];
+    }
+  }
+
+  // The product of the sub-games' lists, when it is small enough to list.
+  if (!any_missing && all_listed && summary.count <= static_cast<double>(kMaxListedEquilibria)) {
+    std::vector<std::size_t> pick(groups.size(), 0);
+    for (;;) {
+      Equilibrium e;
+      e.profile = game.preferred_profile();
+      for (std::size_t g = 0; g < groups.size(); ++g) {
+        const LocalEquilibrium& local = sets[g].listed[pick[g]];
+        for (std::size_t k = 0; k < groups[g].size(); ++k) e.profile[static_cast<std::size_t>(groups[g][k])] = local.slots[k];
+        e.welfare += local.welfare;
+        e.potential += local.potential;
+      }
+      if (hooks.on_equilibrium) hooks.on_equilibrium(e);
+      summary.equilibria.push_back(std::move(e));
+      std::size_t g = 0;
+      while (g < groups.size() && ++pick[g] == sets[g].listed.size()) pick[g++] = 0;
+      if (g == groups.size()) break;
+    }
+  }
+  summary.listed_all = summary.count == static_cast<double>(summary.equilibria.size());
+
+  const Maximum optimum = maximise(game, ExactObjective::welfare, options.limits, watch);
+  result.stats.nodes += optimum.nodes;
+  summary.social_optimum = optimum.value;
+  if (!any_missing) {
+    // Figures of whole profiles are recomputed from scratch, as every reported figure is.
+    summary.best_welfare = evaluate(game, best).welfare;
+    summary.worst_welfare = evaluate(game, worst).welfare;
+    summary.worst = worst;
+    summary.price_of_anarchy = welfare_ratio(optimum.value, summary.worst_welfare);
+    summary.price_of_stability = welfare_ratio(optimum.value, summary.best_welfare);
+    result.profile = best;
+  } else {
+    // Only reachable when a limit stopped the search: best response still gives an NE.
+    result.profile = solve_best_response(game, Options{}).profile;
+  }
+  result.status = complete && optimum.proven ? Status::optimal : Status::limit_reached;
+  result.message = complete ? optimum.message : message;
+  result.equilibria = std::move(summary);
+  result.stats.seconds = watch.seconds();
+  return result;
+}
+
+}  // namespace platoon

@@ -1,0 +1,293 @@
+#include <bit>
+#include <cmath>
+#include <unordered_map>
+
+#include "model/evaluation.hpp"
+#include "model/subgames.hpp"
+#include "solvers/best_response/best_response.hpp"
+#include "solvers/exact/exact.hpp"
+#include "solvers/milp/milp.hpp"
+
+namespace platoon {
+namespace {
+
+/// The best way to reach one set of members still waiting after a slot.
+struct Reached {
+  double value;
+  std::uint64_t previous;  // waiting set after the slot before
+  std::uint64_t chosen;    // members leaving at this slot
+};
+
+/// Conservative bytes per stored state (hash node, bucket, payload).
+constexpr std::size_t kBytesPerState = 80;
+
+class SubgameProgram {
+ public:
+  SubgameProgram(const Game& game, const Subgame& sub, const std::vector<double>& marginal, const Limits& limits,
+                 const StopWatch& watch, std::int64_t& nodes, std::size_t& stored)
+      : game_(game), sub_(sub), h_(marginal), limits_(limits), watch_(watch), nodes_(nodes), stored_(stored),
+        counts_(static_cast<std::size_t>(sub.edge_count), 0), users_(static_cast<std::size_t>(sub.edge_count), 0),
+        best_share_(static_cast<std::size_t>(game.vehicle_count()) + 1, 0.0) {
+    for (int m = 0; m < sub.size(); ++m) {
+      for (int e : sub.paths[static_cast<std::size_t>(m)]) users_[static_cast<std::size_t>(e)] |= std::uint64_t{1} << m;
+    }
+    // Per member and per edge, n f(n) and r(n) share out at most max f(1..n) per member.
+    for (int n = 1; n <= game.vehicle_count(); ++n) {
+      best_share_[static_cast<std::size_t>(n)] = std::max(best_share_[static_cast<std::size_t>(n) - 1], game.saving(n));
+    }
+    const std::size_t span = static_cast<std::size_t>(sub.slot_span());
+    least_cost_.assign(static_cast<std::size_t>(sub.size()) * (span + 1), 1e308);
+    for (int m = 0; m < sub.size(); ++m) {
+      const int vehicle = sub.vehicles[static_cast<std::size_t>(m)];
+      const int lo = game.first_slot(vehicle) - sub.first_slot;
+      for (int k = game.last_slot(vehicle) - sub.first_slot; k >= 0; --k) {
+        const double here = k >= lo ? game.deviation(vehicle, sub.first_slot + k) : 1e308;
+        least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k)] =
+            std::min(here, least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k) + 1]);
+      }
+    }
+  }
+
+  /// The objective of the sub-game when member k leaves at slots[k].
+  double value_of(const std::vector<int>& slots) {
+    double total = 0;
+    for (slot_ = sub_.first_slot; slot_ <= sub_.last_slot; ++slot_) {
+      for (int m = 0; m < sub_.size(); ++m) {
+        if (slots[static_cast<std::size_t>(m)] == slot_) total += join(m);
+      }
+      for (int m = 0; m < sub_.size(); ++m) {
+        if (slots[static_cast<std::size_t>(m)] == slot_) leave(m);
+      }
+    }
+    return total;
+  }
+
+  /// Solves the sub-game; false (with `message`) when a limit stopped it. `incumbent` is
+  /// a known profile of the members: states that cannot beat it are dropped.
+  bool run(std::vector<int>& slots, double& value, std::string& message, const std::vector<int>& incumbent) {
+    const double floor = value_of(incumbent);
+    const double margin = 1e-9 * std::max(1.0, std::abs(floor));
+    layers_.resize(static_cast<std::size_t>(sub_.slot_span()));
+    std::unordered_map<std::uint64_t, Reached> before{{0, {0.0, 0, 0}}};
+    std::uint64_t started = 0;
+    for (int k = 0; k < sub_.slot_span(); ++k) {
+      slot_ = sub_.first_slot + k;
+      auto& layer = layers_[static_cast<std::size_t>(k)];
+      started |= sub_.starts[static_cast<std::size_t>(k)];
+      for (const auto& [waiting, reached] : before) {
+        // Branch and bound on the program's states: drop one that cannot reach the incumbent.
+        if (reached.value + ceiling(k, waiting | (sub_.all & ~started) | sub_.starts[static_cast<std::size_t>(k)]) <
+            floor - margin) {
+          continue;
+        }
+        const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
+        const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
+        free_.clear();
+        for (std::uint64_t rest = available & ~must; rest != 0; rest &= rest - 1) free_.push_back(std::countr_zero(rest));
+        origin_ = waiting;
+        base_ = reached.value;
+        layer_ = &layer;
+        double group = 0;
+        for (std::uint64_t m = must; m != 0; m &= m - 1) group += join(std::countr_zero(m));
+        if (!choose(0, must, available & ~must, group, message)) return false;
+        for (std::uint64_t m = must; m != 0; m &= m - 1) leave(std::countr_zero(m));
+      }
+      before = layer;
+      stored_ += layer.size();
+      if (stored_ * kBytesPerState > limits_.memory_bytes) {
+        message = "memory limit reached (" + std::to_string(stored_) + " states)";
+        return false;
+      }
+    }
+    // Every window has closed by the last slot, so the only final state is "nobody waits";
+    // if bounding dropped every path to it, the incumbent was optimal.
+    if (!layers_.back().count(0) || layers_.back().at(0).value < floor) {
+      slots = incumbent;
+      value = floor;
+      return true;
+    }
+    std::uint64_t waiting = 0;
+    value = layers_.back().at(0).value;
+    slots.assign(static_cast<std::size_t>(sub_.size()), -1);
+    for (int k = sub_.slot_span() - 1; k >= 0; --k) {
+      const Reached& r = layers_[static_cast<std::size_t>(k)].at(waiting);
+      for (std::uint64_t c = r.chosen; c != 0; c &= c - 1) slots[static_cast<std::size_t>(std::countr_zero(c))] = sub_.first_slot + k;
+      waiting = r.previous;
+    }
+    return true;
+  }
+
+ private:
+  /// Adds member k to the group leaving at slot_, returning what that adds.
+  double join(int k) {
+    const auto& path = sub_.paths[static_cast<std::size_t>(k)];
+    const auto& lengths = sub_.lengths[static_cast<std::size_t>(k)];
+    double gain = -game_.deviation(sub_.vehicles[static_cast<std::size_t>(k)], slot_);
+    for (std::size_t j = 0; j < path.size(); ++j) {
+      int& n = counts_[static_cast<std::size_t>(path[j])];
+      gain += h_[static_cast<std::size_t>(n)] * lengths[j];
+      ++n;
+    }
+    return gain;
+  }
+  void leave(int k) {
+    for (int e : sub_.paths[static_cast<std::size_t>(k)]) --counts_[static_cast<std::size_t>(e)];
+  }
+
+  /// Each subset of the free members joins the group or waits; every leaf is one transition.
+  bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, std::string& message) {
+    if (next == free_.size()) {
+      if ((++nodes_ & 4095) == 0 || (limits_.nodes > 0 && nodes_ >= limits_.nodes)) {
+        if (limits_.nodes > 0 && nodes_ >= limits_.nodes) {
+          message = "node limit reached";
+          return false;
+        }
+        if (std::string why = watch_.stop_reason(); !why.empty()) {
+          message = why;
+          return false;
+        }
+      }
+      const double value = base_ + group;
+      auto [it, fresh] = layer_->try_emplace(waiting, Reached{value, origin_, chosen});
+      // Ties keep the first transition found, so the result does not depend on hashing.
+      if (!fresh && value > it->second.value) it->second = Reached{value, origin_, chosen};
+      return true;
+    }
+    const int k = free_[next];
+    const std::uint64_t bit = std::uint64_t{1} << k;
+    // Members whose windows have not closed may wait: leave k for later first.
+    if (!choose(next + 1, chosen, waiting, group, message)) return false;
+    const double gain = join(k);
+    const bool ok = choose(next + 1, chosen | bit, waiting & ~bit, group + gain, message);
+    leave(k);
+    return ok;
+  }
+
+  /// An upper bound on what `remaining` can still add from slot index k on: each member
+  /// shares at most max f(1..n) per metre with the n remaining members on an edge, and
+  /// pays at least its least deviation cost from k on.
+  double ceiling(int k, std::uint64_t remaining) const {
+    const std::size_t span = static_cast<std::size_t>(sub_.slot_span());
+    double total = 0;
+    for (std::uint64_t r = remaining; r != 0; r &= r - 1) {
+      const int m = std::countr_zero(r);
+      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+      const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+      for (std::size_t j = 0; j < path.size(); ++j) {
+        total += best_share_[static_cast<std::size_t>(std::popcount(users_[static_cast<std::size_t>(path[j])] & remaining))] * lengths[j];
+      }
+      total -= least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k)];
+    }
+    return total;
+  }
+
+  const Game& game_;
+  const Subgame& sub_;
+  const std::vector<double>& h_;
+  const Limits& limits_;
+  const StopWatch& watch_;
+  std::int64_t& nodes_;
+  std::size_t& stored_;
+  std::vector<int> counts_;
+  std::vector<std::uint64_t> users_;
+  std::vector<double> best_share_;
+  std::vector<double> least_cost_;
+  std::vector<std::unordered_map<std::uint64_t, Reached>> layers_;
+  std::vector<int> free_;
+  int slot_ = 0;
+  std::uint64_t origin_ = 0;
+  double base_ = 0;
+  std::unordered_map<std::uint64_t, Reached>* layer_ = nullptr;
+};
+
+/// An upper bound on any sub-game's share of W or Phi: nobody saves more than max f per
+/// metre of its path, and deviation costs are never negative.
+double trivial_bound(const Game& game, const std::vector<int>& members) {
+  double f_max = 0;
+  for (int n = 1; n <= game.vehicle_count(); ++n) f_max = std::max(f_max, game.saving(n));
+  double bound = 0;
+  for (int i : members) bound += f_max * game.path_length(i);
+  return bound;
+}
+
+double objective_of(const Game& game, const Profile& s, ExactObjective objective) {
+  const Evaluation ev = evaluate(game, s);
+  return objective == ExactObjective::welfare ? ev.welfare : ev.potential;
+}
+
+Result to_result(const Game& game, const Maximum& m, const StopWatch& watch) {
+  Result r;
+  r.status = m.proven ? Status::optimal : Status::limit_reached;
+  r.profile = m.profile;
+  r.bound = m.bound;
+  r.message = m.message;
+  r.stats.nodes = m.nodes;
+  r.stats.seconds = watch.seconds();
+  (void)game;
+  return r;
+}
+
+Result solve_exact(const Game& game, const Options& options, const Hooks& hooks, ExactObjective objective) {
+  const StopWatch watch(options.limits, hooks.cancel);
+  if (options.engine == "milp") return to_result(game, maximise_milp(game, objective, options, watch), watch);
+  return to_result(game, maximise(game, objective, options.limits, watch), watch);
+}
+
+}  // namespace
+
+Maximum maximise(const Game& game, ExactObjective objective, const Limits& limits, const StopWatch& watch) {
+  // W and Phi add, per slot, what each member brings to the group already there:
+  // (m+1) f(m+1) - m f(m) for W, r(m+1) - r(m) = f(m+1) for Phi.
+  const std::vector<double>& marginal =
+      game.marginals(objective == ExactObjective::welfare ? Objective::welfare : Objective::utility);
+  // The dynamics' outcome for the same objective: the incumbent that bounds the program,
+  // and the answer for sub-games a limit stops.
+  const Profile fallback = objective == ExactObjective::welfare ? solve_cooperative_local(game, Options{}).profile
+                                                                : solve_best_response(game, Options{}).profile;
+  Maximum out;
+  out.profile = game.preferred_profile();
+  out.proven = true;
+  std::size_t stored = 0;
+  for (const std::vector<int>& members : independent_subgames(game)) {
+    std::vector<int> slots;
+    double value = 0;
+    std::string message;
+    bool solved = false;
+    if (static_cast<int>(members.size()) > kMaxSubgameVehicles) {
+      message = "a sub-game of " + std::to_string(members.size()) + " vehicles exceeds the exact search's " +
+                std::to_string(kMaxSubgameVehicles);
+    } else if (out.message.empty()) {
+      const Subgame sub = make_subgame(game, members);
+      SubgameProgram program(game, sub, marginal, limits, watch, out.nodes, stored);
+      std::vector<int> incumbent;
+      for (int i : members) incumbent.push_back(fallback[static_cast<std::size_t>(i)]);
+      solved = program.run(slots, value, message, incumbent);
+    } else {
+      message = out.message;
+    }
+    if (solved) {
+      for (std::size_t k = 0; k < members.size(); ++k) out.profile[static_cast<std::size_t>(members[k])] = slots[k];
+      out.bound += value;
+      continue;
+    }
+    out.proven = false;
+    if (out.message.empty()) out.message = message;
+    for (int i : members) out.profile[static_cast<std::size_t>(i)] = fallback[static_cast<std::size_t>(i)];
+    out.bound += trivial_bound(game, members);
+  }
+  // The value is recomputed from scratch: the program's sum and the evaluation agree to
+  // rounding, and the reported figure is the evaluation's.
+  out.value = objective_of(game, out.profile, objective);
+  if (out.proven) out.bound = std::max(out.bound, out.value);
+  return out;
+}
+
+Result solve_optimum(const Game& game, const Options& options, const Hooks& hooks) {
+  return solve_exact(game, options, hooks, ExactObjective::welfare);
+}
+
+Result solve_potential_max(const Game& game, const Options& options, const Hooks& hooks) {
+  return solve_exact(game, options, hooks, ExactObjective::potential);
+}
+
+}  // namespace platoon

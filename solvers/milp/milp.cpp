@@ -1,0 +1,128 @@
+#include "solvers/milp/milp.hpp"
+
+#include <CbcModel.hpp>
+#include <CoinPackedMatrix.hpp>
+#include <OsiClpSolverInterface.hpp>
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "model/errors.hpp"
+#include "model/evaluation.hpp"
+
+namespace platoon {
+namespace {
+
+/// The model in the arrays CBC loads, with the meaning of each x column kept.
+struct MilpModel {
+  std::vector<double> objective;  // minimised: minus W or Phi
+  std::vector<double> column_lower, column_upper;
+  std::vector<double> row_lower, row_upper;
+  std::vector<int> rows, columns;
+  std::vector<double> elements;
+  std::vector<std::pair<int, int>> x_meaning;  // column -> (vehicle, slot) for x columns
+  int row_count = 0;
+
+  int add_column(double cost) {
+    objective.push_back(cost);
+    column_lower.push_back(0.0);
+    column_upper.push_back(1.0);
+    return static_cast<int>(objective.size()) - 1;
+  }
+  int add_row(double lower, double upper) {
+    row_lower.push_back(lower);
+    row_upper.push_back(upper);
+    return row_count++;
+  }
+  void set(int row, int column, double value) {
+    rows.push_back(row);
+    columns.push_back(column);
+    elements.push_back(value);
+  }
+};
+
+MilpModel build_model(const Game& game, ExactObjective objective) {
+  auto term = [&](int n) { return objective == ExactObjective::welfare ? game.welfare_term(n) : game.potential_term(n); };
+  MilpModel m;
+  // x columns, and for each (edge, slot) the vehicles that could be there.
+  std::map<std::pair<int, int>, std::vector<int>> users;  // (edge, slot) -> x columns
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    const int one = m.add_row(1.0, 1.0);
+    for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
+      const int x = m.add_column(game.deviation(i, t));  // minus (minus beta)
+      m.x_meaning.resize(static_cast<std::size_t>(x) + 1, {-1, -1});
+      m.x_meaning[static_cast<std::size_t>(x)] = {i, t};
+      m.set(one, x, 1.0);
+      for (int e : game.path(i)) users[{e, t}].push_back(x);
+    }
+  }
+  for (const auto& [key, xs] : users) {
+    const double d = game.edge_length(key.first);
+    const int count = m.add_row(0.0, 0.0);  // sum_k y_k - sum x = 0
+    for (int x : xs) m.set(count, x, -1.0);
+    int previous = -1;
+    for (int k = 1; k <= static_cast<int>(xs.size()); ++k) {
+      const int y = m.add_column(-d * (term(k) - term(k - 1)));
+      m.x_meaning.resize(static_cast<std::size_t>(y) + 1, {-1, -1});
+      m.set(count, y, 1.0);
+      if (previous >= 0) {
+        const int order = m.add_row(-COIN_DBL_MAX, 0.0);  // y_k - y_{k-1} <= 0
+        m.set(order, y, 1.0);
+        m.set(order, previous, -1.0);
+      }
+      previous = y;
+    }
+  }
+  return m;
+}
+
+}  // namespace
+
+Maximum maximise_milp(const Game& game, ExactObjective objective, const Options& options, const StopWatch& watch) {
+  const MilpModel m = build_model(game, objective);
+  OsiClpSolverInterface solver;
+  const CoinPackedMatrix matrix(false, m.rows.data(), m.columns.data(), m.elements.data(),
+                                static_cast<CoinBigIndex>(m.elements.size()));
+  solver.loadProblem(matrix, m.column_lower.data(), m.column_upper.data(), m.objective.data(), m.row_lower.data(),
+                     m.row_upper.data());
+  for (int c = 0; c < static_cast<int>(m.objective.size()); ++c) solver.setInteger(c);
+  solver.messageHandler()->setLogLevel(0);
+  if (!options.write_mps.empty()) {
+    std::filesystem::path path(options.write_mps);
+    const std::string extension = path.has_extension() ? path.extension().string().substr(1) : "mps";
+    path.replace_extension();
+    solver.writeMps(path.c_str(), extension.c_str(), 1.0);
+  }
+
+  CbcModel model(solver);
+  model.setLogLevel(0);
+  model.messageHandler()->setLogLevel(0);
+  if (options.limits.time_seconds > 0) model.setMaximumSeconds(std::max(0.01, options.limits.time_seconds - watch.seconds()));
+  if (options.limits.nodes > 0) model.setMaximumNodes(static_cast<int>(std::min<std::int64_t>(options.limits.nodes, 1 << 30)));
+  // Exact: stop only when the gap is closed to well inside the tolerance of SPEC §2.
+  model.setAllowableGap(1e-10);
+  model.setAllowableFractionGap(0.0);
+  model.branchAndBound();
+
+  Maximum out;
+  out.nodes = model.getNodeCount();
+  out.profile = game.preferred_profile();
+  if (const double* best = model.bestSolution()) {
+    for (std::size_t c = 0; c < m.x_meaning.size(); ++c) {
+      const auto [i, t] = m.x_meaning[c];
+      if (i >= 0 && best[c] > 0.5) out.profile[static_cast<std::size_t>(i)] = t;
+    }
+  }
+  const Evaluation ev = evaluate(game, out.profile);
+  out.value = objective == ExactObjective::welfare ? ev.welfare : ev.potential;
+  out.proven = model.isProvenOptimal() && model.bestSolution() != nullptr;
+  out.bound = out.proven ? std::max(out.value, -model.getObjValue()) : -model.getBestPossibleObjValue();
+  if (!out.proven) {
+    out.message = model.isSecondsLimitReached() ? "time limit reached"
+                  : model.isNodeLimitReached()  ? "node limit reached"
+                                                : "CBC stopped without proving optimality";
+  }
+  return out;
+}
+
+}  // namespace platoon

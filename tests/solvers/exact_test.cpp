@@ -1,0 +1,214 @@
+// The exact solvers against a plain brute force over every profile of small games.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
+#include "model/evaluation.hpp"
+#include "model/game_state.hpp"
+#include "model/subgames.hpp"
+#include "solvers/enumeration/enumerate.hpp"
+#include "solvers/registry.hpp"
+#include "tests/support.hpp"
+
+namespace platoon {
+namespace {
+
+struct BruteForce {
+  std::set<Profile> equilibria;
+  double optimum = -1e308;
+  double max_potential = -1e308;
+};
+
+/// Every profile, evaluated from scratch; NE by the definition with the tolerance.
+BruteForce brute_force(const Game& game) {
+  BruteForce out;
+  for (long long code = 0; code < testing::profile_count(game); ++code) {
+    const Profile s = testing::decode_profile(game, code);
+    const Evaluation ev = evaluate(game, s);
+    out.optimum = std::max(out.optimum, ev.welfare);
+    out.max_potential = std::max(out.max_potential, ev.potential);
+    bool ne = true;
+    for (int i = 0; i < game.vehicle_count() && ne; ++i) {
+      for (int t = game.first_slot(i); t <= game.last_slot(i) && ne; ++t) {
+        if (plain_value(game, s, i, t, Objective::utility) > ev.utilities[static_cast<std::size_t>(i)] + kTolerance) ne = false;
+      }
+    }
+    if (ne) out.equilibria.insert(s);
+  }
+  return out;
+}
+
+Game small_game(Rng& rng) {
+  for (;;) {
+    Game game(testing::random_small_instance(rng, 7, 7));
+    if (game.vehicle_count() >= 3 && testing::profile_count(game) <= 20000) return game;
+  }
+}
+
+Result solve(const Game& game, const char* name, Options options = {}) {
+  return find_solver(name)->solve(game, options, Hooks{});
+}
+
+TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
+  Rng rng(314);
+  for (int g = 0; g < 300; ++g) {
+    const Game game = small_game(rng);
+    const BruteForce truth = brute_force(game);
+    ASSERT_FALSE(truth.equilibria.empty()) << "a potential game always has a pure NE";
+
+    const Result en = solve(game, "enumerate");
+    ASSERT_EQ(en.status, Status::optimal);
+    const EquilibriumSummary& sum = *en.equilibria;
+    std::set<Profile> found;
+    for (const Equilibrium& e : sum.equilibria) {
+      found.insert(e.profile);
+      const Evaluation ev = evaluate(game, e.profile);
+      EXPECT_NEAR(e.welfare, ev.welfare, 1e-9);
+      EXPECT_NEAR(e.potential, ev.potential, 1e-9);
+      EXPECT_TRUE(improvements(game, e.profile).empty()) << "evaluate's check, game " << g;
+    }
+    EXPECT_EQ(found, truth.equilibria) << "game " << g;
+    EXPECT_EQ(sum.count, static_cast<double>(truth.equilibria.size()));
+    EXPECT_NEAR(sum.social_optimum, truth.optimum, 1e-9) << "game " << g;
+
+    const Result opt = solve(game, "optimum");
+    ASSERT_EQ(opt.status, Status::optimal);
+    EXPECT_NEAR(evaluate(game, opt.profile).welfare, truth.optimum, 1e-9) << "game " << g;
+    EXPECT_NEAR(*opt.bound, truth.optimum, 1e-9);
+
+    const Result pot = solve(game, "potential-max");
+    ASSERT_EQ(pot.status, Status::optimal);
+    EXPECT_NEAR(evaluate(game, pot.profile).potential, truth.max_potential, 1e-9) << "game " << g;
+    EXPECT_TRUE(truth.equilibria.count(pot.profile)) << "the potential maximiser is an NE, game " << g;
+
+    const Result brd = solve(game, "best-response");
+    EXPECT_TRUE(truth.equilibria.count(brd.profile)) << "game " << g;
+    const Result coop = solve(game, "cooperative-local");
+    EXPECT_GE(truth.optimum + 1e-9, evaluate(game, coop.profile).welfare);
+    for (const Profile& s : truth.equilibria) EXPECT_GE(sum.social_optimum + 1e-9, evaluate(game, s).welfare);
+    double worst = 1e308, best = -1e308;
+    for (const Profile& s : truth.equilibria) {
+      worst = std::min(worst, evaluate(game, s).welfare);
+      best = std::max(best, evaluate(game, s).welfare);
+    }
+    EXPECT_NEAR(evaluate(game, en.profile).welfare, best, 1e-9);
+    const auto poa = welfare_ratio(truth.optimum, worst);
+    ASSERT_EQ(sum.price_of_anarchy.has_value(), poa.has_value());
+    if (poa) EXPECT_NEAR(*sum.price_of_anarchy, *poa, 1e-9);
+  }
+}
+
+TEST(Exact, MilpAndDynamicProgramAgree) {
+  Rng rng(2718);
+  for (int g = 0; g < 60; ++g) {
+    const Game game = small_game(rng);
+    for (const char* name : {"optimum", "potential-max"}) {
+      Options milp;
+      milp.engine = "milp";
+      const Result a = solve(game, name);
+      const Result b = solve(game, name, milp);
+      ASSERT_EQ(b.status, Status::optimal) << name << " game " << g;
+      const Evaluation ea = evaluate(game, a.profile);
+      const Evaluation eb = evaluate(game, b.profile);
+      const bool welfare = std::string(name) == "optimum";
+      EXPECT_NEAR(welfare ? ea.welfare : ea.potential, welfare ? eb.welfare : eb.potential, 1e-7) << name << " game " << g;
+    }
+  }
+}
+
+TEST(Exact, PaperSetUpAgreesWithBruteForceAtEightVehicles) {
+  // Enough vehicles that the search really prunes; small alpha keeps brute force feasible.
+  GeneratorOptions o;
+  o.vehicles = 8;
+  o.alpha = 1500;
+  o.window = 250;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    o.seed = seed;
+    const Game game(generate_instance(o));
+    ASSERT_LE(testing::profile_count(game), 20000);
+    const BruteForce truth = brute_force(game);
+    const Result en = solve(game, "enumerate");
+    std::set<Profile> found;
+    for (const Equilibrium& e : en.equilibria->equilibria) found.insert(e.profile);
+    EXPECT_EQ(found, truth.equilibria) << "seed " << seed;
+    EXPECT_NEAR(en.equilibria->social_optimum, truth.optimum, 1e-9);
+  }
+}
+
+TEST(Exact, IndependentSubgamesNeverShareASlotAndAnEdge) {
+  Rng rng(9);
+  for (int g = 0; g < 200; ++g) {
+    const Game game(testing::random_small_instance(rng, 10, 8));
+    const auto groups = independent_subgames(game);
+    std::vector<int> group_of(static_cast<std::size_t>(game.vehicle_count()), -1);
+    int total = 0;
+    for (std::size_t k = 0; k < groups.size(); ++k) {
+      for (int i : groups[k]) group_of[static_cast<std::size_t>(i)] = static_cast<int>(k);
+      total += static_cast<int>(groups[k].size());
+    }
+    EXPECT_EQ(total, game.vehicle_count());
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      for (int j = 0; j < game.vehicle_count(); ++j) {
+        if (group_of[static_cast<std::size_t>(i)] == group_of[static_cast<std::size_t>(j)]) continue;
+        const bool overlap = game.first_slot(i) <= game.last_slot(j) && game.first_slot(j) <= game.last_slot(i);
+        EXPECT_FALSE(overlap && game.root_branch(i) == game.root_branch(j));
+      }
+    }
+  }
+}
+
+TEST(Exact, TinyLimitsReportLimitReachedWithAValidProfile) {
+  GeneratorOptions o;
+  o.vehicles = 12;
+  o.alpha = 300;
+  o.seed = 2;
+  const Game game(generate_instance(o));
+  for (const char* name : {"enumerate", "optimum", "potential-max"}) {
+    Options tiny;
+    tiny.limits.nodes = 5;
+    const Result r = solve(game, name, tiny);
+    EXPECT_EQ(r.status, Status::limit_reached) << name;
+    game.check_profile(r.profile);
+    EXPECT_FALSE(r.message.empty());
+    if (std::string(name) != "enumerate") {
+      ASSERT_TRUE(r.bound.has_value());
+      EXPECT_GE(*r.bound + 1e-9, evaluate(game, r.profile).welfare * 0 + (std::string(name) == "optimum" ? evaluate(game, r.profile).welfare : evaluate(game, r.profile).potential));
+    }
+  }
+  Options memory;
+  memory.limits.memory_bytes = 1000;
+  EXPECT_EQ(solve(game, "optimum", memory).status, Status::limit_reached);
+}
+
+TEST(Exact, PriceRatiosFollowTheSpecForNonPositiveDenominators) {
+  EXPECT_EQ(*welfare_ratio(10, 5), 2.0);
+  EXPECT_EQ(*welfare_ratio(0, 0), 1.0);
+  EXPECT_EQ(*welfare_ratio(1e-12, -1e-12), 1.0);
+  EXPECT_FALSE(welfare_ratio(3, 0).has_value());
+  EXPECT_FALSE(welfare_ratio(3, -1).has_value());
+}
+
+TEST(Exact, EveryShippedInstanceSatisfiesTheInvariants) {
+  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(PLATOON_SOURCE_DIR) / "instances")) {
+    if (entry.path().extension() != ".json") continue;
+    const Game game(load_instance(entry.path().string()));
+    const Result en = solve(game, "enumerate");
+    ASSERT_EQ(en.status, Status::optimal) << entry.path();
+    std::set<Profile> ne;
+    for (const Equilibrium& e : en.equilibria->equilibria) {
+      ne.insert(e.profile);
+      EXPECT_TRUE(improvements(game, e.profile).empty());
+      EXPECT_GE(en.equilibria->social_optimum + 1e-9, e.welfare);
+    }
+    EXPECT_TRUE(ne.count(solve(game, "potential-max").profile)) << entry.path();
+    EXPECT_TRUE(ne.count(solve(game, "best-response").profile)) << entry.path();
+    const double w_star = evaluate(game, solve(game, "optimum").profile).welfare;
+    EXPECT_NEAR(w_star, en.equilibria->social_optimum, 1e-9);
+    EXPECT_GE(w_star + 1e-9, evaluate(game, solve(game, "cooperative-local").profile).welfare);
+  }
+}
+
+}  // namespace
+}  // namespace platoon
