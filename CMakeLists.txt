@@ -29,7 +29,7 @@ pkg_check_modules(CBC REQUIRED IMPORTED_TARGET cbc osi-clp)
 # The one shared game model: knows no solver.
 add_library(platoon_model
   model/road_tree.cpp model/json_reader.cpp model/instance.cpp model/game.cpp
-  model/evaluation.cpp model/game_state.cpp model/generator.cpp model/subgames.cpp)
+  model/evaluation.cpp model/game_state.cpp model/generator.cpp model/subgames.cpp model/nfg_export.cpp)
 target_include_directories(platoon_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(platoon_model PUBLIC Boost::boost nlohmann_json::nlohmann_json)
 

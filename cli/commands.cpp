@@ -7,6 +7,7 @@
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "model/json_reader.hpp"
+#include "model/nfg_export.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solution_json.hpp"
 
@@ -107,6 +108,18 @@ int run_evaluate(const EvaluateArgs& args, std::ostream& out) {
 
 int run_list_solvers(std::ostream& out) {
   for (const SolverEntry& e : registered_solvers()) out << std::left << std::setw(20) << e.name << e.description << "\n";
+  return 0;
+}
+
+}  // namespace platoon::cli
+
+namespace platoon::cli {
+
+int run_export_nfg(const std::string& file, std::ostream& out) {
+  const Game game(load_instance(file));
+  std::ostringstream text;  // complete before anything reaches stdout
+  write_nfg(game, text);
+  out << text.str();
   return 0;
 }
 

@@ -33,4 +33,7 @@ int run_evaluate(const EvaluateArgs& args, std::ostream& out);
 
 int run_list_solvers(std::ostream& out);
 
+/// Refuses (exit 2, nothing written) when the strategic form exceeds kMaxNfgPayoffs.
+int run_export_nfg(const std::string& file, std::ostream& out);
+
 }  // namespace platoon::cli

@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
   evaluate->add_option("file", ev.instance, "instance file")->required();
   evaluate->add_option("solution", ev.solution, "solution file (platoon-solution/1)")->required();
 
+  std::string nfg_file;
+  auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
+  export_nfg->add_option("file", nfg_file, "instance file")->required();
+
   auto* solvers = app.add_subcommand("solvers", "list the registered solvers");
 
   try {
@@ -67,6 +71,7 @@ int main(int argc, char** argv) {
     if (*solve) return run_solve(sol, std::cout, &g_interrupted);
     if (*evaluate) return run_evaluate(ev, std::cout);
     if (*solvers) return run_list_solvers(std::cout);
+    if (*export_nfg) return run_export_nfg(nfg_file, std::cout);
   } catch (const platoon::InvalidInput& e) {
     std::cerr << "platoon: " << e.what() << "\n";
     return 2;

@@ -1,10 +1,10 @@
 #include "solvers/milp/milp.hpp"
 
 #include <CbcModel.hpp>
+#include <CoinMpsIO.hpp>
 #include <CoinPackedMatrix.hpp>
 #include <OsiClpSolverInterface.hpp>
 #include <cmath>
-#include <filesystem>
 #include <map>
 
 #include "model/errors.hpp"
@@ -23,13 +23,17 @@ struct MilpModel {
   std::vector<std::pair<int, int>> x_meaning;  // column -> (vehicle, slot) for x columns
   int row_count = 0;
 
-  int add_column(double cost) {
+  std::vector<std::string> column_names, row_names;
+
+  int add_column(double cost, std::string name) {
+    column_names.push_back(std::move(name));
     objective.push_back(cost);
     column_lower.push_back(0.0);
     column_upper.push_back(1.0);
     return static_cast<int>(objective.size()) - 1;
   }
-  int add_row(double lower, double upper) {
+  int add_row(double lower, double upper, std::string name) {
+    row_names.push_back(std::move(name));
     row_lower.push_back(lower);
     row_upper.push_back(upper);
     return row_count++;
@@ -47,9 +51,10 @@ MilpModel build_model(const Game& game, ExactObjective objective) {
   // x columns, and for each (edge, slot) the vehicles that could be there.
   std::map<std::pair<int, int>, std::vector<int>> users;  // (edge, slot) -> x columns
   for (int i = 0; i < game.vehicle_count(); ++i) {
-    const int one = m.add_row(1.0, 1.0);
+    const int one = m.add_row(1.0, 1.0, "one_v" + std::to_string(i));
     for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
-      const int x = m.add_column(game.deviation(i, t));  // minus (minus beta)
+      // x_v<i>_s<t>: vehicle i (file order, from 0) leaves at slot t; cost minus (minus beta).
+      const int x = m.add_column(game.deviation(i, t), "x_v" + std::to_string(i) + "_s" + std::to_string(t));
       m.x_meaning.resize(static_cast<std::size_t>(x) + 1, {-1, -1});
       m.x_meaning[static_cast<std::size_t>(x)] = {i, t};
       m.set(one, x, 1.0);
@@ -58,15 +63,16 @@ MilpModel build_model(const Game& game, ExactObjective objective) {
   }
   for (const auto& [key, xs] : users) {
     const double d = game.edge_length(key.first);
-    const int count = m.add_row(0.0, 0.0);  // sum_k y_k - sum x = 0
+    const std::string where = "_e" + std::to_string(key.first) + "_s" + std::to_string(key.second);
+    const int count = m.add_row(0.0, 0.0, "count" + where);  // sum_k y_k - sum x = 0
     for (int x : xs) m.set(count, x, -1.0);
     int previous = -1;
     for (int k = 1; k <= static_cast<int>(xs.size()); ++k) {
-      const int y = m.add_column(-d * (term(k) - term(k - 1)));
+      const int y = m.add_column(-d * (term(k) - term(k - 1)), "y" + where + "_k" + std::to_string(k));
       m.x_meaning.resize(static_cast<std::size_t>(y) + 1, {-1, -1});
       m.set(count, y, 1.0);
       if (previous >= 0) {
-        const int order = m.add_row(-COIN_DBL_MAX, 0.0);  // y_k - y_{k-1} <= 0
+        const int order = m.add_row(-COIN_DBL_MAX, 0.0, "order" + where + "_k" + std::to_string(k));  // y_k <= y_{k-1}
         m.set(order, y, 1.0);
         m.set(order, previous, -1.0);
       }
@@ -88,10 +94,14 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, const Options&
   for (int c = 0; c < static_cast<int>(m.objective.size()); ++c) solver.setInteger(c);
   solver.messageHandler()->setLogLevel(0);
   if (!options.write_mps.empty()) {
-    std::filesystem::path path(options.write_mps);
-    const std::string extension = path.has_extension() ? path.extension().string().substr(1) : "mps";
-    path.replace_extension();
-    solver.writeMps(path.c_str(), extension.c_str(), 1.0);
+    CoinMpsIO writer;
+    const std::vector<char> integral(m.objective.size(), 1);
+    writer.setMpsData(matrix, COIN_DBL_MAX, m.column_lower.data(), m.column_upper.data(), m.objective.data(),
+                      integral.data(), m.row_lower.data(), m.row_upper.data(), m.column_names, m.row_names);
+    writer.setProblemName(game.instance().name.c_str());
+    if (writer.writeMps(options.write_mps.c_str(), /*compression=*/0) != 0) {
+      throw InvalidInput("--write-mps", "cannot write " + options.write_mps);
+    }
   }
 
   CbcModel model(solver);

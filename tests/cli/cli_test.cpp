@@ -146,6 +146,42 @@ TEST_F(Cli, BadSolutionFileIsRejectedWithItsPath) {
   EXPECT_TRUE(r.out.empty());
 }
 
+TEST_F(Cli, LimitReachedExitsThreeAndStillPrintsAProfile) {
+  CommandRun gen = run("generate --vehicles 12 --alpha 300 --seed 2");
+  const fs::path inst = write("inst.json", gen.out);
+  for (const char* solver : {"enumerate", "optimum", "potential-max"}) {
+    CommandRun r = run("solve " + inst.string() + " --solver " + solver + " --node-limit 3");
+    EXPECT_EQ(r.status, 3) << solver << ": " << r.err;
+    const auto solution = nlohmann::json::parse(r.out);
+    EXPECT_EQ(solution["status"], "limit-reached");
+    EXPECT_EQ(solution["departures"].size(), 12u);
+  }
+  CommandRun milp = run("solve " + inst.string() + " --solver optimum --engine milp --write-mps " + (dir_ / "m.mps").string());
+  EXPECT_EQ(milp.status, 0) << milp.err;
+  EXPECT_TRUE(fs::exists(dir_ / "m.mps"));
+}
+
+TEST_F(Cli, EnumerateReportsEquilibriaAndPrices) {
+  CommandRun r = run("solve " + (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-n10-a1500-s7.json").string() +
+                     " --solver enumerate");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto s = nlohmann::json::parse(r.out);
+  EXPECT_EQ(s["status"], "optimal");
+  EXPECT_EQ(s["equilibria"].size(), s["equilibrium_count"].get<std::size_t>());
+  EXPECT_GE(s["price_of_anarchy"].get<double>(), s["price_of_stability"].get<double>());
+  EXPECT_GE(s["social_optimum"].get<double>() + 1e-9, s["welfare"].get<double>());
+}
+
+TEST_F(Cli, ExportNfgRefusesLargeGamesWithExitTwo) {
+  CommandRun big = run("export-nfg " + (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-n10-a0-s1.json").string());
+  EXPECT_EQ(big.status, 0);
+  CommandRun gen = run("generate --vehicles 40 --alpha 1500 --seed 1");
+  CommandRun refused = run("export-nfg " + write("big.json", gen.out).string());
+  EXPECT_EQ(refused.status, 2);
+  EXPECT_TRUE(refused.out.empty());
+  EXPECT_NE(refused.err.find("payoffs"), std::string::npos);
+}
+
 TEST_F(Cli, ShippedInstancesSolve) {
   for (const auto& entry : fs::directory_iterator(fs::path(PLATOON_SOURCE_DIR) / "instances")) {
     if (entry.path().extension() != ".json") continue;
