@@ -18,6 +18,10 @@ if(PLATOON_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports std::string copies inside libstdc++ as overlapping (a known false positive).
+  add_compile_options(-Wno-restrict)
+endif()
 
 find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -44,8 +48,16 @@ target_link_libraries(platoon_solvers PUBLIC platoon_model Threads::Threads)
 # CBC stays behind solvers/milp/: only that folder includes COIN-OR headers.
 target_link_libraries(platoon_solvers PRIVATE PkgConfig::CBC)
 
+# The study harness, shared by the command, the tests and the benchmarks.
+add_library(platoon_study bench/study/study.cpp)
+target_link_libraries(platoon_study PUBLIC platoon_solvers)
+
 add_library(platoon_cli_lib cli/commands.cpp)
-target_link_libraries(platoon_cli_lib PUBLIC platoon_solvers CLI11::CLI11)
+target_link_libraries(platoon_cli_lib PUBLIC platoon_study CLI11::CLI11)
+# Debian's interpreter, which has python3-matplotlib (a pyenv python3 on PATH would not).
+set(PLATOON_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with matplotlib, for the study's plots")
+target_compile_definitions(platoon_cli_lib PRIVATE
+  PLATOON_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/bench/plot_study.py" PLATOON_PYTHON="${PLATOON_PYTHON}")
 
 add_executable(platoon cli/main.cpp)
 target_link_libraries(platoon PRIVATE platoon_cli_lib)

@@ -4,6 +4,9 @@
 #include <iomanip>
 #include <sstream>
 
+#include <unistd.h>
+
+#include "bench/study/study.hpp"
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "model/json_reader.hpp"
@@ -120,6 +123,42 @@ int run_export_nfg(const std::string& file, std::ostream& out) {
   std::ostringstream text;  // complete before anything reaches stdout
   write_nfg(game, text);
   out << text.str();
+  return 0;
+}
+
+}  // namespace platoon::cli
+
+namespace platoon::cli {
+
+int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel) {
+  StudyConfig config;
+  if (!args.config.empty()) {
+    try {
+      config = parse_study_config(read_text_file(args.config, std::size_t{16} << 20));
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(args.config + ": " + e.path(), e.reason());
+    }
+  }
+  if (!args.instances.empty()) config.instances_dir = args.instances;
+  StudyRun run;
+  run.output_dir = args.output;
+  run.threads = args.threads;
+  run.cancel = cancel;
+  run.progress = ::isatty(STDERR_FILENO) ? &err : nullptr;
+  const StudyOutcome outcome = run_study(config, run);
+  if (outcome.interrupted) {
+    err << "platoon study: interrupted after " << outcome.rows << " rows; they are kept in " << args.output
+        << "/runs.csv. Run the same command again to resume.\n";
+    return 130;
+  }
+  err << "platoon study: " << outcome.rows << " rows in " << args.output << "/runs.csv (" << outcome.resumed
+      << " resumed, " << outcome.limit_rows << " stopped by a limit) in " << outcome.seconds << " s\n";
+  if (args.plots) {
+    const std::string command =
+        std::string(PLATOON_PYTHON) + " '" + std::string(PLATOON_PLOT_SCRIPT) + "' '" + args.output + "'";
+    if (std::system(command.c_str()) != 0) err << "platoon study: the plots were not drawn (see the message above)\n";
+  }
+  err << "platoon study: results in " << args.output << "/ (runs.csv, summary.csv, summary.md, evolution.csv, plots)\n";
   return 0;
 }
 

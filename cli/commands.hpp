@@ -33,6 +33,16 @@ int run_evaluate(const EvaluateArgs& args, std::ostream& out);
 
 int run_list_solvers(std::ostream& out);
 
+struct StudyArgs {
+  std::string config;         ///< empty: the paper's study
+  std::string instances;      ///< solve these files instead
+  std::string output = "study-out";
+  int threads = 0;
+  bool plots = true;
+};
+/// Exit 0 when finished, 130 when interrupted (the rows so far are kept).
+int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel);
+
 /// Refuses (exit 2, nothing written) when the strategic form exceeds kMaxNfgPayoffs.
 int run_export_nfg(const std::string& file, std::ostream& out);
 

@@ -46,6 +46,14 @@ int main(int argc, char** argv) {
   evaluate->add_option("file", ev.instance, "instance file")->required();
   evaluate->add_option("solution", ev.solution, "solution file (platoon-solution/1)")->required();
 
+  StudyArgs st;
+  auto* study = app.add_subcommand("study", "run a study (default: the paper's) and write CSV, tables and plots");
+  study->add_option("config", st.config, "study config (platoon-study/1); default: the paper's study");
+  study->add_option("--instances", st.instances, "solve every .json instance file in this directory instead");
+  study->add_option("--output", st.output, "output directory")->capture_default_str();
+  study->add_option("--threads", st.threads, "worker threads; 0 for every core")->check(CLI::Range(0, 256))->capture_default_str();
+  study->add_flag("!--no-plots", st.plots, "skip the matplotlib plots");
+
   std::string nfg_file;
   auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
   export_nfg->add_option("file", nfg_file, "instance file")->required();
@@ -72,6 +80,7 @@ int main(int argc, char** argv) {
     if (*evaluate) return run_evaluate(ev, std::cout);
     if (*solvers) return run_list_solvers(std::cout);
     if (*export_nfg) return run_export_nfg(nfg_file, std::cout);
+    if (*study) return run_study_command(st, std::cerr, &g_interrupted);
   } catch (const platoon::InvalidInput& e) {
     std::cerr << "platoon: " << e.what() << "\n";
     return 2;

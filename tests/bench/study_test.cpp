@@ -1,0 +1,188 @@
+// The study harness: CSV shape, equilibrium rows, resume after interruption, determinism.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "bench/study/study.hpp"
+#include "model/errors.hpp"
+#include "model/game_state.hpp"
+#include "model/generator.hpp"
+
+namespace platoon {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::vector<std::string>> rows_of(const std::string& text) {
+  std::vector<std::vector<std::string>> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream l(line);
+    while (std::getline(l, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    out.push_back(cells);
+  }
+  return out;
+}
+
+/// runs.csv without the timing column, for byte comparisons.
+std::string without_timing(const std::string& text) {
+  const auto rows = rows_of(text);
+  const std::size_t seconds = static_cast<std::size_t>(
+      std::find(rows[0].begin(), rows[0].end(), "seconds") - rows[0].begin());
+  std::string out;
+  for (const auto& r : rows) {
+    for (std::size_t k = 0; k < r.size(); ++k) {
+      if (k != seconds) out += r[k];
+      out += ",";
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+class Study : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    base_ = fs::temp_directory_path() / ("platoon-study-" + std::to_string(::getpid()));
+    fs::remove_all(base_);
+    config_ = parse_study_config(R"({"format": "platoon-study/1", "alphas": [300, 1500], "seeds": 3})");
+  }
+  void TearDown() override { fs::remove_all(base_); }
+  StudyOutcome run(const std::string& name, int threads, const std::atomic<bool>* cancel = nullptr) {
+    StudyRun r;
+    r.output_dir = (base_ / name).string();
+    r.threads = threads;
+    r.cancel = cancel;
+    return run_study(config_, r);
+  }
+  fs::path base_;
+  StudyConfig config_;
+};
+
+TEST_F(Study, WritesTheHeaderAndOneRowPerInstanceAndSolver) {
+  const StudyOutcome o = run("a", 2);
+  EXPECT_FALSE(o.interrupted);
+  const auto rows = rows_of(slurp(base_ / "a" / "runs.csv"));
+  ASSERT_EQ(rows.size(), 1 + 2 * 3 * 5u);
+  EXPECT_EQ(rows[0], runs_columns());
+  for (std::size_t k = 1; k < rows.size(); ++k) EXPECT_EQ(rows[k].size(), runs_columns().size()) << k;
+  EXPECT_TRUE(fs::exists(base_ / "a" / "summary.csv"));
+  EXPECT_TRUE(fs::exists(base_ / "a" / "summary.md"));
+  EXPECT_TRUE(fs::exists(base_ / "a" / "evolution.csv"));
+  EXPECT_FALSE(fs::exists(base_ / "a" / "INCOMPLETE"));
+  // summary: one line per alpha x solver, plus the header
+  EXPECT_EQ(rows_of(slurp(base_ / "a" / "summary.csv")).size(), 1 + 2 * 5u);
+}
+
+TEST_F(Study, EveryEquilibriumRowIsAnEquilibrium) {
+  run("a", 2);
+  const auto rows = rows_of(slurp(base_ / "a" / "runs.csv"));
+  auto col = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
+  };
+  int checked = 0;
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    const auto& r = rows[k];
+    const std::string solver = r[col("solver")];
+    if (solver != "best-response" && solver != "enumerate" && solver != "potential-max") continue;
+    GeneratorOptions o;
+    o.vehicles = std::stoi(r[col("N")]);
+    o.alpha = std::stod(r[col("alpha")]);
+    o.seed = std::stoull(r[col("seed")]);
+    const Game game(generate_instance(o));
+    std::istringstream times(r[col("departures")]);
+    Profile s;
+    double t = 0;
+    while (times >> t) s.push_back(game.find_slot(t));
+    ASSERT_EQ(s.size(), static_cast<std::size_t>(game.vehicle_count()));
+    EXPECT_TRUE(improvements(game, s).empty()) << solver << " row " << k;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 2 * 3 * 3);
+}
+
+TEST_F(Study, SameBytesWhateverTheThreadCount) {
+  run("one", 1);
+  run("two", 2);
+  EXPECT_EQ(without_timing(slurp(base_ / "one" / "runs.csv")), without_timing(slurp(base_ / "two" / "runs.csv")));
+  EXPECT_EQ(slurp(base_ / "one" / "evolution.csv"), slurp(base_ / "two" / "evolution.csv"));
+}
+
+TEST_F(Study, InterruptedRunResumesToTheSameRows) {
+  run("full", 2);
+  const std::string full = slurp(base_ / "full" / "runs.csv");
+
+  // An interrupted run keeps its rows and says it is not finished.
+  std::atomic<bool> cancel{true};
+  const StudyOutcome stopped = run("resumed", 2, &cancel);
+  EXPECT_TRUE(stopped.interrupted);
+  EXPECT_TRUE(fs::exists(base_ / "resumed" / "INCOMPLETE"));
+  EXPECT_FALSE(fs::exists(base_ / "resumed" / "summary.csv"));
+
+  // Simulate a stop in the middle of writing a row: 7 rows and half of the 8th.
+  const auto lines = rows_of(full);
+  std::string partial;
+  std::istringstream in(full);
+  std::string line;
+  for (int k = 0; k < 8 && std::getline(in, line); ++k) partial += line + "\n";
+  std::getline(in, line);
+  partial += line.substr(0, line.size() / 2);
+  std::ofstream(base_ / "resumed" / "runs.csv", std::ios::binary | std::ios::trunc) << partial;
+
+  const StudyOutcome resumed = run("resumed", 1);
+  EXPECT_FALSE(resumed.interrupted);
+  EXPECT_EQ(resumed.resumed, 7u);
+  EXPECT_EQ(without_timing(slurp(base_ / "resumed" / "runs.csv")), without_timing(full));
+  EXPECT_FALSE(fs::exists(base_ / "resumed" / "INCOMPLETE"));
+}
+
+TEST_F(Study, RefusesToResumeADifferentStudy) {
+  run("a", 2);
+  config_.seeds = 4;
+  EXPECT_THROW(run("a", 2), InvalidInput);
+}
+
+TEST(StudyConfig, RejectsUnknownAndInvalidKeysByName) {
+  auto rejects = [](const std::string& text, const std::string& path) {
+    try {
+      parse_study_config(text);
+      ADD_FAILURE() << "accepted " << text;
+    } catch (const InvalidInput& e) {
+      EXPECT_EQ(e.path(), path) << e.what();
+    }
+  };
+  rejects(R"({"format": "platoon-study/1", "seed": 3})", "seed");
+  rejects(R"({"format": "platoon-study/1", "seeds": 0})", "seeds");
+  rejects(R"({"format": "platoon-study/1", "solvers": ["simplex"]})", "solvers[0]");
+  rejects(R"({"format": "platoon-study/1", "alphas": {"from": 0, "to": 10}})", "alphas.step");
+  rejects(R"({"format": "platoon-study/1", "limits": {"time": 3}})", "limits.time");
+  rejects(R"({"format": "platoon-study/1", "window": -1})", "window");
+  rejects(R"({"format": "platoon-study/2"})", "format");
+  rejects(R"({"format": "platoon-study/1", "saving": {"model": "follower", "kp": -1}})", "saving.kp");
+  const StudyConfig c = parse_study_config(R"({"format": "platoon-study/1", "alphas": {"from": 0, "to": 1500, "step": 500}})");
+  EXPECT_EQ(c.alphas, (std::vector<double>{0, 500, 1000, 1500}));
+}
+
+TEST(StudyConfig, RefusesAbsurdWorkUnlessForced) {
+  StudyConfig c = parse_study_config(R"({"format": "platoon-study/1", "seeds": 10000000, "vehicles": [10, 20]})");
+  StudyRun r;
+  r.output_dir = (fs::temp_directory_path() / "platoon-absurd").string();
+  EXPECT_THROW(run_study(c, r), InvalidInput);
+  EXPECT_FALSE(fs::exists(r.output_dir));
+}
+
+}  // namespace
+}  // namespace platoon
