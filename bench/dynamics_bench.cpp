@@ -114,18 +114,37 @@ void BM_PaperStudyExact(benchmark::State& state) {
 }
 BENCHMARK(BM_PaperStudyExact)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
-/// Every registered solver on the paper's set-up (alpha 1500), over N.
+/// Every registered solver on the paper's set-up (alpha 1500, seed 1), over N, with a
+/// 10 s limit per solve (a stopped solve is counted in `limit_reached`); the exact
+/// maximisers once per engine.
 void register_solver_families() {
+  struct Variant {
+    std::string label, solver, engine;
+  };
+  std::vector<Variant> variants;
   for (const SolverEntry& entry : registered_solvers()) {
-    auto* bench = benchmark::RegisterBenchmark(("BM_Solver/" + entry.name).c_str(), [name = entry.name](benchmark::State& state) {
+    variants.push_back({entry.name, entry.name, "dp"});
+    if (entry.name == "optimum" || entry.name == "potential-max") variants.push_back({entry.name + "[milp]", entry.name, "milp"});
+  }
+  for (const Variant& v : variants) {
+    auto* bench = benchmark::RegisterBenchmark(("BM_Solver/" + v.label).c_str(), [v](benchmark::State& state) {
       GeneratorOptions o;
       o.vehicles = static_cast<int>(state.range(0));
       o.alpha = 1500;
       o.seed = 1;
       const Game game(generate_instance(o));
       Options options;
-      options.limits.time_seconds = 60;
-      run_solver(state, game, name, options);
+      options.limits.time_seconds = 10;
+      options.engine = v.engine;
+      const SolverEntry* solver = find_solver(v.solver);
+      Result result;
+      for (auto _ : state) {
+        result = solver->solve(game, options, Hooks{});
+        benchmark::DoNotOptimize(result.profile.data());
+      }
+      state.counters["limit_reached"] = result.status == Status::limit_reached ? 1 : 0;
+      state.counters["nodes"] = static_cast<double>(result.stats.nodes);
+      if (result.equilibria) state.counters["NE"] = result.equilibria->count;
     });
     bench->Unit(benchmark::kMillisecond);
     for (int n : {5, 10, 15, 20, 30, 50}) bench->Arg(n);

@@ -10,9 +10,21 @@
 namespace {
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
+int run_command(int argc, char** argv);
 }  // namespace
 
 int main(int argc, char** argv) {
+  try {
+    return run_command(argc, argv);
+  } catch (...) {
+    std::cerr << "platoon: internal error\n";
+    return 70;
+  }
+}
+
+namespace {
+
+int run_command(int argc, char** argv) {
   using namespace platoon::cli;
   CLI::App app{"platoon: exact optimisation and benchmarking of the multi-fleet platoon matching game"};
   app.require_subcommand(1);
@@ -87,6 +99,12 @@ int main(int argc, char** argv) {
   } catch (const std::bad_alloc&) {
     std::cerr << "platoon: out of memory\n";
     return 4;
+  } catch (const std::exception& e) {
+    // A bug, not bad input: say so rather than let the runtime abort.
+    std::cerr << "platoon: internal error: " << e.what() << "\n";
+    return 70;
   }
   return 0;
 }
+
+}  // namespace

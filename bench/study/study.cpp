@@ -183,7 +183,7 @@ void write_summaries(const fs::path& dir) {
   std::ifstream in(dir / "runs.csv");
   std::string line;
   std::getline(in, line);
-  const std::vector<std::string> columns = runs_columns();
+  const std::vector<std::string>& columns = runs_columns();
   auto column = [&](const char* name) {
     return static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
   };
@@ -509,6 +509,7 @@ StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
 
   const int threads = run.threads > 0 ? run.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
 
   ProgressBar bar(run.progress, total, outcome.resumed);

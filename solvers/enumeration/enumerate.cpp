@@ -301,7 +301,6 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   summary.count = 1;
   bool all_listed = true;
   bool any_missing = false;
-  double best_w = 0, worst_w = 0;
   Profile best = game.preferred_profile();
   Profile worst = best;
   for (std::size_t g = 0; g < groups.size(); ++g) {
@@ -312,8 +311,6 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
       continue;
     }
     all_listed = all_listed && set.count == static_cast<double>(set.listed.size());
-    best_w += set.best.welfare;
-    worst_w += set.worst.welfare;
     for (std::size_t k = 0; k < groups[g].size(); ++k) {
       best[static_cast<std::size_t>(groups[g][k])] = set.best.slots[k];
       worst[static_cast<std::size_t>(groups[g][k])] = set.worst.slots[k];

@@ -260,6 +260,7 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
       const Subgame sub = make_subgame(game, members);
       SubgameProgram program(game, sub, marginal, limits, watch, out.nodes, stored);
       std::vector<int> incumbent;
+      incumbent.reserve(members.size());
       for (int i : members) incumbent.push_back(fallback[static_cast<std::size_t>(i)]);
       solved = program.run(slots, value, message, incumbent);
     } else {

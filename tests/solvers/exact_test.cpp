@@ -96,7 +96,9 @@ TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
     EXPECT_NEAR(evaluate(game, en.profile).welfare, best, 1e-9);
     const auto poa = welfare_ratio(truth.optimum, worst);
     ASSERT_EQ(sum.price_of_anarchy.has_value(), poa.has_value());
-    if (poa) EXPECT_NEAR(*sum.price_of_anarchy, *poa, 1e-9);
+    if (poa) {
+      EXPECT_NEAR(*sum.price_of_anarchy, *poa, 1e-9);
+    }
   }
 }
 

@@ -1,0 +1,59 @@
+// libFuzzer target for every loader and for the evaluation of whatever loads.
+// The first byte picks the loader: 0 instance (then evaluation, dynamics, exact search
+// under small limits), 1 study config, 2 solution file against a fixed small game.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "bench/study/study.hpp"
+#include "model/errors.hpp"
+#include "model/evaluation.hpp"
+#include "model/game_state.hpp"
+#include "model/instance.hpp"
+#include "solvers/registry.hpp"
+#include "solvers/solution_json.hpp"
+
+namespace {
+
+using namespace platoon;
+
+const Game& fixed_game() {
+  static const Game game(parse_instance(R"({"format":"platoon-instance/1",
+    "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":1000},{"from":"v2","to":"v3","length":500}]},
+    "saving":{"model":"follower","kp":0.01},"deviation":{"model":"linear","kt":0.1},
+    "vehicles":[{"id":"A","destination":"v2","preferred":0,"window":[0,100]},
+                {"id":"B","destination":"v3","preferred":10,"window":[0,100]}]})", "fixed"));
+  return game;
+}
+
+void exercise_instance(const std::string& text) {
+  const Game game(parse_instance(text, "fuzz"));
+  if (game.vehicle_count() > 200 || game.network().edge_count() > 2000) return;
+  const Profile s = game.preferred_profile();
+  (void)evaluate(game, s);
+  (void)improvements(game, s);
+  Options options;
+  options.limits.nodes = 200;
+  options.limits.time_seconds = 0.5;
+  for (const char* name : {"best-response", "cooperative-local", "enumerate", "potential-max"}) {
+    const Result r = find_solver(name)->solve(game, options, Hooks{});
+    (void)solution_to_json(game, name, r, true).dump();
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  const std::string text(reinterpret_cast<const char*>(data) + 1, size - 1);
+  try {
+    switch (data[0] % 3) {
+      case 0: exercise_instance(text); break;
+      case 1: (void)parse_study_config(text); break;
+      case 2: (void)evaluate(fixed_game(), parse_solution_profile(fixed_game(), text)); break;
+    }
+  } catch (const InvalidInput&) {
+    // Rejected input is the expected outcome for most of the corpus.
+  }
+  return 0;
+}
