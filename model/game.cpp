@@ -40,6 +40,12 @@ Game::Game(Instance instance) : instance_(std::move(instance)) {
     saving_[static_cast<std::size_t>(k)] = instance_.saving->per_metre(k);
     potential_term_[static_cast<std::size_t>(k)] = potential_term_[static_cast<std::size_t>(k) - 1] + saving(k);
   }
+  best_share_.assign(static_cast<std::size_t>(n) + 1, 0.0);
+  worst_share_.assign(static_cast<std::size_t>(n) + 1, 0.0);
+  for (int k = 1; k <= n; ++k) {
+    best_share_[static_cast<std::size_t>(k)] = k == 1 ? saving(1) : std::max(best_share(k - 1), saving(k));
+    worst_share_[static_cast<std::size_t>(k)] = k == 1 ? saving(1) : std::min(worst_share(k - 1), saving(k));
+  }
   utility_marginal_.resize(static_cast<std::size_t>(n));
   welfare_marginal_.resize(static_cast<std::size_t>(n));
   for (int m = 0; m < n; ++m) {

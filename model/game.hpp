@@ -72,6 +72,11 @@ class Game {
     return objective == Objective::utility ? utility_marginal_max_ : welfare_marginal_max_;
   }
 
+  /// max f(1..n) and min f(1..n) (0 <= n <= N): what one of n platoon members can save per
+  /// metre at best and at worst, for bounds valid with any saving table.
+  double best_share(int n) const { return best_share_[static_cast<std::size_t>(n)]; }
+  double worst_share(int n) const { return worst_share_[static_cast<std::size_t>(n)]; }
+
   /// The profile s_i = t_i.
   Profile preferred_profile() const;
   /// Throws InvalidInput unless `profile` gives every vehicle a slot of its action set.
@@ -91,6 +96,8 @@ class Game {
   std::vector<double> potential_term_;
   std::vector<double> utility_marginal_;
   std::vector<double> welfare_marginal_;
+  std::vector<double> best_share_;
+  std::vector<double> worst_share_;
   double utility_marginal_max_ = 0;
   double welfare_marginal_max_ = 0;
 };

@@ -58,6 +58,10 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members) {
     sub.paths.push_back(std::move(path));
     sub.lengths.push_back(std::move(lengths));
   }
+  sub.users.assign(static_cast<std::size_t>(sub.edge_count), 0);
+  for (std::size_t k = 0; k < sub.paths.size(); ++k) {
+    for (int e : sub.paths[k]) sub.users[static_cast<std::size_t>(e)] |= std::uint64_t{1} << k;
+  }
   sub.starts.assign(static_cast<std::size_t>(sub.slot_span()), 0);
   sub.ends.assign(static_cast<std::size_t>(sub.slot_span()), 0);
   for (std::size_t k = 0; k < members.size(); ++k) {

@@ -31,6 +31,7 @@ struct Subgame {
   std::vector<std::vector<double>> lengths; ///< d(e) along each path
   std::vector<std::uint64_t> starts;        ///< per slot from first_slot: members whose window opens there
   std::vector<std::uint64_t> ends;          ///< members whose window closes there
+  std::vector<std::uint64_t> users;         ///< per local edge: members that traverse it
   std::uint64_t all = 0;                    ///< every member's bit
 
   int size() const { return static_cast<int>(vehicles.size()); }

@@ -368,22 +368,23 @@ StudyConfig parse_study_config(const std::string& text) {
   c.first_seed = static_cast<std::uint64_t>(top.optional_integer("first_seed", 1, 0, std::int64_t{1} << 53));
   c.seeds = static_cast<int>(top.optional_integer("seeds", c.seeds, 1, 10'000'000));
   c.window = top.optional_number("window", c.window, 0);
-  if (const auto* v = top.optional("saving")) {
-    // The instance reader knows the models; reuse it on a minimal instance.
-    nlohmann::json probe = {{"format", "platoon-instance/1"},
-                            {"network", {{"origin", "a"}, {"edges", {{{"from", "a"}, {"to", "b"}, {"length", 1}}}}}},
-                            {"saving", *v},
-                            {"deviation", {{"model", "linear"}, {"kt", 0}}},
-                            {"vehicles", {{{"id", "1"}, {"destination", "b"}, {"preferred", 0}, {"window", {0, 0}}}}}};
-    c.saving = parse_instance(probe.dump(), "probe").saving;
-  }
-  if (const auto* v = top.optional("deviation")) {
-    nlohmann::json probe = {{"format", "platoon-instance/1"},
-                            {"network", {{"origin", "a"}, {"edges", {{{"from", "a"}, {"to", "b"}, {"length", 1}}}}}},
-                            {"saving", {{"model", "follower"}, {"kp", 0}}},
-                            {"deviation", *v},
-                            {"vehicles", {{{"id", "1"}, {"destination", "b"}, {"preferred", 0}, {"window", {0, 0}}}}}};
-    c.deviation = parse_instance(probe.dump(), "probe").deviation;
+  // The instance reader knows the models: read them through a minimal instance.
+  auto read_models = [](const nlohmann::json& saving, const nlohmann::json& deviation) {
+    const nlohmann::json probe = {
+        {"format", "platoon-instance/1"},
+        {"network", {{"origin", "a"}, {"edges", {{{"from", "a"}, {"to", "b"}, {"length", 1}}}}}},
+        {"saving", saving},
+        {"deviation", deviation},
+        {"vehicles", {{{"id", "1"}, {"destination", "b"}, {"preferred", 0}, {"window", {0, 0}}}}}};
+    return parse_instance(probe.dump(), "probe");
+  };
+  const auto* saving = top.optional("saving");
+  const auto* deviation = top.optional("deviation");
+  if (saving || deviation) {
+    const Instance models = read_models(saving ? *saving : nlohmann::json(c.saving->to_json()),
+                                        deviation ? *deviation : nlohmann::json(c.deviation->to_json()));
+    c.saving = models.saving;
+    c.deviation = models.deviation;
   }
   if (const auto* v = top.optional("solvers")) {
     c.solvers.clear();

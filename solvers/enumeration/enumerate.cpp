@@ -33,18 +33,7 @@ class SubgameSearch {
         f_(game.marginals(Objective::utility)),
         counts_(static_cast<std::size_t>(sub.slot_span()) * static_cast<std::size_t>(sub.edge_count), 0),
         slot_(static_cast<std::size_t>(sub.size()), -1),
-        stay_(static_cast<std::size_t>(sub.size()), 0.0),
-        users_(static_cast<std::size_t>(sub.edge_count), 0),
-        best_share_(static_cast<std::size_t>(game.vehicle_count()) + 1, 0.0) {
-    for (int m = 0; m < sub.size(); ++m) {
-      for (int e : sub.paths[static_cast<std::size_t>(m)]) users_[static_cast<std::size_t>(e)] |= std::uint64_t{1} << m;
-    }
-    worst_share_.assign(best_share_.size(), 1e308);
-    for (int n = 1; n <= game.vehicle_count(); ++n) {
-      best_share_[static_cast<std::size_t>(n)] = std::max(best_share_[static_cast<std::size_t>(n) - 1], game.saving(n));
-      worst_share_[static_cast<std::size_t>(n)] = std::min(worst_share_[static_cast<std::size_t>(n) - 1], game.saving(n));
-    }
-  }
+        stay_(static_cast<std::size_t>(sub.size()), 0.0) {}
 
   /// Fills `out`; false (with `message`) when a limit stopped the search.
   bool run(LocalSet& out, std::string& message) {
@@ -128,8 +117,8 @@ class SubgameSearch {
       const auto& path = sub_.paths[static_cast<std::size_t>(m)];
       const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
       for (std::size_t j = 0; j < path.size(); ++j) {
-        const int cap = 1 + std::popcount(users_[static_cast<std::size_t>(path[j])] & rivals);
-        ceiling += best_share_[static_cast<std::size_t>(cap)] * lengths[j];
+        const int cap = 1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals);
+        ceiling += game_.best_share(cap) * lengths[j];
       }
       if (best_now[static_cast<std::size_t>(m)] > ceiling - least_cost_after(m, k) + kTolerance) return false;
     }
@@ -144,7 +133,7 @@ class SubgameSearch {
     const auto& path = sub_.paths[static_cast<std::size_t>(m)];
     const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
     for (std::size_t j = 0; j < path.size(); ++j) {
-      floor += worst_share_[static_cast<std::size_t>(std::popcount(users_[static_cast<std::size_t>(path[j])]))] * lengths[j];
+      floor += game_.worst_share(std::popcount(sub_.users[static_cast<std::size_t>(path[j])])) * lengths[j];
     }
     return floor - least_cost_after(m, k);
   }
@@ -260,9 +249,6 @@ class SubgameSearch {
   std::vector<int> slot_;         // per member: slot index, -1 undecided
   std::vector<double> stay_;      // per decided member: its utility
   std::vector<double> local_lengths_;
-  std::vector<std::uint64_t> users_;   // per local edge: members that traverse it
-  std::vector<double> best_share_;     // max f(j) over 1 <= j <= n
-  std::vector<double> worst_share_;    // min f(j) over 1 <= j <= n
   std::uint64_t undecided_ = 0;        // members without a slot yet
   // best_before_[k][m]: m's best value at a decided slot before slot index k (m undecided).
   std::vector<std::vector<double>> best_before_;

@@ -26,15 +26,7 @@ class SubgameProgram {
   SubgameProgram(const Game& game, const Subgame& sub, const std::vector<double>& marginal, const Limits& limits,
                  const StopWatch& watch, std::int64_t& nodes, std::size_t& stored)
       : game_(game), sub_(sub), h_(marginal), limits_(limits), watch_(watch), nodes_(nodes), stored_(stored),
-        counts_(static_cast<std::size_t>(sub.edge_count), 0), users_(static_cast<std::size_t>(sub.edge_count), 0),
-        best_share_(static_cast<std::size_t>(game.vehicle_count()) + 1, 0.0) {
-    for (int m = 0; m < sub.size(); ++m) {
-      for (int e : sub.paths[static_cast<std::size_t>(m)]) users_[static_cast<std::size_t>(e)] |= std::uint64_t{1} << m;
-    }
-    // Per member and per edge, n f(n) and r(n) share out at most max f(1..n) per member.
-    for (int n = 1; n <= game.vehicle_count(); ++n) {
-      best_share_[static_cast<std::size_t>(n)] = std::max(best_share_[static_cast<std::size_t>(n) - 1], game.saving(n));
-    }
+        counts_(static_cast<std::size_t>(sub.edge_count), 0) {
     const std::size_t span = static_cast<std::size_t>(sub.slot_span());
     least_cost_.assign(static_cast<std::size_t>(sub.size()) * (span + 1), 1e308);
     for (int m = 0; m < sub.size(); ++m) {
@@ -174,7 +166,8 @@ class SubgameProgram {
       const auto& path = sub_.paths[static_cast<std::size_t>(m)];
       const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
       for (std::size_t j = 0; j < path.size(); ++j) {
-        total += best_share_[static_cast<std::size_t>(std::popcount(users_[static_cast<std::size_t>(path[j])] & remaining))] * lengths[j];
+        // n f(n) and r(n) both share out at most max f(1..n) per member on an edge.
+        total += game_.best_share(std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & remaining)) * lengths[j];
       }
       total -= least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k)];
     }
@@ -189,8 +182,6 @@ class SubgameProgram {
   std::int64_t& nodes_;
   std::size_t& stored_;
   std::vector<int> counts_;
-  std::vector<std::uint64_t> users_;
-  std::vector<double> best_share_;
   std::vector<double> least_cost_;
   std::vector<std::unordered_map<std::uint64_t, Reached>> layers_;
   std::vector<int> free_;
@@ -203,8 +194,7 @@ class SubgameProgram {
 /// An upper bound on any sub-game's share of W or Phi: nobody saves more than max f per
 /// metre of its path, and deviation costs are never negative.
 double trivial_bound(const Game& game, const std::vector<int>& members) {
-  double f_max = 0;
-  for (int n = 1; n <= game.vehicle_count(); ++n) f_max = std::max(f_max, game.saving(n));
+  const double f_max = game.best_share(game.vehicle_count());
   double bound = 0;
   for (int i : members) bound += f_max * game.path_length(i);
   return bound;
