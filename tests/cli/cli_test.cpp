@@ -182,6 +182,22 @@ TEST_F(Cli, ExportNfgRefusesLargeGamesWithExitTwo) {
   EXPECT_NE(refused.err.find("payoffs"), std::string::npos);
 }
 
+TEST_F(Cli, SolutionsAreByteIdenticalAcrossRunsTimingAside) {
+  CommandRun gen = run("generate --network random --nodes 40 --vehicles 14 --alpha 900 --seed 21");
+  const fs::path inst = write("inst.json", gen.out);
+  for (const char* solver : {"best-response", "cooperative-local", "enumerate", "potential-max", "optimum"}) {
+    auto strip = [](std::string text) {
+      auto j = nlohmann::ordered_json::parse(text);
+      j["stats"].erase("seconds");
+      return j.dump();
+    };
+    const CommandRun a = run("solve " + inst.string() + " --trace --solver " + solver);
+    const CommandRun b = run("solve " + inst.string() + " --trace --solver " + solver);
+    ASSERT_EQ(a.status, 0) << a.err;
+    EXPECT_EQ(strip(a.out), strip(b.out)) << solver;
+  }
+}
+
 TEST_F(Cli, ShippedInstancesSolve) {
   for (const auto& entry : fs::directory_iterator(fs::path(PLATOON_SOURCE_DIR) / "instances")) {
     if (entry.path().extension() != ".json") continue;
