@@ -96,8 +96,12 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, const Options&
   if (!options.write_mps.empty()) {
     CoinMpsIO writer;
     const std::vector<char> integral(m.objective.size(), 1);
+    // The char* overload: CoinUtils 2.11 leaks the names passed as std::vector<std::string>.
+    std::vector<const char*> column_names, row_names;
+    for (const std::string& n : m.column_names) column_names.push_back(n.c_str());
+    for (const std::string& n : m.row_names) row_names.push_back(n.c_str());
     writer.setMpsData(matrix, COIN_DBL_MAX, m.column_lower.data(), m.column_upper.data(), m.objective.data(),
-                      integral.data(), m.row_lower.data(), m.row_upper.data(), m.column_names, m.row_names);
+                      integral.data(), m.row_lower.data(), m.row_upper.data(), column_names.data(), row_names.data());
     writer.setProblemName(game.instance().name.c_str());
     if (writer.writeMps(options.write_mps.c_str(), /*compression=*/0) != 0) {
       throw InvalidInput("--write-mps", "cannot write " + options.write_mps);
