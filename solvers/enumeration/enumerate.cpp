@@ -107,22 +107,27 @@ class SubgameSearch {
   bool waiting_can_stay(int k, std::uint64_t waiting, std::uint64_t undecided, const std::vector<double>& best_now) {
     for (std::uint64_t w = waiting; w != 0; w &= w - 1) {
       const int m = std::countr_zero(w);
-      const int end = window_end(m);
-      std::uint64_t rivals = 0;
-      for (std::uint64_t u = undecided & ~(std::uint64_t{1} << m); u != 0; u &= u - 1) {
-        const int r = std::countr_zero(u);
-        if (window_start(r) <= end) rivals |= std::uint64_t{1} << r;
-      }
-      double ceiling = 0;
-      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
-      const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
-      for (std::size_t j = 0; j < path.size(); ++j) {
-        const int cap = 1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals);
-        ceiling += game_.best_share(cap) * lengths[j];
-      }
-      if (best_now[static_cast<std::size_t>(m)] > ceiling - least_cost_after(m, k) + kTolerance) return false;
+      if (best_now[static_cast<std::size_t>(m)] > ceiling_after(m, k, undecided) + kTolerance) return false;
     }
     return true;
+  }
+
+  /// The most m could get by leaving after slot index k, with `undecided` (a superset of)
+  /// the members still free to join it: the largest platoon still possible on each edge.
+  double ceiling_after(int m, int k, std::uint64_t undecided) const {
+    const int end = window_end(m);
+    std::uint64_t rivals = 0;
+    for (std::uint64_t u = undecided & ~(std::uint64_t{1} << m); u != 0; u &= u - 1) {
+      const int r = std::countr_zero(u);
+      if (window_start(r) <= end) rivals |= std::uint64_t{1} << r;
+    }
+    double ceiling = 0;
+    const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+    const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+    for (std::size_t j = 0; j < path.size(); ++j) {
+      ceiling += game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
+    }
+    return ceiling - least_cost_after(m, k);
   }
 
   /// A lower bound on what m would get at some slot of its window after slot index k:
@@ -193,7 +198,11 @@ class SubgameSearch {
     }
     const int m = free[next];
     const std::uint64_t bit = std::uint64_t{1} << m;
-    if (!choose(k, free, next + 1, group, waiting)) return false;
+    // Letting m wait is hopeless when a slot decided before k already beats the best m
+    // could still find later: the whole subtree of choices below goes at once.
+    const bool may_wait = best_before_[static_cast<std::size_t>(k)][static_cast<std::size_t>(m)] <=
+                          ceiling_after(m, k, undecided_) + kTolerance;
+    if (may_wait && !choose(k, free, next + 1, group, waiting)) return false;
     place(m, k, 1);
     slot_[static_cast<std::size_t>(m)] = k;
     const bool ok = choose(k, free, next + 1, group | bit, waiting & ~bit);
