@@ -205,7 +205,7 @@ double objective_of(const Game& game, const Profile& s, ExactObjective objective
   return objective == ExactObjective::welfare ? ev.welfare : ev.potential;
 }
 
-Result to_result(const Game& game, const Maximum& m, const StopWatch& watch) {
+Result to_result(const Maximum& m, const StopWatch& watch) {
   Result r;
   r.status = m.proven ? Status::optimal : Status::limit_reached;
   r.profile = m.profile;
@@ -213,14 +213,13 @@ Result to_result(const Game& game, const Maximum& m, const StopWatch& watch) {
   r.message = m.message;
   r.stats.nodes = m.nodes;
   r.stats.seconds = watch.seconds();
-  (void)game;
   return r;
 }
 
 Result solve_exact(const Game& game, const Options& options, const Hooks& hooks, ExactObjective objective) {
   const StopWatch watch(options.limits, hooks.cancel);
-  if (options.engine == "milp") return to_result(game, maximise_milp(game, objective, options, watch), watch);
-  return to_result(game, maximise(game, objective, options.limits, watch), watch);
+  if (options.engine == "milp") return to_result(maximise_milp(game, objective, options, watch), watch);
+  return to_result(maximise(game, objective, options.limits, watch), watch);
 }
 
 }  // namespace

@@ -176,7 +176,9 @@ TEST(Exact, TinyLimitsReportLimitReachedWithAValidProfile) {
     EXPECT_FALSE(r.message.empty());
     if (std::string(name) != "enumerate") {
       ASSERT_TRUE(r.bound.has_value());
-      EXPECT_GE(*r.bound + 1e-9, evaluate(game, r.profile).welfare * 0 + (std::string(name) == "optimum" ? evaluate(game, r.profile).welfare : evaluate(game, r.profile).potential));
+      // The bound of a stopped search still bounds the true maximum.
+      const Evaluation best = evaluate(game, solve(game, name).profile);
+      EXPECT_GE(*r.bound + 1e-9, std::string(name) == "optimum" ? best.welfare : best.potential) << name;
     }
   }
   Options memory;
