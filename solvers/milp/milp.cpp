@@ -1,5 +1,6 @@
 #include "solvers/milp/milp.hpp"
 
+#include <CbcEventHandler.hpp>
 #include <CbcModel.hpp>
 #include <CoinMpsIO.hpp>
 #include <CoinPackedMatrix.hpp>
@@ -82,6 +83,17 @@ MilpModel build_model(const Game& game, ExactObjective objective) {
   return m;
 }
 
+/// Lets CBC stop on our stop watch (Ctrl-C, wall-clock deadline) between nodes.
+class StopWatchHandler : public CbcEventHandler {
+ public:
+  explicit StopWatchHandler(const StopWatch& watch) : watch_(watch) {}
+  CbcAction event(CbcEvent) override { return watch_.stop_reason().empty() ? noAction : stop; }
+  CbcEventHandler* clone() const override { return new StopWatchHandler(*this); }
+
+ private:
+  const StopWatch& watch_;
+};
+
 }  // namespace
 
 Maximum maximise_milp(const Game& game, ExactObjective objective, const Options& options, const StopWatch& watch) {
@@ -111,7 +123,11 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, const Options&
   CbcModel model(solver);
   model.setLogLevel(0);
   model.messageHandler()->setLogLevel(0);
+  // Wall-clock time, as every other solver counts it (CBC counts CPU time by default).
+  model.setUseElapsedTime(true);
   if (options.limits.time_seconds > 0) model.setMaximumSeconds(std::max(0.01, options.limits.time_seconds - watch.seconds()));
+  StopWatchHandler handler(watch);
+  model.passInEventHandler(&handler);
   if (options.limits.nodes > 0) model.setMaximumNodes(static_cast<int>(std::min<std::int64_t>(options.limits.nodes, 1 << 30)));
   // Exact: stop only when the gap is closed to well inside the tolerance of SPEC §2.
   model.setAllowableGap(1e-10);
@@ -131,8 +147,11 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, const Options&
   out.value = objective == ExactObjective::welfare ? ev.welfare : ev.potential;
   out.proven = model.isProvenOptimal() && model.bestSolution() != nullptr;
   out.bound = out.proven ? std::max(out.value, -model.getObjValue()) : -model.getBestPossibleObjValue();
+  // The model keeps its own copy of the handler: ask the watch again for the reason.
+  const std::string stopped = watch.stop_reason();
   if (!out.proven) {
-    out.message = model.isSecondsLimitReached() ? "time limit reached"
+    out.message = !stopped.empty()                ? stopped
+                  : model.isSecondsLimitReached() ? "time limit reached"
                   : model.isNodeLimitReached()  ? "node limit reached"
                                                 : "CBC stopped without proving optimality";
   }

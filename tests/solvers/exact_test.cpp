@@ -186,6 +186,30 @@ TEST(Exact, TinyLimitsReportLimitReachedWithAValidProfile) {
   EXPECT_EQ(solve(game, "optimum", memory).status, Status::limit_reached);
 }
 
+TEST(Exact, CancelStopsEveryExactEngineWithItsBestSoFar) {
+  GeneratorOptions o;
+  o.vehicles = 20;
+  o.alpha = 1500;
+  o.seed = 1;
+  const Game game(generate_instance(o));
+  std::atomic<bool> cancel{true};
+  Hooks hooks;
+  hooks.cancel = &cancel;
+  for (const char* engine : {"dp", "milp"}) {
+    Options options;
+    options.engine = engine;
+    for (const char* name : {"optimum", "potential-max"}) {
+      const Result r = find_solver(name)->solve(game, options, hooks);
+      EXPECT_EQ(r.status, Status::limit_reached) << name << " " << engine;
+      EXPECT_EQ(r.message, "interrupted") << name << " " << engine;
+      game.check_profile(r.profile);
+    }
+  }
+  const Result en = find_solver("enumerate")->solve(game, Options{}, hooks);
+  EXPECT_EQ(en.status, Status::limit_reached);
+  EXPECT_TRUE(improvements(game, en.profile).empty()) << "the fallback is still an NE";
+}
+
 TEST(Exact, PriceRatiosFollowTheSpecForNonPositiveDenominators) {
   EXPECT_EQ(*welfare_ratio(10, 5), 2.0);
   EXPECT_EQ(*welfare_ratio(0, 0), 1.0);
