@@ -215,7 +215,8 @@ void write_summaries(const fs::path& dir) {
       if (!cell.empty()) g.values[f].push_back(std::stod(cell));
     }
   }
-  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
+  // Stable: within one N and alpha, solvers keep the order of the rows (the config's).
+  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
     if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) < std::get<0>(b);
     return std::get<1>(a) < std::get<1>(b);
   });

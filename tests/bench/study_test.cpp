@@ -119,6 +119,16 @@ TEST_F(Study, SameBytesWhateverTheThreadCount) {
   run("two", 2);
   EXPECT_EQ(without_timing(slurp(base_ / "one" / "runs.csv")), without_timing(slurp(base_ / "two" / "runs.csv")));
   EXPECT_EQ(slurp(base_ / "one" / "evolution.csv"), slurp(base_ / "two" / "evolution.csv"));
+  // The summaries too, but for the timing columns (the last two).
+  const auto a = rows_of(slurp(base_ / "one" / "summary.csv"));
+  const auto b = rows_of(slurp(base_ / "two" / "summary.csv"));
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(a[k].size(), b[k].size());
+    for (std::size_t c = 0; c + 2 < a[k].size(); ++c) EXPECT_EQ(a[k][c], b[k][c]) << "row " << k << " column " << c;
+  }
+  EXPECT_EQ(a[1][2], "best-response");  // solvers in the config's order within a group
+  EXPECT_EQ(a[5][2], "optimum");
 }
 
 TEST_F(Study, InterruptedRunResumesToTheSameRows) {
