@@ -43,6 +43,14 @@ Instance random_small_instance(Rng& rng, int max_vehicles, int max_nodes) {
   return inst;
 }
 
+Game paper_game(int vehicles, double alpha, std::uint64_t seed) {
+  GeneratorOptions o;
+  o.vehicles = vehicles;
+  o.alpha = alpha;
+  o.seed = seed;
+  return Game(generate_instance(o));
+}
+
 Game game_from_json(const std::string& text) { return Game(parse_instance(text, "test")); }
 
 long long profile_count(const Game& game) {

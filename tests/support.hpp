@@ -14,6 +14,9 @@ namespace platoon::testing {
 /// asymmetric deviation. Sizes: 1..max_vehicles vehicles, 2..max_nodes nodes.
 Instance random_small_instance(Rng& rng, int max_vehicles = 6, int max_nodes = 7);
 
+/// A draw of the paper's set-up (its network, window +-500 s, paper constants).
+Game paper_game(int vehicles, double alpha, std::uint64_t seed);
+
 /// Parses an instance from JSON text (for hand-written cases).
 Game game_from_json(const std::string& text);
 

@@ -9,6 +9,7 @@
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "model/generator.hpp"
+#include "tests/support.hpp"
 
 namespace platoon {
 namespace {
@@ -98,11 +99,7 @@ TEST_F(Study, EveryEquilibriumRowIsAnEquilibrium) {
     const auto& r = rows[k];
     const std::string solver = r[col("solver")];
     if (solver != "best-response" && solver != "enumerate" && solver != "potential-max") continue;
-    GeneratorOptions o;
-    o.vehicles = std::stoi(r[col("N")]);
-    o.alpha = std::stod(r[col("alpha")]);
-    o.seed = std::stoull(r[col("seed")]);
-    const Game game(generate_instance(o));
+    const Game game = testing::paper_game(std::stoi(r[col("N")]), std::stod(r[col("alpha")]), std::stoull(r[col("seed")]));
     std::istringstream times(r[col("departures")]);
     Profile s;
     double t = 0;

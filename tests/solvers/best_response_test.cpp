@@ -94,11 +94,7 @@ TEST(CooperativeLocal, NeverLowersWelfareAndEndsWhereNoSingleChangeRaisesIt) {
 }
 
 TEST(BestResponse, SweepLimitStopsWithLimitReached) {
-  GeneratorOptions o;
-  o.vehicles = 40;
-  o.alpha = 3000;
-  o.seed = 3;
-  const Game game(generate_instance(o));
+  const Game game = testing::paper_game(40, 3000, 3);
   Options opt;
   opt.limits.nodes = 1;
   const Result r = find_solver("best-response")->solve(game, opt, Hooks{});
@@ -109,9 +105,7 @@ TEST(BestResponse, SweepLimitStopsWithLimitReached) {
 }
 
 TEST(BestResponse, CancelFlagStopsBeforeTheFirstSweep) {
-  GeneratorOptions o;
-  o.vehicles = 20;
-  const Game game(generate_instance(o));
+  const Game game = testing::paper_game(20, 1500, 1);
   std::atomic<bool> cancel{true};
   Hooks hooks;
   hooks.cancel = &cancel;

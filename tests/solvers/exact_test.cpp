@@ -162,11 +162,7 @@ TEST(Exact, IndependentSubgamesNeverShareASlotAndAnEdge) {
 }
 
 TEST(Exact, TinyLimitsReportLimitReachedWithAValidProfile) {
-  GeneratorOptions o;
-  o.vehicles = 12;
-  o.alpha = 300;
-  o.seed = 2;
-  const Game game(generate_instance(o));
+  const Game game = testing::paper_game(12, 300, 2);
   for (const char* name : {"enumerate", "optimum", "potential-max"}) {
     Options tiny;
     tiny.limits.nodes = 5;
@@ -187,11 +183,7 @@ TEST(Exact, TinyLimitsReportLimitReachedWithAValidProfile) {
 }
 
 TEST(Exact, CancelStopsEveryExactEngineWithItsBestSoFar) {
-  GeneratorOptions o;
-  o.vehicles = 20;
-  o.alpha = 1500;
-  o.seed = 1;
-  const Game game(generate_instance(o));
+  const Game game = testing::paper_game(20, 1500, 1);
   std::atomic<bool> cancel{true};
   Hooks hooks;
   hooks.cancel = &cancel;
