@@ -45,6 +45,7 @@ Game::Game(Instance instance) : instance_(std::move(instance)) {
   for (int k = 1; k <= n; ++k) {
     best_share_[static_cast<std::size_t>(k)] = k == 1 ? saving(1) : std::max(best_share(k - 1), saving(k));
     worst_share_[static_cast<std::size_t>(k)] = k == 1 ? saving(1) : std::min(worst_share(k - 1), saving(k));
+    if (k > 1 && saving(k) < saving(k - 1)) saving_nondecreasing_ = false;
   }
   utility_marginal_.resize(static_cast<std::size_t>(n));
   welfare_marginal_.resize(static_cast<std::size_t>(n));

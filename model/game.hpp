@@ -76,6 +76,9 @@ class Game {
   /// metre at best and at worst, for bounds valid with any saving table.
   double best_share(int n) const { return best_share_[static_cast<std::size_t>(n)]; }
   double worst_share(int n) const { return worst_share_[static_cast<std::size_t>(n)]; }
+  /// True when f(1) <= f(2) <= ... <= f(N): joining a platoon never lowers a member's
+  /// saving. The exact searches use tighter bounds then.
+  bool saving_nondecreasing() const { return saving_nondecreasing_; }
 
   /// The profile s_i = t_i.
   Profile preferred_profile() const;
@@ -98,6 +101,7 @@ class Game {
   std::vector<double> welfare_marginal_;
   std::vector<double> best_share_;
   std::vector<double> worst_share_;
+  bool saving_nondecreasing_ = true;
   double utility_marginal_max_ = 0;
   double welfare_marginal_max_ = 0;
 };

@@ -52,6 +52,7 @@ class SubgameSearch {
             std::min(after, least_cost_[static_cast<std::size_t>(m) * span + static_cast<std::size_t>(k) + 1]);
       }
     }
+    prepare_pairs();
     return at_slot(0, 0);
   }
 
@@ -107,9 +108,66 @@ class SubgameSearch {
   bool waiting_can_stay(int k, std::uint64_t waiting, std::uint64_t undecided, const std::vector<double>& best_now) {
     for (std::uint64_t w = waiting; w != 0; w &= w - 1) {
       const int m = std::countr_zero(w);
-      if (best_now[static_cast<std::size_t>(m)] > ceiling_after(m, k, undecided) + kTolerance) return false;
+      if (!may_reach(m, k, undecided, best_now[static_cast<std::size_t>(m)])) return false;
     }
     return true;
+  }
+
+  /// Whether waiting member r could still leave after slot index k at a utility of at least
+  /// `wanted` (its best decided slot) less the tolerance. Slot by slot, each edge of its path
+  /// carries at most the undecided members whose window holds the slot. With a
+  /// non-decreasing saving table the decided members cap more: a decided m that could take
+  /// the slot would gain f(n+1) >= f(n) on each edge it shares with r, so r's savings on
+  /// that shared prefix are at most what m's staying allows.
+  bool may_reach(int r, int k, std::uint64_t undecided, double wanted) {
+    const auto& path = sub_.paths[static_cast<std::size_t>(r)];
+    const auto& lengths = sub_.lengths[static_cast<std::size_t>(r)];
+    const int vehicle = sub_.vehicles[static_cast<std::size_t>(r)];
+    const std::uint64_t decided = sub_.all & ~undecided;
+    suffix_.resize(path.size() + 1);
+    for (int t = k + 1; t <= window_end(r); ++t) {
+      const std::uint64_t rivals = undecided & ~(std::uint64_t{1} << r) & in_window_[static_cast<std::size_t>(t)];
+      suffix_[path.size()] = 0;
+      for (std::size_t j = path.size(); j-- > 0;) {
+        suffix_[j] = suffix_[j + 1] +
+                     game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
+      }
+      const int slot = sub_.first_slot + t;
+      double cap = suffix_[0];
+      if (nondecreasing_) {
+        for (std::uint64_t d = decided & in_window_[static_cast<std::size_t>(t)]; d != 0 && cap > -1e300; d &= d - 1) {
+          const int m = std::countr_zero(d);
+          const std::size_t pair = static_cast<std::size_t>(m) * static_cast<std::size_t>(sub_.size()) + static_cast<std::size_t>(r);
+          const double allowed = stay_[static_cast<std::size_t>(m)] + kTolerance +
+                                 game_.deviation(sub_.vehicles[static_cast<std::size_t>(m)], slot) - off_path_[pair];
+          cap = std::min(cap, allowed + suffix_[static_cast<std::size_t>(shared_[pair])]);
+        }
+      }
+      if (cap - game_.deviation(vehicle, slot) >= wanted - kTolerance) return true;
+    }
+    return false;
+  }
+
+  /// Per ordered pair (m, r): how many leading edges P(m) and P(r) share, and the least m
+  /// saves on the rest of its path with a non-decreasing table (f(1) per metre).
+  void prepare_pairs() {
+    const std::size_t n = static_cast<std::size_t>(sub_.size());
+    shared_.assign(n * n, 0);
+    off_path_.assign(n * n, 0.0);
+    for (std::size_t m = 0; m < n; ++m) {
+      for (std::size_t r = 0; r < n; ++r) {
+        const auto& a = sub_.paths[m];
+        const auto& b = sub_.paths[r];
+        std::size_t j = 0;
+        while (j < a.size() && j < b.size() && a[j] == b[j]) ++j;
+        shared_[m * n + r] = static_cast<int>(j);
+        for (std::size_t q = j; q < a.size(); ++q) off_path_[m * n + r] += game_.saving(1) * sub_.lengths[m][q];
+      }
+    }
+    in_window_.assign(static_cast<std::size_t>(sub_.slot_span()), 0);
+    for (int m = 0; m < sub_.size(); ++m) {
+      for (int t = window_start(m); t <= window_end(m); ++t) in_window_[static_cast<std::size_t>(t)] |= std::uint64_t{1} << m;
+    }
   }
 
   /// The most m could get by leaving after slot index k, with `undecided` (a superset of)
@@ -262,6 +320,11 @@ class SubgameSearch {
   // best_before_[k][m]: m's best value at a decided slot before slot index k (m undecided).
   std::vector<std::vector<double>> best_before_;
   std::vector<double> least_cost_;     // per member and slot index, see least_cost_after
+  const bool nondecreasing_ = game_.saving_nondecreasing();
+  std::vector<int> shared_;            // per pair, see prepare_pairs
+  std::vector<double> off_path_;
+  std::vector<std::uint64_t> in_window_;  // per slot index: members whose window holds it
+  std::vector<double> suffix_;
   LocalSet* out_ = nullptr;
   std::string* message_ = nullptr;
 };
@@ -333,7 +396,8 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   }
   summary.listed_all = summary.count == static_cast<double>(summary.equilibria.size());
 
-  const Maximum optimum = maximise(game, ExactObjective::welfare, options.limits, watch);
+  // The best NE is within PoS of W*: a far better incumbent than the cooperative sweep.
+  const Maximum optimum = maximise(game, ExactObjective::welfare, options.limits, watch, any_missing ? nullptr : &best);
   result.stats.nodes += optimum.nodes;
   summary.social_optimum = optimum.value;
   if (!any_missing) {

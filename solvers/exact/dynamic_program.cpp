@@ -200,6 +200,14 @@ double trivial_bound(const Game& game, const std::vector<int>& members) {
   return bound;
 }
 
+/// The members' slots in `profile`, in member order.
+std::vector<int> restrict_to(const Profile& profile, const std::vector<int>& members) {
+  std::vector<int> slots;
+  slots.reserve(members.size());
+  for (int i : members) slots.push_back(profile[static_cast<std::size_t>(i)]);
+  return slots;
+}
+
 double objective_of(const Game& game, const Profile& s, ExactObjective objective) {
   const Evaluation ev = evaluate(game, s);
   return objective == ExactObjective::welfare ? ev.welfare : ev.potential;
@@ -224,15 +232,17 @@ Result solve_exact(const Game& game, const Options& options, const Hooks& hooks,
 
 }  // namespace
 
-Maximum maximise(const Game& game, ExactObjective objective, const Limits& limits, const StopWatch& watch) {
+Maximum maximise(const Game& game, ExactObjective objective, const Limits& limits, const StopWatch& watch,
+                 const Profile* hint) {
   // W and Phi add, per slot, what each member brings to the group already there:
   // (m+1) f(m+1) - m f(m) for W, r(m+1) - r(m) = f(m+1) for Phi.
   const std::vector<double>& marginal =
       game.marginals(objective == ExactObjective::welfare ? Objective::welfare : Objective::utility);
-  // The dynamics' outcome for the same objective: the incumbent that bounds the program,
-  // and the answer for sub-games a limit stops.
-  const Profile fallback = objective == ExactObjective::welfare ? solve_cooperative_local(game, Options{}).profile
+  // The dynamics' outcome for the same objective (or the hint where it is better): the
+  // incumbent that bounds the program, and the answer for sub-games a limit stops.
+  const Profile dynamics = objective == ExactObjective::welfare ? solve_cooperative_local(game, Options{}).profile
                                                                 : solve_best_response(game, Options{}).profile;
+  if (hint != nullptr) game.check_profile(*hint);
   Maximum out;
   out.profile = game.preferred_profile();
   out.proven = true;
@@ -242,16 +252,18 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
     double value = 0;
     std::string message;
     bool solved = false;
+    std::vector<int> fallback = restrict_to(dynamics, members);
     if (static_cast<int>(members.size()) > kMaxSubgameVehicles) {
       message = "a sub-game of " + std::to_string(members.size()) + " vehicles exceeds the exact search's " +
                 std::to_string(kMaxSubgameVehicles);
     } else if (out.message.empty()) {
       const Subgame sub = make_subgame(game, members);
       SubgameProgram program(game, sub, marginal, limits, watch, out.nodes, stored);
-      std::vector<int> incumbent;
-      incumbent.reserve(members.size());
-      for (int i : members) incumbent.push_back(fallback[static_cast<std::size_t>(i)]);
-      solved = program.run(slots, value, message, incumbent);
+      if (hint != nullptr) {
+        std::vector<int> hinted = restrict_to(*hint, members);
+        if (program.value_of(hinted) > program.value_of(fallback)) fallback = std::move(hinted);
+      }
+      solved = program.run(slots, value, message, fallback);
     } else {
       message = out.message;
     }
@@ -262,7 +274,7 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
     }
     out.proven = false;
     if (out.message.empty()) out.message = message;
-    for (int i : members) out.profile[static_cast<std::size_t>(i)] = fallback[static_cast<std::size_t>(i)];
+    for (std::size_t k = 0; k < members.size(); ++k) out.profile[static_cast<std::size_t>(members[k])] = fallback[k];
     out.bound += trivial_bound(game, members);
   }
   // The value is recomputed from scratch: the program's sum and the evaluation agree to

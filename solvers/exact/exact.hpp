@@ -23,7 +23,10 @@ struct Maximum {
 /// in time order whose state is the set of members still to leave. Slots decided in order
 /// have exact platoon sizes, so the program is exact for any saving table; its memory is
 /// checked against limits.memory_bytes as it grows.
-Maximum maximise(const Game& game, ExactObjective objective, const Limits& limits, const StopWatch& watch);
+/// `hint`, when given, is a known profile that the program must beat to keep a state (the
+/// better of it and the dynamics' outcome is used): a good one prunes far more.
+Maximum maximise(const Game& game, ExactObjective objective, const Limits& limits, const StopWatch& watch,
+                 const Profile* hint = nullptr);
 
 /// `optimum`: a profile maximising W, with a matching upper bound. Engines: "dp", "milp".
 Result solve_optimum(const Game& game, const Options& options, const Hooks& hooks = {});

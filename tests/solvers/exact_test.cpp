@@ -139,6 +139,26 @@ TEST(Exact, PaperSetUpAgreesWithBruteForceAtEightVehicles) {
   }
 }
 
+TEST(Exact, CrowdedPaperWindowsAgreeWithBruteForce) {
+  // Small alpha puts every vehicle in every window: where the search leans hardest on the
+  // caps a non-decreasing table allows (decided vehicles bound the platoons still to come).
+  for (double alpha : {0.0, 60.0, 200.0, 700.0}) {
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      const Game game = testing::paper_game(6, alpha, seed);
+      ASSERT_TRUE(game.saving_nondecreasing());
+      ASSERT_LE(testing::profile_count(game), 50000);
+      const BruteForce truth = brute_force(game);
+      const Result en = solve(game, "enumerate");
+      ASSERT_EQ(en.status, Status::optimal);
+      std::set<Profile> found;
+      for (const Equilibrium& e : en.equilibria->equilibria) found.insert(e.profile);
+      EXPECT_EQ(found, truth.equilibria) << "alpha " << alpha << " seed " << seed;
+      EXPECT_NEAR(en.equilibria->social_optimum, truth.optimum, 1e-9);
+      EXPECT_NEAR(evaluate(game, solve(game, "potential-max").profile).potential, truth.max_potential, 1e-9);
+    }
+  }
+}
+
 TEST(Exact, IndependentSubgamesNeverShareASlotAndAnEdge) {
   Rng rng(9);
   for (int g = 0; g < 200; ++g) {
