@@ -38,6 +38,7 @@ class SubgameProgram {
             std::min(here, least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k) + 1]);
       }
     }
+    prepare_edge_ceiling();
   }
 
   /// The objective of the sub-game when member k leaves at slots[k].
@@ -155,23 +156,42 @@ class SubgameProgram {
     return ok;
   }
 
-  /// An upper bound on what `remaining` can still add from slot index k on: each member
-  /// shares at most max f(1..n) per metre with the n remaining members on an edge, and
-  /// pays at least its least deviation cost from k on.
+  /// An upper bound on what `remaining` can still add from slot index k on: the n remaining
+  /// users of an edge earn at most edge_ceiling_[n] per metre of it in total, however they
+  /// split into platoons, and each pays at least its least deviation cost from k on.
   double ceiling(int k, std::uint64_t remaining) const {
     const std::size_t span = static_cast<std::size_t>(sub_.slot_span());
     double total = 0;
+    for (int e = 0; e < sub_.edge_count; ++e) {
+      total += edge_ceiling_[static_cast<std::size_t>(std::popcount(sub_.users[static_cast<std::size_t>(e)] & remaining))] *
+               edge_lengths_[static_cast<std::size_t>(e)];
+    }
     for (std::uint64_t r = remaining; r != 0; r &= r - 1) {
-      const int m = std::countr_zero(r);
-      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
-      const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
-      for (std::size_t j = 0; j < path.size(); ++j) {
-        // n f(n) and r(n) both share out at most max f(1..n) per member on an edge.
-        total += game_.best_share(std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & remaining)) * lengths[j];
-      }
-      total -= least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k)];
+      total -= least_cost_[static_cast<std::size_t>(std::countr_zero(r)) * (span + 1) + static_cast<std::size_t>(k)];
     }
     return total;
+  }
+
+  /// edge_ceiling_[n] bounds the sum of the objective's edge term over any split of n users
+  /// into platoons. Any table: each member's share is at most max f(1..n) (n f(n) and r(n)
+  /// both share out that way). A non-decreasing table makes both n f(n) and r(n)
+  /// superadditive, so one platoon of all n is the most.
+  void prepare_edge_ceiling() {
+    const int n = sub_.size();
+    edge_ceiling_.assign(static_cast<std::size_t>(n) + 1, 0.0);
+    double term = 0;  // the objective's edge term for one platoon of k: sum of marginals
+    for (int k = 1; k <= n; ++k) {
+      term += h_[static_cast<std::size_t>(k - 1)];
+      edge_ceiling_[static_cast<std::size_t>(k)] =
+          game_.saving_nondecreasing() ? term : static_cast<double>(k) * game_.best_share(k);
+    }
+    edge_lengths_.assign(static_cast<std::size_t>(sub_.edge_count), 0.0);
+    for (int m = 0; m < n; ++m) {
+      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+      for (std::size_t j = 0; j < path.size(); ++j) {
+        edge_lengths_[static_cast<std::size_t>(path[j])] = sub_.lengths[static_cast<std::size_t>(m)][j];
+      }
+    }
   }
 
   const Game& game_;
@@ -183,6 +203,8 @@ class SubgameProgram {
   std::size_t& stored_;
   std::vector<int> counts_;
   std::vector<double> least_cost_;
+  std::vector<double> edge_ceiling_;  // per number of users, see prepare_edge_ceiling
+  std::vector<double> edge_lengths_;  // per local edge
   std::vector<std::unordered_map<std::uint64_t, Reached>> layers_;
   std::vector<int> free_;
   int slot_ = 0;
