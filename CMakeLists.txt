@@ -23,6 +23,16 @@ if(PLATOON_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+# The exact searches count set bits in their inner loops; without the instruction,
+# std::popcount becomes a library call. Used only where the build machine runs it.
+include(CheckCXXSourceRuns)
+set(CMAKE_REQUIRED_FLAGS -mpopcnt)
+check_cxx_source_runs("int main(int argc, char**) { return __builtin_popcount(unsigned(argc)) == 1 ? 0 : 1; }"
+                      PLATOON_HAS_POPCNT)
+unset(CMAKE_REQUIRED_FLAGS)
+if(PLATOON_HAS_POPCNT)
+  add_compile_options(-mpopcnt)
+endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 reports std::string copies inside libstdc++ as overlapping (a known false positive).
   add_compile_options(-Wno-restrict)

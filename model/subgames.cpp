@@ -70,6 +70,15 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members) {
     sub.ends[static_cast<std::size_t>(game.last_slot(members[k]) - sub.first_slot)] |= bit;
     sub.all |= bit;
   }
+  sub.in_window.assign(static_cast<std::size_t>(sub.slot_span()), 0);
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    const int i = members[k];
+    sub.deviation_offset.push_back(static_cast<int>(sub.deviations.size()) - (game.first_slot(i) - sub.first_slot));
+    for (int slot = game.first_slot(i); slot <= game.last_slot(i); ++slot) {
+      sub.deviations.push_back(game.deviation(i, slot));
+      sub.in_window[static_cast<std::size_t>(slot - sub.first_slot)] |= std::uint64_t{1} << k;
+    }
+  }
   return sub;
 }
 

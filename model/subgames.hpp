@@ -33,9 +33,18 @@ struct Subgame {
   std::vector<std::uint64_t> ends;          ///< members whose window closes there
   std::vector<std::uint64_t> users;         ///< per local edge: members that traverse it
   std::uint64_t all = 0;                    ///< every member's bit
+  std::vector<std::uint64_t> in_window;     ///< per slot from first_slot: members whose window holds it
 
   int size() const { return static_cast<int>(vehicles.size()); }
   int slot_span() const { return last_slot - first_slot + 1; }
+  /// beta of member k at slot index t (from first_slot), t inside k's window; the searches
+  /// read it in their inner loops, so it is tabulated once.
+  double deviation(int k, int t) const {
+    return deviations[static_cast<std::size_t>(deviation_offset[static_cast<std::size_t>(k)] + t)];
+  }
+
+  std::vector<double> deviations;     ///< per member, its window's slots in order
+  std::vector<int> deviation_offset;  ///< where member k's row would hold slot index 0
 };
 
 /// Largest sub-game the exact searches take (one bit per member in a 64-bit mask).

@@ -45,9 +45,8 @@ class SubgameSearch {
     const std::size_t span = static_cast<std::size_t>(sub_.slot_span()) + 1;
     least_cost_.assign(static_cast<std::size_t>(sub_.size()) * span, 1e308);
     for (int m = 0; m < sub_.size(); ++m) {
-      const int vehicle = sub_.vehicles[static_cast<std::size_t>(m)];
       for (int k = window_end(m) - 1; k >= 0; --k) {
-        const double after = game_.deviation(vehicle, sub_.first_slot + k + 1);
+        const double after = k + 1 >= window_start(m) ? sub_.deviation(m, k + 1) : 1e308;
         least_cost_[static_cast<std::size_t>(m) * span + static_cast<std::size_t>(k)] =
             std::min(after, least_cost_[static_cast<std::size_t>(m) * span + static_cast<std::size_t>(k) + 1]);
       }
@@ -65,7 +64,7 @@ class SubgameSearch {
     const auto& path = sub_.paths[static_cast<std::size_t>(m)];
     const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
     const int self = inside ? 1 : 0;
-    double v = -game_.deviation(sub_.vehicles[static_cast<std::size_t>(m)], sub_.first_slot + k);
+    double v = -sub_.deviation(m, k);
     for (std::size_t j = 0; j < path.size(); ++j) v += f_[static_cast<std::size_t>(c[path[j]] - self)] * lengths[j];
     return v;
   }
@@ -84,8 +83,8 @@ class SubgameSearch {
   bool consistent(int k, std::uint64_t group, std::vector<double>& next) {
     const std::vector<double>& before = best_before_[static_cast<std::size_t>(k)];
     next = before;
-    for (int m = 0; m < sub_.size(); ++m) {
-      if (window_start(m) > k || window_end(m) < k) continue;
+    for (std::uint64_t present = sub_.in_window[static_cast<std::size_t>(k)]; present != 0; present &= present - 1) {
+      const int m = std::countr_zero(present);
       const bool inside = (group >> m) & 1;
       const double v = value(m, k, inside);
       const int s = slot_[static_cast<std::size_t>(m)];
@@ -122,28 +121,25 @@ class SubgameSearch {
   bool may_reach(int r, int k, std::uint64_t undecided, double wanted) {
     const auto& path = sub_.paths[static_cast<std::size_t>(r)];
     const auto& lengths = sub_.lengths[static_cast<std::size_t>(r)];
-    const int vehicle = sub_.vehicles[static_cast<std::size_t>(r)];
     const std::uint64_t decided = sub_.all & ~undecided;
     suffix_.resize(path.size() + 1);
     for (int t = k + 1; t <= window_end(r); ++t) {
-      const std::uint64_t rivals = undecided & ~(std::uint64_t{1} << r) & in_window_[static_cast<std::size_t>(t)];
+      const std::uint64_t rivals = undecided & ~(std::uint64_t{1} << r) & sub_.in_window[static_cast<std::size_t>(t)];
       suffix_[path.size()] = 0;
       for (std::size_t j = path.size(); j-- > 0;) {
         suffix_[j] = suffix_[j + 1] +
                      game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
       }
-      const int slot = sub_.first_slot + t;
       double cap = suffix_[0];
       if (nondecreasing_) {
-        for (std::uint64_t d = decided & in_window_[static_cast<std::size_t>(t)]; d != 0 && cap > -1e300; d &= d - 1) {
+        for (std::uint64_t d = decided & sub_.in_window[static_cast<std::size_t>(t)]; d != 0 && cap > -1e300; d &= d - 1) {
           const int m = std::countr_zero(d);
           const std::size_t pair = static_cast<std::size_t>(m) * static_cast<std::size_t>(sub_.size()) + static_cast<std::size_t>(r);
-          const double allowed = stay_[static_cast<std::size_t>(m)] + kTolerance +
-                                 game_.deviation(sub_.vehicles[static_cast<std::size_t>(m)], slot) - off_path_[pair];
+          const double allowed = stay_[static_cast<std::size_t>(m)] + kTolerance + sub_.deviation(m, t) - off_path_[pair];
           cap = std::min(cap, allowed + suffix_[static_cast<std::size_t>(shared_[pair])]);
         }
       }
-      if (cap - game_.deviation(vehicle, slot) >= wanted - kTolerance) return true;
+      if (cap - sub_.deviation(r, t) >= wanted - kTolerance) return true;
     }
     return false;
   }
@@ -163,10 +159,6 @@ class SubgameSearch {
         shared_[m * n + r] = static_cast<int>(j);
         for (std::size_t q = j; q < a.size(); ++q) off_path_[m * n + r] += game_.saving(1) * sub_.lengths[m][q];
       }
-    }
-    in_window_.assign(static_cast<std::size_t>(sub_.slot_span()), 0);
-    for (int m = 0; m < sub_.size(); ++m) {
-      for (int t = window_start(m); t <= window_end(m); ++t) in_window_[static_cast<std::size_t>(t)] |= std::uint64_t{1} << m;
     }
   }
 
@@ -323,7 +315,6 @@ class SubgameSearch {
   const bool nondecreasing_ = game_.saving_nondecreasing();
   std::vector<int> shared_;            // per pair, see prepare_pairs
   std::vector<double> off_path_;
-  std::vector<std::uint64_t> in_window_;  // per slot index: members whose window holds it
   std::vector<double> suffix_;
   LocalSet* out_ = nullptr;
   std::string* message_ = nullptr;

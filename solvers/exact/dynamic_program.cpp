@@ -33,7 +33,7 @@ class SubgameProgram {
       const int vehicle = sub.vehicles[static_cast<std::size_t>(m)];
       const int lo = game.first_slot(vehicle) - sub.first_slot;
       for (int k = game.last_slot(vehicle) - sub.first_slot; k >= 0; --k) {
-        const double here = k >= lo ? game.deviation(vehicle, sub.first_slot + k) : 1e308;
+        const double here = k >= lo ? sub.deviation(m, k) : 1e308;
         least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k)] =
             std::min(here, least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k) + 1]);
       }
@@ -115,7 +115,7 @@ class SubgameProgram {
   double join(int k) {
     const auto& path = sub_.paths[static_cast<std::size_t>(k)];
     const auto& lengths = sub_.lengths[static_cast<std::size_t>(k)];
-    double gain = -game_.deviation(sub_.vehicles[static_cast<std::size_t>(k)], slot_);
+    double gain = -sub_.deviation(k, slot_ - sub_.first_slot);
     for (std::size_t j = 0; j < path.size(); ++j) {
       int& n = counts_[static_cast<std::size_t>(path[j])];
       gain += h_[static_cast<std::size_t>(n)] * lengths[j];
