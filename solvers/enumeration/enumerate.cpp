@@ -255,10 +255,22 @@ class SubgameSearch {
     if (may_wait && !choose(k, free, next + 1, group, waiting)) return false;
     place(m, k, 1);
     slot_[static_cast<std::size_t>(m)] = k;
-    const bool ok = choose(k, free, next + 1, group | bit, waiting & ~bit);
+    const bool ok = !earlier_stay(k) || choose(k, free, next + 1, group | bit, waiting & ~bit);
     place(m, k, -1);
     slot_[static_cast<std::size_t>(m)] = -1;
     return ok;
+  }
+
+  /// With a non-decreasing table, a member decided before slot index k gains at least what
+  /// the group there so far offers it: more joiners only add. False when one already would
+  /// move, so no choice of the remaining free members can give an NE.
+  bool earlier_stay(int k) {
+    if (!nondecreasing_) return true;
+    for (std::uint64_t d = sub_.in_window[static_cast<std::size_t>(k)] & ~undecided_; d != 0; d &= d - 1) {
+      const int m = std::countr_zero(d);
+      if (value(m, k, false) > stay_[static_cast<std::size_t>(m)] + kTolerance) return false;
+    }
+    return true;
   }
 
   void record() {
