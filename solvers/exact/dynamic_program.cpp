@@ -77,6 +77,11 @@ class SubgameProgram {
         const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
         free_.clear();
         for (std::uint64_t rest = available & ~must; rest != 0; rest &= rest - 1) free_.push_back(std::countr_zero(rest));
+        pending_.assign(free_.size() + 1, 0);
+        for (std::size_t j = free_.size(); j-- > 0;) pending_[j] = pending_[j + 1] | (std::uint64_t{1} << free_[j]);
+        later_ = sub_.all & ~started;
+        slot_index_ = k;
+        floor_ = floor - margin;
         origin_ = waiting;
         base_ = reached.value;
         layer_ = &layer;
@@ -146,6 +151,7 @@ class SubgameProgram {
       if (!fresh && value > it->second.value) it->second = Reached{value, origin_, chosen};
       return true;
     }
+    if (next > 0 && partial_ceiling(next, waiting, group) < floor_) return true;
     const int k = free_[next];
     const std::uint64_t bit = std::uint64_t{1} << k;
     // Members whose windows have not closed may wait: leave k for later first.
@@ -172,6 +178,35 @@ class SubgameProgram {
     return total;
   }
 
+  /// An upper bound on every completion of a partial choice at the current slot: the
+  /// free members from `next` on either join the group (whose counts are counts_) or wait.
+  /// Per edge, a of the p pending users join and the rest, with those waiting and those
+  /// not started, form later platoons worth at most edge_ceiling_; the worst split is taken.
+  double partial_ceiling(std::size_t next, std::uint64_t waiting, double group) const {
+    const std::uint64_t pending = pending_[next];
+    const std::uint64_t after = (waiting & ~pending) | later_;
+    const std::size_t span = static_cast<std::size_t>(sub_.slot_span()) + 1;
+    double total = base_ + group;
+    for (int e = 0; e < sub_.edge_count; ++e) {
+      const std::uint64_t users = sub_.users[static_cast<std::size_t>(e)];
+      const int c = counts_[static_cast<std::size_t>(e)];
+      const int p = std::popcount(users & pending);
+      const int w = std::popcount(users & after);
+      double best = -1e308;
+      // With a non-decreasing table both terms are convex in a: an end of the range is best.
+      const int step = game_.saving_nondecreasing() && p > 1 ? p : 1;
+      for (int a = 0; a <= p; a += step) {
+        const double joined = platoon_term_[static_cast<std::size_t>(c + a)] - platoon_term_[static_cast<std::size_t>(c)];
+        best = std::max(best, joined + edge_ceiling_[static_cast<std::size_t>(w + p - a)]);
+      }
+      total += best * edge_lengths_[static_cast<std::size_t>(e)];
+    }
+    const std::size_t k = static_cast<std::size_t>(slot_index_);
+    for (std::uint64_t m = pending; m != 0; m &= m - 1) total -= least_cost_[static_cast<std::size_t>(std::countr_zero(m)) * span + k];
+    for (std::uint64_t m = after; m != 0; m &= m - 1) total -= least_cost_[static_cast<std::size_t>(std::countr_zero(m)) * span + k + 1];
+    return total;
+  }
+
   /// edge_ceiling_[n] bounds the sum of the objective's edge term over any split of n users
   /// into platoons. Any table: each member's share is at most max f(1..n) (n f(n) and r(n)
   /// both share out that way). A non-decreasing table makes both n f(n) and r(n)
@@ -179,11 +214,11 @@ class SubgameProgram {
   void prepare_edge_ceiling() {
     const int n = sub_.size();
     edge_ceiling_.assign(static_cast<std::size_t>(n) + 1, 0.0);
-    double term = 0;  // the objective's edge term for one platoon of k: sum of marginals
+    platoon_term_.assign(static_cast<std::size_t>(n) + 1, 0.0);
     for (int k = 1; k <= n; ++k) {
-      term += h_[static_cast<std::size_t>(k - 1)];
-      edge_ceiling_[static_cast<std::size_t>(k)] =
-          game_.saving_nondecreasing() ? term : static_cast<double>(k) * game_.best_share(k);
+      const std::size_t at = static_cast<std::size_t>(k);
+      platoon_term_[at] = platoon_term_[at - 1] + h_[at - 1];
+      edge_ceiling_[at] = game_.saving_nondecreasing() ? platoon_term_[at] : static_cast<double>(k) * game_.best_share(k);
     }
     edge_lengths_.assign(static_cast<std::size_t>(sub_.edge_count), 0.0);
     for (int m = 0; m < n; ++m) {
@@ -204,9 +239,14 @@ class SubgameProgram {
   std::vector<int> counts_;
   std::vector<double> least_cost_;
   std::vector<double> edge_ceiling_;  // per number of users, see prepare_edge_ceiling
+  std::vector<double> platoon_term_;  // the objective's edge term of one platoon of n
   std::vector<double> edge_lengths_;  // per local edge
   std::vector<std::unordered_map<std::uint64_t, Reached>> layers_;
   std::vector<int> free_;
+  std::vector<std::uint64_t> pending_;  // pending_[j]: free_[j..] as a mask
+  std::uint64_t later_ = 0;             // members whose window opens after the current slot
+  int slot_index_ = 0;
+  double floor_ = 0;                    // what a completion must reach to be kept
   int slot_ = 0;
   std::uint64_t origin_ = 0;
   double base_ = 0;
@@ -260,11 +300,15 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
   // (m+1) f(m+1) - m f(m) for W, r(m+1) - r(m) = f(m+1) for Phi.
   const std::vector<double>& marginal =
       game.marginals(objective == ExactObjective::welfare ? Objective::welfare : Objective::utility);
-  // The dynamics' outcome for the same objective (or the hint where it is better): the
-  // incumbent that bounds the program, and the answer for sub-games a limit stops.
-  const Profile dynamics = objective == ExactObjective::welfare ? solve_cooperative_local(game, Options{}).profile
-                                                                : solve_best_response(game, Options{}).profile;
-  if (hint != nullptr) game.check_profile(*hint);
+  // Known profiles, sub-game by sub-game the best of them: the incumbent that bounds the
+  // program, and the answer for sub-games a limit stops. Best response gives an NE, which
+  // for W often beats the cooperative sweep (that one freezes in pairs).
+  std::vector<Profile> known{solve_best_response(game, Options{}).profile};
+  if (objective == ExactObjective::welfare) known.push_back(solve_cooperative_local(game, Options{}).profile);
+  if (hint != nullptr) {
+    game.check_profile(*hint);
+    known.push_back(*hint);
+  }
   Maximum out;
   out.profile = game.preferred_profile();
   out.proven = true;
@@ -274,16 +318,16 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
     double value = 0;
     std::string message;
     bool solved = false;
-    std::vector<int> fallback = restrict_to(dynamics, members);
+    std::vector<int> fallback = restrict_to(known.front(), members);
     if (static_cast<int>(members.size()) > kMaxSubgameVehicles) {
       message = "a sub-game of " + std::to_string(members.size()) + " vehicles exceeds the exact search's " +
                 std::to_string(kMaxSubgameVehicles);
     } else if (out.message.empty()) {
       const Subgame sub = make_subgame(game, members);
       SubgameProgram program(game, sub, marginal, limits, watch, out.nodes, stored);
-      if (hint != nullptr) {
-        std::vector<int> hinted = restrict_to(*hint, members);
-        if (program.value_of(hinted) > program.value_of(fallback)) fallback = std::move(hinted);
+      for (const Profile& profile : known) {
+        std::vector<int> slots_known = restrict_to(profile, members);
+        if (program.value_of(slots_known) > program.value_of(fallback)) fallback = std::move(slots_known);
       }
       solved = program.run(slots, value, message, fallback);
     } else {
