@@ -56,7 +56,7 @@ target_link_libraries(platoon_model PUBLIC Boost::boost nlohmann_json::nlohmann_
 add_library(platoon_solvers
   solvers/registry.cpp solvers/solution_json.cpp
   solvers/best_response/best_response.cpp
-  solvers/exact/dynamic_program.cpp
+  solvers/exact/dynamic_program.cpp solvers/exact/lagrangian.cpp
   solvers/enumeration/enumerate.cpp
   solvers/milp/milp.cpp)
 target_link_libraries(platoon_solvers PUBLIC platoon_model Threads::Threads)

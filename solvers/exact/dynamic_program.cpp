@@ -1,11 +1,13 @@
 #include <bit>
 #include <cmath>
+#include <optional>
 #include <unordered_map>
 
 #include "model/evaluation.hpp"
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/exact/exact.hpp"
+#include "solvers/exact/lagrangian.hpp"
 #include "solvers/milp/milp.hpp"
 
 namespace platoon {
@@ -20,6 +22,8 @@ struct Reached {
 
 /// Conservative bytes per stored state (hash node, bucket, payload).
 constexpr std::size_t kBytesPerState = 80;
+/// Subgradient steps for the relaxation's prices, once per sub-game.
+constexpr int kPriceIterations = 100;
 
 class SubgameProgram {
  public:
@@ -55,10 +59,28 @@ class SubgameProgram {
     return total;
   }
 
-  /// Solves the sub-game; false (with `message`) when a limit stopped it. `incumbent` is
-  /// a known profile of the members: states that cannot beat it are dropped.
-  bool run(std::vector<int>& slots, double& value, std::string& message, const std::vector<int>& incumbent) {
-    const double floor = value_of(incumbent);
+  /// Solves the sub-game: `best` comes in as a known profile of the members and leaves as
+  /// the best found, `value` its objective. False (with `message`) when a limit stopped
+  /// the search; `best` is then the best known and bound() still holds.
+  bool run(std::vector<int>& best, double& value, std::string& message) {
+    double floor = value_of(best);
+    // The relaxation bounds the states; its relaxed solutions, repaired into profiles and
+    // improved by moving one member at a time, give the incumbent the bound is held to.
+    relaxation_.emplace(sub_, platoon_term_);
+    relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
+      std::vector<int> repaired(slot_of.size());
+      for (std::size_t m = 0; m < slot_of.size(); ++m) {
+        repaired[m] = slot_of[m] >= 0 ? sub_.first_slot + slot_of[m] : game_.preferred_slot(sub_.vehicles[m]);
+      }
+      const double v = value_of(repaired);
+      if (v > floor) {
+        floor = v;
+        best = std::move(repaired);
+      }
+      return v;
+    });
+    floor = improve(best);
+    value = floor;
     const double margin = 1e-9 * std::max(1.0, std::abs(floor));
     layers_.resize(static_cast<std::size_t>(sub_.slot_span()));
     std::unordered_map<std::uint64_t, Reached> before{{0, {0.0, 0, 0}}};
@@ -69,8 +91,8 @@ class SubgameProgram {
       started |= sub_.starts[static_cast<std::size_t>(k)];
       for (const auto& [waiting, reached] : before) {
         // Branch and bound on the program's states: drop one that cannot reach the incumbent.
-        if (reached.value + ceiling(k, waiting | (sub_.all & ~started) | sub_.starts[static_cast<std::size_t>(k)]) <
-            floor - margin) {
+        const std::uint64_t remaining = waiting | (sub_.all & ~started) | sub_.starts[static_cast<std::size_t>(k)];
+        if (reached.value + std::min(ceiling(k, remaining), relaxation_->bound(k, remaining)) < floor - margin) {
           continue;
         }
         const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
@@ -99,23 +121,49 @@ class SubgameProgram {
     }
     // Every window has closed by the last slot, so the only final state is "nobody waits";
     // if bounding dropped every path to it, the incumbent was optimal.
-    if (!layers_.back().count(0) || layers_.back().at(0).value < floor) {
-      slots = incumbent;
-      value = floor;
-      return true;
-    }
+    if (!layers_.back().count(0) || layers_.back().at(0).value < floor) return true;
     std::uint64_t waiting = 0;
     value = layers_.back().at(0).value;
-    slots.assign(static_cast<std::size_t>(sub_.size()), -1);
     for (int k = sub_.slot_span() - 1; k >= 0; --k) {
       const Reached& r = layers_[static_cast<std::size_t>(k)].at(waiting);
-      for (std::uint64_t c = r.chosen; c != 0; c &= c - 1) slots[static_cast<std::size_t>(std::countr_zero(c))] = sub_.first_slot + k;
+      for (std::uint64_t c = r.chosen; c != 0; c &= c - 1) best[static_cast<std::size_t>(std::countr_zero(c))] = sub_.first_slot + k;
       waiting = r.previous;
     }
     return true;
   }
 
+  /// A proven upper bound on the sub-game's objective (once run() has started).
+  double bound() const { return relaxation_ ? relaxation_->bound(0, sub_.all) : 1e308; }
+
  private:
+  /// Moves one member at a time to the slot of its window that raises the objective most,
+  /// until none does; returns the objective.
+  double improve(std::vector<int>& slots) {
+    double value = value_of(slots);
+    for (bool moved = true; moved;) {
+      moved = false;
+      for (int m = 0; m < sub_.size(); ++m) {
+        const int vehicle = sub_.vehicles[static_cast<std::size_t>(m)];
+        int& slot = slots[static_cast<std::size_t>(m)];
+        const int kept = slot;
+        int best_slot = kept;
+        for (int t = game_.first_slot(vehicle); t <= game_.last_slot(vehicle); ++t) {
+          if (t == kept) continue;
+          slot = t;
+          const double v = value_of(slots);
+          // A relative margin keeps rounding from cycling between equal profiles.
+          if (v > value + 1e-12 * std::max(1.0, std::abs(value))) {
+            value = v;
+            best_slot = t;
+          }
+        }
+        slot = best_slot;
+        moved = moved || best_slot != kept;
+      }
+    }
+    return value;
+  }
+
   /// Adds member k to the group leaving at slot_, returning what that adds.
   double join(int k) {
     const auto& path = sub_.paths[static_cast<std::size_t>(k)];
@@ -204,6 +252,30 @@ class SubgameProgram {
     const std::size_t k = static_cast<std::size_t>(slot_index_);
     for (std::uint64_t m = pending; m != 0; m &= m - 1) total -= least_cost_[static_cast<std::size_t>(std::countr_zero(m)) * span + k];
     for (std::uint64_t m = after; m != 0; m &= m - 1) total -= least_cost_[static_cast<std::size_t>(std::countr_zero(m)) * span + k + 1];
+    return std::min(total, priced_ceiling(next, waiting, group));
+  }
+
+  /// The same completions bounded with the relaxation's prices: members that leave later
+  /// are worth their price plus the later slots' M_t; a pending member joins (at its
+  /// deviation cost, the edges' gain counted per edge) or leaves later.
+  double priced_ceiling(std::size_t next, std::uint64_t waiting, double group) const {
+    const std::uint64_t pending = pending_[next];
+    const std::uint64_t after = (waiting & ~pending) | later_;
+    double total = base_ + group + relaxation_->slots_from(slot_index_ + 1);
+    for (int e = 0; e < sub_.edge_count; ++e) {
+      const int c = counts_[static_cast<std::size_t>(e)];
+      const int p = std::popcount(sub_.users[static_cast<std::size_t>(e)] & pending);
+      double gain = 0;
+      for (int a = game_.saving_nondecreasing() ? p : 1; a <= p; ++a) {
+        gain = std::max(gain, platoon_term_[static_cast<std::size_t>(c + a)] - platoon_term_[static_cast<std::size_t>(c)]);
+      }
+      total += gain * edge_lengths_[static_cast<std::size_t>(e)];
+    }
+    for (std::uint64_t m = pending; m != 0; m &= m - 1) {
+      const int member = std::countr_zero(m);
+      total += std::max(-sub_.deviation(member, slot_index_), relaxation_->price(member));
+    }
+    for (std::uint64_t m = after; m != 0; m &= m - 1) total += relaxation_->price(std::countr_zero(m));
     return total;
   }
 
@@ -238,6 +310,7 @@ class SubgameProgram {
   std::size_t& stored_;
   std::vector<int> counts_;
   std::vector<double> least_cost_;
+  std::optional<SlotRelaxation> relaxation_;
   std::vector<double> edge_ceiling_;  // per number of users, see prepare_edge_ceiling
   std::vector<double> platoon_term_;  // the objective's edge term of one platoon of n
   std::vector<double> edge_lengths_;  // per local edge
@@ -314,34 +387,30 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
   out.proven = true;
   std::size_t stored = 0;
   for (const std::vector<int>& members : independent_subgames(game)) {
-    std::vector<int> slots;
-    double value = 0;
-    std::string message;
+    std::vector<int> best = restrict_to(known.front(), members);
+    double bound = trivial_bound(game, members);
+    std::string message = out.message;
     bool solved = false;
-    std::vector<int> fallback = restrict_to(known.front(), members);
     if (static_cast<int>(members.size()) > kMaxSubgameVehicles) {
       message = "a sub-game of " + std::to_string(members.size()) + " vehicles exceeds the exact search's " +
                 std::to_string(kMaxSubgameVehicles);
-    } else if (out.message.empty()) {
+    } else if (message.empty()) {
       const Subgame sub = make_subgame(game, members);
       SubgameProgram program(game, sub, marginal, limits, watch, out.nodes, stored);
       for (const Profile& profile : known) {
-        std::vector<int> slots_known = restrict_to(profile, members);
-        if (program.value_of(slots_known) > program.value_of(fallback)) fallback = std::move(slots_known);
+        std::vector<int> slots = restrict_to(profile, members);
+        if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);
       }
-      solved = program.run(slots, value, message, fallback);
-    } else {
-      message = out.message;
+      double value = 0;
+      solved = program.run(best, value, message);
+      bound = solved ? value : std::min(bound, program.bound());
     }
-    if (solved) {
-      for (std::size_t k = 0; k < members.size(); ++k) out.profile[static_cast<std::size_t>(members[k])] = slots[k];
-      out.bound += value;
-      continue;
+    for (std::size_t k = 0; k < members.size(); ++k) out.profile[static_cast<std::size_t>(members[k])] = best[k];
+    out.bound += bound;
+    if (!solved) {
+      out.proven = false;
+      if (out.message.empty()) out.message = message;
     }
-    out.proven = false;
-    if (out.message.empty()) out.message = message;
-    for (std::size_t k = 0; k < members.size(); ++k) out.profile[static_cast<std::size_t>(members[k])] = fallback[k];
-    out.bound += trivial_bound(game, members);
   }
   // The value is recomputed from scratch: the program's sum and the evaluation agree to
   // rounding, and the reported figure is the evaluation's.

@@ -1,0 +1,144 @@
+#include "solvers/exact/lagrangian.hpp"
+
+#include <algorithm>
+#include <bit>
+
+namespace platoon {
+
+SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& platoon_term)
+    : sub_(sub), term_(platoon_term) {
+  const std::size_t edges = static_cast<std::size_t>(sub.edge_count);
+  // Index `edges` is a virtual edge above the origin: its children are the first edges.
+  parent_.assign(edges, -1);
+  children_.assign(edges + 1, {});
+  owners_.assign(edges + 1, {});
+  lengths_.assign(edges + 1, 0.0);
+  for (int m = 0; m < sub.size(); ++m) {
+    const auto& path = sub.paths[static_cast<std::size_t>(m)];
+    for (std::size_t j = 0; j < path.size(); ++j) {
+      const std::size_t e = static_cast<std::size_t>(path[j]);
+      parent_[e] = j == 0 ? -1 : path[j - 1];
+      lengths_[e] = sub.lengths[static_cast<std::size_t>(m)][j];
+    }
+    owners_[path.empty() ? edges : static_cast<std::size_t>(path.back())].push_back(m);
+  }
+  for (std::size_t e = 0; e < edges; ++e) {
+    children_[parent_[e] < 0 ? edges : static_cast<std::size_t>(parent_[e])].push_back(static_cast<int>(e));
+  }
+  best_.assign(edges + 1, {});
+  own_order_.assign(edges + 1, {});
+  split_.assign(edges + 1, {});
+  prices_.assign(static_cast<std::size_t>(sub.size()), 0.0);
+  best_prices_ = prices_;
+  best_suffix_.assign(static_cast<std::size_t>(sub.slot_span()) + 1, 1e308);
+  best_suffix_.back() = 0;
+}
+
+void SlotRelaxation::solve_edge(int e, int t) {
+  const std::size_t at = static_cast<std::size_t>(e);
+  const std::uint64_t present = sub_.in_window[static_cast<std::size_t>(t)];
+  std::vector<int>& own = own_order_[at];
+  own.clear();
+  for (int m : owners_[at]) {
+    if ((present >> m) & 1) own.push_back(m);
+  }
+  const auto cost = [&](int m) { return sub_.deviation(m, t) + prices_[static_cast<std::size_t>(m)]; };
+  std::sort(own.begin(), own.end(), [&](int a, int b) { return cost(a) < cost(b); });
+  std::vector<double> current(own.size() + 1, 0.0);
+  for (std::size_t j = 0; j < own.size(); ++j) current[j + 1] = current[j] - cost(own[j]);
+  split_[at].resize(children_[at].size());
+  for (std::size_t c = 0; c < children_[at].size(); ++c) {
+    const std::vector<double>& child = best_[static_cast<std::size_t>(children_[at][c])];
+    std::vector<double> merged(current.size() + child.size() - 1, -1e308);
+    std::vector<int>& from_child = split_[at][c];
+    from_child.assign(merged.size(), 0);
+    for (std::size_t a = 0; a < current.size(); ++a) {
+      for (std::size_t b = 0; b < child.size(); ++b) {
+        const double v = current[a] + child[b];
+        if (v > merged[a + b]) {
+          merged[a + b] = v;
+          from_child[a + b] = static_cast<int>(b);
+        }
+      }
+    }
+    current = std::move(merged);
+  }
+  for (std::size_t j = 0; j < current.size(); ++j) current[j] += term_[j] * lengths_[at];
+  best_[at] = std::move(current);
+}
+
+void SlotRelaxation::take(int e, int count, std::uint64_t& chosen) const {
+  // An explicit stack: paths in a deep tree are long.
+  std::vector<std::pair<int, int>> stack{{e, count}};
+  while (!stack.empty()) {
+    auto [edge, n] = stack.back();
+    stack.pop_back();
+    const std::size_t at = static_cast<std::size_t>(edge);
+    for (std::size_t c = children_[at].size(); c-- > 0;) {
+      const int from_child = split_[at][c][static_cast<std::size_t>(n)];
+      if (from_child > 0) stack.emplace_back(children_[at][c], from_child);
+      n -= from_child;
+    }
+    for (int j = 0; j < n; ++j) chosen |= std::uint64_t{1} << own_order_[at][static_cast<std::size_t>(j)];
+  }
+}
+
+double SlotRelaxation::solve_slot(int t, std::uint64_t& chosen) {
+  // A parent's id is below its children's (ids follow the paths from the origin).
+  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t);
+  solve_edge(sub_.edge_count, t);
+  const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
+  const auto best = std::max_element(top.begin(), top.end());
+  chosen = 0;
+  take(sub_.edge_count, static_cast<int>(best - top.begin()), chosen);
+  return *best;
+}
+
+void SlotRelaxation::optimise(double target, int iterations,
+                              const std::function<double(const std::vector<int>&)>& repair) {
+  const std::size_t span = static_cast<std::size_t>(sub_.slot_span());
+  const std::size_t n = static_cast<std::size_t>(sub_.size());
+  std::vector<double> suffix(span + 1, 0.0);
+  std::vector<int> times_chosen(n);
+  std::vector<int> slot_of(n);
+  double theta = 1.0;
+  int stale = 0;
+  for (int it = 0; it < iterations; ++it) {
+    std::fill(times_chosen.begin(), times_chosen.end(), 0);
+    std::fill(slot_of.begin(), slot_of.end(), -1);
+    for (std::size_t t = span; t-- > 0;) {
+      std::uint64_t chosen = 0;
+      suffix[t] = suffix[t + 1] + solve_slot(static_cast<int>(t), chosen);
+      for (std::uint64_t c = chosen; c != 0; c &= c - 1) {
+        const std::size_t m = static_cast<std::size_t>(std::countr_zero(c));
+        if (times_chosen[m]++ == 0) slot_of[m] = static_cast<int>(t);
+      }
+    }
+    target = std::max(target, repair(slot_of));
+    double total = suffix[0];
+    for (double p : prices_) total += p;
+    if (total < best_total_) {
+      best_total_ = total;
+      best_prices_ = prices_;
+      best_suffix_ = suffix;
+      stale = 0;
+    } else if (++stale >= 5) {
+      theta /= 2;
+      stale = 0;
+    }
+    double norm = 0;
+    for (int c : times_chosen) norm += static_cast<double>((1 - c) * (1 - c));
+    // Every member chosen exactly once: the relaxed solution is a profile, the bound exact.
+    if (norm == 0 || best_total_ <= target || theta < 1e-6) break;
+    const double step = theta * (total - target) / norm;
+    for (std::size_t m = 0; m < n; ++m) prices_[m] -= step * static_cast<double>(1 - times_chosen[m]);
+  }
+}
+
+double SlotRelaxation::bound(int k, std::uint64_t remaining) const {
+  double total = slots_from(k);
+  for (std::uint64_t r = remaining; r != 0; r &= r - 1) total += best_prices_[static_cast<std::size_t>(std::countr_zero(r))];
+  return total;
+}
+
+}  // namespace platoon

@@ -1,0 +1,65 @@
+#pragma once
+/// A Lagrangian bound for the exact maximisers: relax "each member leaves at exactly one
+/// slot" with a price lambda_i per member. The relaxed problem splits into one problem per
+/// slot, choose any group of the members whose window holds it, which a dynamic program over
+/// the road tree solves exactly for any edge term. For every lambda,
+///   max over profiles of the objective  <=  sum_i lambda_i + sum_t M_t(lambda),
+/// and the same holds for what any set of members still to leave can add from a slot on,
+/// with the sums restricted to those members and those slots. Subgradient steps look for a
+/// lambda that makes the bound tight.
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "model/subgames.hpp"
+
+namespace platoon {
+
+class SlotRelaxation {
+ public:
+  /// `platoon_term[n]`: the objective's edge term per metre for a platoon of n (n f(n) for
+  /// W, r(n) for Phi), for 0 <= n <= sub.size().
+  SlotRelaxation(const Subgame& sub, const std::vector<double>& platoon_term);
+
+  /// Improves the prices by subgradient steps toward `target` (a known value: the bound
+  /// cannot go below it). Keeps the best prices found. After each step `repair` gets the
+  /// relaxed solution as a slot index per member (-1 where no slot chose it; the last
+  /// slot that did otherwise) and returns the value of a profile made from it, which
+  /// raises the target when it is better.
+  void optimise(double target, int iterations, const std::function<double(const std::vector<int>&)>& repair);
+
+  /// The bound on what `remaining` can add from slot index k on.
+  double bound(int k, std::uint64_t remaining) const;
+  /// The price of member m.
+  double price(int m) const { return best_prices_[static_cast<std::size_t>(m)]; }
+  /// sum over slot indices t >= k of M_t at the best prices.
+  double slots_from(int k) const { return best_suffix_[static_cast<std::size_t>(k)]; }
+
+ private:
+  /// M_t(prices) and the group that attains it (as a member mask).
+  double solve_slot(int t, std::uint64_t& chosen);
+  /// Best value of each number of members taken in the subtree of local edge e.
+  void solve_edge(int e, int t);
+  void take(int e, int count, std::uint64_t& chosen) const;
+
+  const Subgame& sub_;
+  const std::vector<double>& term_;
+  std::vector<int> parent_;                 // per local edge, -1 at the origin
+  std::vector<std::vector<int>> children_;  // per local edge
+  std::vector<int> roots_;
+  std::vector<std::vector<int>> owners_;    // per local edge: members whose path ends there
+  std::vector<double> lengths_;             // per local edge
+
+  std::vector<double> prices_;
+  std::vector<double> best_prices_;
+  std::vector<double> best_suffix_;  // per slot index, plus one 0 at the end
+  double best_total_ = 1e308;
+
+  // Per edge: best value by count; per edge and child: how many that child gives, by count.
+  std::vector<std::vector<double>> best_;
+  std::vector<std::vector<int>> own_order_;  // owners available at the slot, cheapest first
+  std::vector<std::vector<std::vector<int>>> split_;
+};
+
+}  // namespace platoon
