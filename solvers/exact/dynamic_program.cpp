@@ -83,12 +83,20 @@ class SubgameProgram {
     value = floor;
     const double margin = 1e-9 * std::max(1.0, std::abs(floor));
     layers_.resize(static_cast<std::size_t>(sub_.slot_span()));
-    std::unordered_map<std::uint64_t, Reached> before{{0, {0.0, 0, 0}}};
+    const std::unordered_map<std::uint64_t, Reached> start{{0, {0.0, 0, 0}}};
     std::uint64_t started = 0;
     for (int k = 0; k < sub_.slot_span(); ++k) {
       slot_ = sub_.first_slot + k;
       auto& layer = layers_[static_cast<std::size_t>(k)];
+      const auto& before = k == 0 ? start : layers_[static_cast<std::size_t>(k) - 1];
       started |= sub_.starts[static_cast<std::size_t>(k)];
+      slot_index_ = k;
+      later_ = sub_.all & ~started;
+      double later_cost = 0, later_price = 0;
+      for (std::uint64_t m = later_; m != 0; m &= m - 1) {
+        later_cost += least_cost(std::countr_zero(m), k + 1);
+        later_price += relaxation_->price(std::countr_zero(m));
+      }
       for (const auto& [waiting, reached] : before) {
         // Branch and bound on the program's states: drop one that cannot reach the incumbent.
         const std::uint64_t remaining = waiting | (sub_.all & ~started) | sub_.starts[static_cast<std::size_t>(k)];
@@ -101,18 +109,20 @@ class SubgameProgram {
         for (std::uint64_t rest = available & ~must; rest != 0; rest &= rest - 1) free_.push_back(std::countr_zero(rest));
         pending_.assign(free_.size() + 1, 0);
         for (std::size_t j = free_.size(); j-- > 0;) pending_[j] = pending_[j + 1] | (std::uint64_t{1} << free_[j]);
-        later_ = sub_.all & ~started;
-        slot_index_ = k;
         floor_ = floor - margin;
         origin_ = waiting;
         base_ = reached.value;
         layer_ = &layer;
         double group = 0;
         for (std::uint64_t m = must; m != 0; m &= m - 1) group += join(std::countr_zero(m));
-        if (!choose(0, must, available & ~must, group, message)) return false;
+        Rest rest{later_cost, later_price};
+        for (int m : free_) {
+          rest.cost += least_cost(m, k);
+          rest.priced += priced_join(m);
+        }
+        if (!choose(0, must, available & ~must, group, rest, message)) return false;
         for (std::uint64_t m = must; m != 0; m &= m - 1) leave(std::countr_zero(m));
       }
-      before = layer;
       stored_ += layer.size();
       if (stored_ * kBytesPerState > limits_.memory_bytes) {
         message = "memory limit reached (" + std::to_string(stored_) + " states)";
@@ -181,7 +191,19 @@ class SubgameProgram {
   }
 
   /// Each subset of the free members joins the group or waits; every leaf is one transition.
-  bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, std::string& message) {
+  /// What the members not in the group cost a completion at least, kept as the choice
+  /// goes: least deviation costs (plain bound) and prices (relaxation bound). Pending
+  /// members count at this slot or later, the rest from the next slot on.
+  struct Rest {
+    double cost;
+    double priced;
+  };
+  double least_cost(int m, int k) const {
+    return least_cost_[static_cast<std::size_t>(m) * (static_cast<std::size_t>(sub_.slot_span()) + 1) + static_cast<std::size_t>(k)];
+  }
+  double priced_join(int m) const { return std::max(-sub_.deviation(m, slot_index_), relaxation_->price(m)); }
+
+  bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, Rest rest, std::string& message) {
     if (next == free_.size()) {
       if ((++nodes_ & 4095) == 0 || (limits_.nodes > 0 && nodes_ >= limits_.nodes)) {
         if (limits_.nodes > 0 && nodes_ >= limits_.nodes) {
@@ -199,13 +221,16 @@ class SubgameProgram {
       if (!fresh && value > it->second.value) it->second = Reached{value, origin_, chosen};
       return true;
     }
-    if (next > 0 && partial_ceiling(next, waiting, group) < floor_) return true;
+    if (next > 0 && partial_ceiling(next, waiting, group, rest) < floor_) return true;
     const int k = free_[next];
     const std::uint64_t bit = std::uint64_t{1} << k;
     // Members whose windows have not closed may wait: leave k for later first.
-    if (!choose(next + 1, chosen, waiting, group, message)) return false;
+    const Rest waits{rest.cost + least_cost(k, slot_index_ + 1) - least_cost(k, slot_index_),
+                     rest.priced + relaxation_->price(k) - priced_join(k)};
+    if (!choose(next + 1, chosen, waiting, group, waits, message)) return false;
+    const Rest joins{rest.cost - least_cost(k, slot_index_), rest.priced - priced_join(k)};
     const double gain = join(k);
-    const bool ok = choose(next + 1, chosen | bit, waiting & ~bit, group + gain, message);
+    const bool ok = choose(next + 1, chosen | bit, waiting & ~bit, group + gain, joins, message);
     leave(k);
     return ok;
   }
@@ -228,55 +253,38 @@ class SubgameProgram {
 
   /// An upper bound on every completion of a partial choice at the current slot: the
   /// free members from `next` on either join the group (whose counts are counts_) or wait.
-  /// Per edge, a of the p pending users join and the rest, with those waiting and those
-  /// not started, form later platoons worth at most edge_ceiling_; the worst split is taken.
-  double partial_ceiling(std::size_t next, std::uint64_t waiting, double group) const {
+  /// Plain: per edge, a of the p pending users join and the rest, with those waiting and
+  /// those not started, form later platoons worth at most edge_ceiling_; the worst split is
+  /// taken. Priced: members that leave later are worth their price plus the later slots'
+  /// M_t, and the group gains at most what all pending users joining could add per edge.
+  double partial_ceiling(std::size_t next, std::uint64_t waiting, double group, const Rest& rest) const {
     const std::uint64_t pending = pending_[next];
     const std::uint64_t after = (waiting & ~pending) | later_;
-    const std::size_t span = static_cast<std::size_t>(sub_.slot_span()) + 1;
-    double total = base_ + group;
+    const bool nondecreasing = game_.saving_nondecreasing();
+    double plain = 0;
+    double priced = 0;
     for (int e = 0; e < sub_.edge_count; ++e) {
       const std::uint64_t users = sub_.users[static_cast<std::size_t>(e)];
       const int c = counts_[static_cast<std::size_t>(e)];
       const int p = std::popcount(users & pending);
       const int w = std::popcount(users & after);
-      double best = -1e308;
-      // With a non-decreasing table both terms are convex in a: an end of the range is best.
-      const int step = game_.saving_nondecreasing() && p > 1 ? p : 1;
-      for (int a = 0; a <= p; a += step) {
-        const double joined = platoon_term_[static_cast<std::size_t>(c + a)] - platoon_term_[static_cast<std::size_t>(c)];
-        best = std::max(best, joined + edge_ceiling_[static_cast<std::size_t>(w + p - a)]);
-      }
-      total += best * edge_lengths_[static_cast<std::size_t>(e)];
-    }
-    const std::size_t k = static_cast<std::size_t>(slot_index_);
-    for (std::uint64_t m = pending; m != 0; m &= m - 1) total -= least_cost_[static_cast<std::size_t>(std::countr_zero(m)) * span + k];
-    for (std::uint64_t m = after; m != 0; m &= m - 1) total -= least_cost_[static_cast<std::size_t>(std::countr_zero(m)) * span + k + 1];
-    return std::min(total, priced_ceiling(next, waiting, group));
-  }
-
-  /// The same completions bounded with the relaxation's prices: members that leave later
-  /// are worth their price plus the later slots' M_t; a pending member joins (at its
-  /// deviation cost, the edges' gain counted per edge) or leaves later.
-  double priced_ceiling(std::size_t next, std::uint64_t waiting, double group) const {
-    const std::uint64_t pending = pending_[next];
-    const std::uint64_t after = (waiting & ~pending) | later_;
-    double total = base_ + group + relaxation_->slots_from(slot_index_ + 1);
-    for (int e = 0; e < sub_.edge_count; ++e) {
-      const int c = counts_[static_cast<std::size_t>(e)];
-      const int p = std::popcount(sub_.users[static_cast<std::size_t>(e)] & pending);
+      const double length = edge_lengths_[static_cast<std::size_t>(e)];
+      const auto added = [&](int a) {
+        return platoon_term_[static_cast<std::size_t>(c + a)] - platoon_term_[static_cast<std::size_t>(c)];
+      };
+      double split = -1e308;
       double gain = 0;
-      for (int a = game_.saving_nondecreasing() ? p : 1; a <= p; ++a) {
-        gain = std::max(gain, platoon_term_[static_cast<std::size_t>(c + a)] - platoon_term_[static_cast<std::size_t>(c)]);
+      // With a non-decreasing table both terms are convex in a (an end of the range is best)
+      // and the group's term grows with a.
+      for (int a = 0; a <= p; a += nondecreasing && p > 1 ? p : 1) {
+        split = std::max(split, added(a) + edge_ceiling_[static_cast<std::size_t>(w + p - a)]);
+        gain = std::max(gain, added(a));
       }
-      total += gain * edge_lengths_[static_cast<std::size_t>(e)];
+      plain += split * length;
+      priced += gain * length;
     }
-    for (std::uint64_t m = pending; m != 0; m &= m - 1) {
-      const int member = std::countr_zero(m);
-      total += std::max(-sub_.deviation(member, slot_index_), relaxation_->price(member));
-    }
-    for (std::uint64_t m = after; m != 0; m &= m - 1) total += relaxation_->price(std::countr_zero(m));
-    return total;
+    const double known = base_ + group;
+    return std::min(known + plain - rest.cost, known + priced + rest.priced + relaxation_->slots_from(slot_index_ + 1));
   }
 
   /// edge_ceiling_[n] bounds the sum of the objective's edge term over any split of n users
