@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <optional>
@@ -120,7 +121,11 @@ class SubgameProgram {
           rest.cost += least_cost(m, k);
           rest.priced += priced_join(m);
         }
-        if (!choose(0, must, available & ~must, group, rest, message)) return false;
+        if (!choose(0, must, available & ~must, group, rest, message)) {
+          message += " (at slot " + std::to_string(k + 1) + " of " + std::to_string(sub_.slot_span()) +
+                     " of a sub-game of " + std::to_string(sub_.size()) + " vehicles)";
+          return false;
+        }
         for (std::uint64_t m = must; m != 0; m &= m - 1) leave(std::countr_zero(m));
       }
       stored_ += layer.size();
