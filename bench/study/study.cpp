@@ -100,7 +100,8 @@ std::string solve_row(const StudyConfig& c, const InstanceSpec& spec, const Game
   Hooks hooks;
   hooks.cancel = cancel;
   const Result r = solver.solve(game, options, hooks);
-  interrupted = r.message == "interrupted";
+  // A stopped solve while Ctrl-C is set was cut short by it, not by the study's limits.
+  interrupted = r.status == Status::limit_reached && cancel != nullptr && cancel->load();
   const Evaluation ev = evaluate(game, r.profile);
   std::vector<std::string> cells;
   cells.push_back(game.instance().name);

@@ -29,8 +29,9 @@ constexpr int kPriceIterations = 100;
 class SubgameProgram {
  public:
   SubgameProgram(const Game& game, const Subgame& sub, const std::vector<double>& marginal, const Limits& limits,
-                 const StopWatch& watch, std::int64_t& nodes, std::size_t& stored)
+                 const StopWatch& watch, std::int64_t& nodes, std::size_t& stored, double pricing_from)
       : game_(game), sub_(sub), h_(marginal), limits_(limits), watch_(watch), nodes_(nodes), stored_(stored),
+        pricing_from_(pricing_from),
         counts_(static_cast<std::size_t>(sub.edge_count), 0) {
     const std::size_t span = static_cast<std::size_t>(sub.slot_span());
     least_cost_.assign(static_cast<std::size_t>(sub.size()) * (span + 1), 1e308);
@@ -48,14 +49,19 @@ class SubgameProgram {
 
   /// The objective of the sub-game when member k leaves at slots[k].
   double value_of(const std::vector<int>& slots) {
+    // Members in slot order, one group at a time: the local search calls this often.
+    std::vector<int> order(slots.size());
+    for (std::size_t m = 0; m < order.size(); ++m) order[m] = static_cast<int>(m);
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      return slots[static_cast<std::size_t>(a)] < slots[static_cast<std::size_t>(b)];
+    });
     double total = 0;
-    for (slot_ = sub_.first_slot; slot_ <= sub_.last_slot; ++slot_) {
-      for (int m = 0; m < sub_.size(); ++m) {
-        if (slots[static_cast<std::size_t>(m)] == slot_) total += join(m);
-      }
-      for (int m = 0; m < sub_.size(); ++m) {
-        if (slots[static_cast<std::size_t>(m)] == slot_) leave(m);
-      }
+    for (std::size_t begin = 0; begin < order.size();) {
+      std::size_t end = begin;
+      slot_ = slots[static_cast<std::size_t>(order[begin])];
+      while (end < order.size() && slots[static_cast<std::size_t>(order[end])] == slot_) total += join(order[end++]);
+      for (std::size_t j = begin; j < end; ++j) leave(order[j]);
+      begin = end;
     }
     return total;
   }
@@ -67,8 +73,10 @@ class SubgameProgram {
     double floor = value_of(best);
     // The relaxation bounds the states; its relaxed solutions, repaired into profiles and
     // improved by moving one member at a time, give the incumbent the bound is held to.
-    relaxation_.emplace(sub_, platoon_term_);
-    relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
+    relaxation_.emplace(sub_, platoon_term_, watch_);
+    // Where the program is small, pricing would cost more than it saves (the bound of
+    // unpriced members is left infinite, so the plain bounds decide).
+    if (transitions_estimate() > pricing_from_) relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
       std::vector<int> repaired(slot_of.size());
       for (std::size_t m = 0; m < slot_of.size(); ++m) {
         repaired[m] = slot_of[m] >= 0 ? sub_.first_slot + slot_of[m] : game_.preferred_slot(sub_.vehicles[m]);
@@ -147,6 +155,14 @@ class SubgameProgram {
     return true;
   }
 
+  /// About how many transitions the program has without bounds: 2^(members in the window)
+  /// per slot.
+  double transitions_estimate() const {
+    double total = 0;
+    for (std::uint64_t present : sub_.in_window) total += std::ldexp(1.0, std::popcount(present));
+    return total;
+  }
+
   /// A proven upper bound on the sub-game's objective (once run() has started).
   double bound() const { return relaxation_ ? relaxation_->bound(0, sub_.all) : 1e308; }
 
@@ -155,7 +171,7 @@ class SubgameProgram {
   /// until none does; returns the objective.
   double improve(std::vector<int>& slots) {
     double value = value_of(slots);
-    for (bool moved = true; moved;) {
+    for (bool moved = true; moved && watch_.stop_reason().empty();) {
       moved = false;
       for (int m = 0; m < sub_.size(); ++m) {
         const int vehicle = sub_.vehicles[static_cast<std::size_t>(m)];
@@ -321,6 +337,7 @@ class SubgameProgram {
   const StopWatch& watch_;
   std::int64_t& nodes_;
   std::size_t& stored_;
+  const double pricing_from_;
   std::vector<int> counts_;
   std::vector<double> least_cost_;
   std::optional<SlotRelaxation> relaxation_;
@@ -381,7 +398,7 @@ Result solve_exact(const Game& game, const Options& options, const Hooks& hooks,
 }  // namespace
 
 Maximum maximise(const Game& game, ExactObjective objective, const Limits& limits, const StopWatch& watch,
-                 const Profile* hint) {
+                 const Profile* hint, double pricing_from) {
   // W and Phi add, per slot, what each member brings to the group already there:
   // (m+1) f(m+1) - m f(m) for W, r(m+1) - r(m) = f(m+1) for Phi.
   const std::vector<double>& marginal =
@@ -409,7 +426,7 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
                 std::to_string(kMaxSubgameVehicles);
     } else if (message.empty()) {
       const Subgame sub = make_subgame(game, members);
-      SubgameProgram program(game, sub, marginal, limits, watch, out.nodes, stored);
+      SubgameProgram program(game, sub, marginal, limits, watch, out.nodes, stored, pricing_from);
       for (const Profile& profile : known) {
         std::vector<int> slots = restrict_to(profile, members);
         if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);

@@ -25,8 +25,12 @@ struct Maximum {
 /// checked against limits.memory_bytes as it grows.
 /// `hint`, when given, is a known profile that the program must beat to keep a state (the
 /// better of it and the dynamics' outcome is used): a good one prunes far more.
+/// `pricing_from`: sub-games whose unbounded program has more transitions than this are
+/// also bounded by the Lagrangian slot relaxation (lagrangian.hpp); below it the plain
+/// bounds are cheaper. Tests set 0 to check the priced bounds on games brute force can solve.
+inline constexpr double kPricingFrom = 1 << 16;
 Maximum maximise(const Game& game, ExactObjective objective, const Limits& limits, const StopWatch& watch,
-                 const Profile* hint = nullptr);
+                 const Profile* hint = nullptr, double pricing_from = kPricingFrom);
 
 /// `optimum`: a profile maximising W, with a matching upper bound. Engines: "dp", "milp".
 Result solve_optimum(const Game& game, const Options& options, const Hooks& hooks = {});

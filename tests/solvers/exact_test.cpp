@@ -9,6 +9,8 @@
 #include "model/game_state.hpp"
 #include "model/subgames.hpp"
 #include "solvers/enumeration/enumerate.hpp"
+#include "solvers/exact/exact.hpp"
+#include "solvers/exact/lagrangian.hpp"
 #include "solvers/registry.hpp"
 #include "tests/support.hpp"
 
@@ -83,6 +85,15 @@ TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
     EXPECT_NEAR(evaluate(game, pot.profile).potential, truth.max_potential, 1e-9) << "game " << g;
     EXPECT_TRUE(truth.equilibria.count(pot.profile)) << "the potential maximiser is an NE, game " << g;
 
+    // The same maximisers with the priced (Lagrangian) bounds on, which only larger games
+    // switch on by default.
+    const StopWatch watch(Limits{}, nullptr);
+    const Maximum priced_w = maximise(game, ExactObjective::welfare, Limits{}, watch, nullptr, 0);
+    const Maximum priced_phi = maximise(game, ExactObjective::potential, Limits{}, watch, nullptr, 0);
+    ASSERT_TRUE(priced_w.proven && priced_phi.proven);
+    EXPECT_NEAR(priced_w.value, truth.optimum, 1e-9) << "game " << g;
+    EXPECT_NEAR(priced_phi.value, truth.max_potential, 1e-9) << "game " << g;
+
     const Result brd = solve(game, "best-response");
     EXPECT_TRUE(truth.equilibria.count(brd.profile)) << "game " << g;
     const Result coop = solve(game, "cooperative-local");
@@ -155,8 +166,40 @@ TEST(Exact, CrowdedPaperWindowsAgreeWithBruteForce) {
       EXPECT_EQ(found, truth.equilibria) << "alpha " << alpha << " seed " << seed;
       EXPECT_NEAR(en.equilibria->social_optimum, truth.optimum, 1e-9);
       EXPECT_NEAR(evaluate(game, solve(game, "potential-max").profile).potential, truth.max_potential, 1e-9);
+      const StopWatch watch(Limits{}, nullptr);
+      EXPECT_NEAR(maximise(game, ExactObjective::welfare, Limits{}, watch, nullptr, 0).value, truth.optimum, 1e-9);
+      EXPECT_NEAR(maximise(game, ExactObjective::potential, Limits{}, watch, nullptr, 0).value, truth.max_potential, 1e-9);
     }
   }
+}
+
+TEST(Exact, SlotRelaxationBoundsTheOptimumAtEveryStep) {
+  // Weak duality holds for any prices: after 0, 1, 3 or 30 subgradient steps (aimed at a
+  // target far below, so the steps are large and the prices arbitrary) the bound is at
+  // least the brute-force maximum, for W and Phi, on games of one sub-game.
+  Rng rng(77);
+  int checked = 0;
+  for (int g = 0; g < 400 && checked < 120; ++g) {
+    const Game game = small_game(rng);
+    const auto groups = independent_subgames(game);
+    if (groups.size() != 1) continue;
+    ++checked;
+    const BruteForce truth = brute_force(game);
+    const Subgame sub = make_subgame(game, groups.front());
+    const StopWatch watch(Limits{}, nullptr);
+    for (Objective objective : {Objective::welfare, Objective::utility}) {
+      std::vector<double> term(1, 0.0);
+      for (double h : game.marginals(objective)) term.push_back(term.back() + h);
+      const double best = objective == Objective::welfare ? truth.optimum : truth.max_potential;
+      for (int steps : {0, 1, 3, 30}) {
+        SlotRelaxation relaxation(sub, term, watch);
+        relaxation.optimise(best - 100, steps, [](const std::vector<int>&) { return -1e308; });
+        if (steps == 0) continue;  // no prices yet: the bound is infinite
+        EXPECT_GE(relaxation.bound(0, sub.all) + 1e-9, best) << "game " << g << " steps " << steps;
+      }
+    }
+  }
+  EXPECT_GE(checked, 50);
 }
 
 TEST(Exact, IndependentSubgamesNeverShareASlotAndAnEdge) {
@@ -213,7 +256,7 @@ TEST(Exact, CancelStopsEveryExactEngineWithItsBestSoFar) {
     for (const char* name : {"optimum", "potential-max"}) {
       const Result r = find_solver(name)->solve(game, options, hooks);
       EXPECT_EQ(r.status, Status::limit_reached) << name << " " << engine;
-      EXPECT_EQ(r.message, "interrupted") << name << " " << engine;
+      EXPECT_EQ(r.message.rfind("interrupted", 0), 0u) << r.message << ": " << name << " " << engine;
       game.check_profile(r.profile);
     }
   }
