@@ -23,6 +23,8 @@ struct Reached {
 
 /// Conservative bytes per stored state (hash node, bucket, payload).
 constexpr std::size_t kBytesPerState = 80;
+/// From how many undecided free members on the exact priced cut is tried in a choice.
+constexpr std::size_t kExactCutFrom = 6;
 /// Subgradient steps for the relaxation's prices, once per sub-game.
 constexpr int kPriceIterations = 100;
 
@@ -76,7 +78,8 @@ class SubgameProgram {
     relaxation_.emplace(sub_, platoon_term_, watch_);
     // Where the program is small, pricing would cost more than it saves (the bound of
     // unpriced members is left infinite, so the plain bounds decide).
-    if (transitions_estimate() > pricing_from_) relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
+    priced_ = transitions_estimate() > pricing_from_;
+    if (priced_) relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
       std::vector<int> repaired(slot_of.size());
       for (std::size_t m = 0; m < slot_of.size(); ++m) {
         repaired[m] = slot_of[m] >= 0 ? sub_.first_slot + slot_of[m] : game_.preferred_slot(sub_.vehicles[m]);
@@ -124,10 +127,11 @@ class SubgameProgram {
         layer_ = &layer;
         double group = 0;
         for (std::uint64_t m = must; m != 0; m &= m - 1) group += join(std::countr_zero(m));
-        Rest rest{later_cost, later_price};
+        Rest rest{later_cost, later_price, later_price};
         for (int m : free_) {
           rest.cost += least_cost(m, k);
           rest.priced += priced_join(m);
+          rest.priced_after += relaxation_->price(m);
         }
         if (!choose(0, must, available & ~must, group, rest, message)) {
           message += " (at slot " + std::to_string(k + 1) + " of " + std::to_string(sub_.slot_span()) +
@@ -218,6 +222,7 @@ class SubgameProgram {
   struct Rest {
     double cost;
     double priced;
+    double priced_after;  // prices of the pending members and those leaving later
   };
   double least_cost(int m, int k) const {
     return least_cost_[static_cast<std::size_t>(m) * (static_cast<std::size_t>(sub_.slot_span()) + 1) + static_cast<std::size_t>(k)];
@@ -243,13 +248,22 @@ class SubgameProgram {
       return true;
     }
     if (next > 0 && partial_ceiling(next, waiting, group, rest) < floor_) return true;
+    // High in the tree of choices, where a cut saves most, the slot's problem is solved
+    // exactly over the pending members with the group so far forced in.
+    if (priced_ && free_.size() - next >= kExactCutFrom &&
+        base_ + group + relaxation_->forced_increment(slot_index_, pending_[next], counts_) + rest.priced_after +
+                relaxation_->slots_from(slot_index_ + 1) <
+            floor_) {
+      return true;
+    }
     const int k = free_[next];
     const std::uint64_t bit = std::uint64_t{1} << k;
     // Members whose windows have not closed may wait: leave k for later first.
     const Rest waits{rest.cost + least_cost(k, slot_index_ + 1) - least_cost(k, slot_index_),
-                     rest.priced + relaxation_->price(k) - priced_join(k)};
+                     rest.priced + relaxation_->price(k) - priced_join(k), rest.priced_after};
     if (!choose(next + 1, chosen, waiting, group, waits, message)) return false;
-    const Rest joins{rest.cost - least_cost(k, slot_index_), rest.priced - priced_join(k)};
+    const Rest joins{rest.cost - least_cost(k, slot_index_), rest.priced - priced_join(k),
+                     rest.priced_after - relaxation_->price(k)};
     const double gain = join(k);
     const bool ok = choose(next + 1, chosen | bit, waiting & ~bit, group + gain, joins, message);
     leave(k);
@@ -338,6 +352,7 @@ class SubgameProgram {
   std::int64_t& nodes_;
   std::size_t& stored_;
   const double pricing_from_;
+  bool priced_ = false;
   std::vector<int> counts_;
   std::vector<double> least_cost_;
   std::optional<SlotRelaxation> relaxation_;

@@ -34,9 +34,9 @@ SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& pl
   best_suffix_.back() = 0;
 }
 
-void SlotRelaxation::solve_edge(int e, int t) {
+void SlotRelaxation::solve_edge(int e, int t, std::uint64_t allowed) {
   const std::size_t at = static_cast<std::size_t>(e);
-  const std::uint64_t present = sub_.in_window[static_cast<std::size_t>(t)];
+  const std::uint64_t present = sub_.in_window[static_cast<std::size_t>(t)] & allowed;
   std::vector<int>& own = own_order_[at];
   own.clear();
   for (int m : owners_[at]) {
@@ -63,7 +63,8 @@ void SlotRelaxation::solve_edge(int e, int t) {
     }
     current = std::move(merged);
   }
-  for (std::size_t j = 0; j < current.size(); ++j) current[j] += term_[j] * lengths_[at];
+  const std::size_t base = offsets_ != nullptr && e < sub_.edge_count ? static_cast<std::size_t>((*offsets_)[at]) : 0;
+  for (std::size_t j = 0; j < current.size(); ++j) current[j] += (term_[base + j] - term_[base]) * lengths_[at];
   best_[at] = std::move(current);
 }
 
@@ -85,8 +86,8 @@ void SlotRelaxation::take(int e, int count, std::uint64_t& chosen) const {
 
 double SlotRelaxation::solve_slot(int t, std::uint64_t& chosen) {
   // A parent's id is below its children's (ids follow the paths from the origin).
-  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t);
-  solve_edge(sub_.edge_count, t);
+  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t, sub_.all);
+  solve_edge(sub_.edge_count, t, sub_.all);
   const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
   const auto best = std::max_element(top.begin(), top.end());
   chosen = 0;
@@ -133,6 +134,22 @@ void SlotRelaxation::optimise(double target, int iterations,
     const double step = theta * (total - target) / norm;
     for (std::size_t m = 0; m < n; ++m) prices_[m] -= step * static_cast<double>(1 - times_chosen[m]);
   }
+}
+
+double SlotRelaxation::forced_increment(int t, std::uint64_t optional, const std::vector<int>& counts) {
+  prices_ = best_prices_;
+  offsets_ = &counts;
+  for (int e = sub_.edge_count - 1; e >= 0; --e) {
+    if (sub_.users[static_cast<std::size_t>(e)] & optional) {
+      solve_edge(e, t, optional);
+    } else {
+      best_[static_cast<std::size_t>(e)].assign(1, 0.0);
+    }
+  }
+  solve_edge(sub_.edge_count, t, optional);
+  offsets_ = nullptr;
+  const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
+  return *std::max_element(top.begin(), top.end());
 }
 
 double SlotRelaxation::bound(int k, std::uint64_t remaining) const {

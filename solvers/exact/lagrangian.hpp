@@ -33,6 +33,10 @@ class SlotRelaxation {
 
   /// The bound on what `remaining` can add from slot index k on.
   double bound(int k, std::uint64_t remaining) const;
+  /// At slot index t with a group already there (its counts per local edge), the most the
+  /// `optional` members can add by joining, each charged its deviation and its price:
+  /// max over subsets J of [edge terms gained - sum over J of (beta + price)].
+  double forced_increment(int t, std::uint64_t optional, const std::vector<int>& counts);
   /// The price of member m.
   double price(int m) const { return best_prices_[static_cast<std::size_t>(m)]; }
   /// sum over slot indices t >= k of M_t at the best prices.
@@ -42,7 +46,7 @@ class SlotRelaxation {
   /// M_t(prices) and the group that attains it (as a member mask).
   double solve_slot(int t, std::uint64_t& chosen);
   /// Best value of each number of members taken in the subtree of local edge e.
-  void solve_edge(int e, int t);
+  void solve_edge(int e, int t, std::uint64_t allowed);
   void take(int e, int count, std::uint64_t& chosen) const;
 
   const Subgame& sub_;
@@ -54,6 +58,7 @@ class SlotRelaxation {
   std::vector<std::vector<int>> owners_;    // per local edge: members whose path ends there
   std::vector<double> lengths_;             // per local edge
 
+  const std::vector<int>* offsets_ = nullptr;  // counts already at each edge (forced_increment)
   std::vector<double> prices_;
   std::vector<double> best_prices_;
   std::vector<double> best_suffix_;  // per slot index, plus one 0 at the end
