@@ -202,6 +202,30 @@ TEST(Exact, SlotRelaxationBoundsTheOptimumAtEveryStep) {
   EXPECT_GE(checked, 50);
 }
 
+TEST(Exact, PricedAndPlainProgramsAgreeBeyondBruteForce) {
+  // Games of 12 to 16 vehicles in crowded windows (random trees, non-monotone tables, both
+  // deviation models, and the paper's set-up): the program with every priced bound on and
+  // the program with none must find the same maxima, and each maximiser must evaluate to it.
+  Rng rng(4242);
+  std::vector<Game> games;
+  while (games.size() < 30) {
+    Game game(testing::random_small_instance(rng, 16, 9));
+    if (game.vehicle_count() >= 12) games.push_back(std::move(game));
+  }
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) games.push_back(testing::paper_game(14, 300.0 * static_cast<double>(seed), seed));
+  const StopWatch watch(Limits{}, nullptr);
+  for (std::size_t g = 0; g < games.size(); ++g) {
+    for (ExactObjective objective : {ExactObjective::welfare, ExactObjective::potential}) {
+      const Maximum priced = maximise(games[g], objective, Limits{}, watch, nullptr, 0);
+      const Maximum plain = maximise(games[g], objective, Limits{}, watch, nullptr, 1e300);
+      ASSERT_TRUE(priced.proven && plain.proven) << "game " << g;
+      EXPECT_NEAR(priced.value, plain.value, 1e-9 * std::max(1.0, std::abs(plain.value))) << "game " << g;
+      const Evaluation ev = evaluate(games[g], priced.profile);
+      EXPECT_NEAR(objective == ExactObjective::welfare ? ev.welfare : ev.potential, priced.value, 1e-9) << "game " << g;
+    }
+  }
+}
+
 TEST(Exact, IndependentSubgamesNeverShareASlotAndAnEdge) {
   Rng rng(9);
   for (int g = 0; g < 200; ++g) {
