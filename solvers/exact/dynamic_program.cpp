@@ -26,7 +26,7 @@ constexpr std::size_t kBytesPerState = 80;
 /// From how many undecided free members on the exact priced cut is tried in a choice.
 constexpr std::size_t kExactCutFrom = 6;
 /// Subgradient steps for the relaxation's prices, once per sub-game.
-constexpr int kPriceIterations = 100;
+constexpr int kPriceIterations = 300;
 
 class SubgameProgram {
  public:
@@ -247,6 +247,13 @@ class SubgameProgram {
       if (!fresh && value > it->second.value) it->second = Reached{value, origin_, chosen};
       return true;
     }
+    // Cuts can run long without reaching a leaf: limits are looked at here too.
+    if ((++cuts_ & 1023) == 0) {
+      if (std::string why = watch_.stop_reason(); !why.empty()) {
+        message = why;
+        return false;
+      }
+    }
     if (next > 0 && partial_ceiling(next, waiting, group, rest) < floor_) return true;
     // High in the tree of choices, where a cut saves most, the slot's problem is solved
     // exactly over the pending members with the group so far forced in.
@@ -353,6 +360,7 @@ class SubgameProgram {
   std::size_t& stored_;
   const double pricing_from_;
   bool priced_ = false;
+  std::uint64_t cuts_ = 0;  // internal nodes of the choices, for the limit checks
   std::vector<int> counts_;
   std::vector<double> least_cost_;
   std::optional<SlotRelaxation> relaxation_;
