@@ -1,3 +1,4 @@
+#include <algorithm>
 // Benchmarks of the dynamics: best response on 100,000 vehicles, the speed-up of the
 // incremental best response over the from-scratch one, and every registered solver over N
 // on the paper's set-up. Solvers are found through the registry, as the tests find them.
@@ -113,6 +114,36 @@ void BM_PaperStudyExact(benchmark::State& state) {
   state.counters["mean_NE"] = equilibria / static_cast<double>(games.size());
 }
 BENCHMARK(BM_PaperStudyExact)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
+
+/// W* and max Phi proven at N = 50 (alpha 1500) for seeds 1 to 10, each solve with a 60 s
+/// limit: the total time, the slowest solve and how many were proven.
+void BM_ExactAtFifty(benchmark::State& state) {
+  std::vector<Game> games;
+  for (int seed = 1; seed <= 10; ++seed) {
+    GeneratorOptions o;
+    o.vehicles = 50;
+    o.alpha = 1500;
+    o.seed = static_cast<std::uint64_t>(seed);
+    games.emplace_back(generate_instance(o));
+  }
+  Options options;
+  options.limits.time_seconds = 60;
+  double proven = 0, slowest = 0;
+  for (auto _ : state) {
+    proven = slowest = 0;
+    for (const Game& game : games) {
+      for (const char* name : {"optimum", "potential-max"}) {
+        const Result r = find_solver(name)->solve(game, options, Hooks{});
+        proven += r.status == Status::optimal ? 1 : 0;
+        slowest = std::max(slowest, r.stats.seconds);
+      }
+    }
+  }
+  state.counters["proven"] = proven;
+  state.counters["solves"] = 2.0 * static_cast<double>(games.size());
+  state.counters["slowest_s"] = slowest;
+}
+BENCHMARK(BM_ExactAtFifty)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
 /// Every registered solver on the paper's set-up (alpha 1500, seed 1), over N, with a
 /// 10 s limit per solve (a stopped solve is counted in `limit_reached`); the exact
