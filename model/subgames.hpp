@@ -2,6 +2,7 @@
 /// Independent sub-games: vehicles that can never share both a slot and an edge do not
 /// affect each other's utilities, so the game splits into a product of smaller games.
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -40,7 +41,8 @@ struct Subgame {
   /// beta of member k at slot index t (from first_slot), t inside k's window; the searches
   /// read it in their inner loops, so it is tabulated once.
   double deviation(int k, int t) const {
-    return deviations[static_cast<std::size_t>(deviation_offset[static_cast<std::size_t>(k)] + t)];
+    const std::ptrdiff_t at = static_cast<std::ptrdiff_t>(deviation_offset[static_cast<std::size_t>(k)]) + t;
+    return deviations[static_cast<std::size_t>(at)];
   }
 
   std::vector<double> deviations;     ///< per member, its window's slots in order

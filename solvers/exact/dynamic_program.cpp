@@ -312,7 +312,7 @@ class SubgameProgram {
       const int w = std::popcount(users & after);
       const double length = edge_lengths_[static_cast<std::size_t>(e)];
       const auto added = [&](int a) {
-        return platoon_term_[static_cast<std::size_t>(c + a)] - platoon_term_[static_cast<std::size_t>(c)];
+        return platoon_term_[static_cast<std::size_t>(c) + static_cast<std::size_t>(a)] - platoon_term_[static_cast<std::size_t>(c)];
       };
       double split = -1e308;
       double gain = 0;
