@@ -134,10 +134,11 @@ void SlotRelaxation::optimise(double target, int iterations,
     const double step = theta * (total - target) / norm;
     for (std::size_t m = 0; m < n; ++m) prices_[m] -= step * static_cast<double>(1 - times_chosen[m]);
   }
+  // What is solved from now on (forced_increment) is solved at the best prices.
+  prices_ = best_prices_;
 }
 
 double SlotRelaxation::forced_increment(int t, std::uint64_t optional, const std::vector<int>& counts) {
-  prices_ = best_prices_;
   offsets_ = &counts;
   for (int e = sub_.edge_count - 1; e >= 0; --e) {
     if (sub_.users[static_cast<std::size_t>(e)] & optional) {
