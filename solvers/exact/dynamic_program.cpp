@@ -60,8 +60,9 @@ class SubgameProgram {
     double total = 0;
     for (std::size_t begin = 0; begin < order.size();) {
       std::size_t end = begin;
-      slot_ = slots[static_cast<std::size_t>(order[begin])];
-      while (end < order.size() && slots[static_cast<std::size_t>(order[end])] == slot_) total += join(order[end++]);
+      const int slot = slots[static_cast<std::size_t>(order[begin])];
+      slot_index_ = slot - sub_.first_slot;
+      while (end < order.size() && slots[static_cast<std::size_t>(order[end])] == slot) total += join(order[end++]);
       for (std::size_t j = begin; j < end; ++j) leave(order[j]);
       begin = end;
     }
@@ -98,7 +99,6 @@ class SubgameProgram {
     const std::unordered_map<std::uint64_t, Reached> start{{0, {0.0, 0, 0}}};
     std::uint64_t started = 0;
     for (int k = 0; k < sub_.slot_span(); ++k) {
-      slot_ = sub_.first_slot + k;
       auto& layer = layers_[static_cast<std::size_t>(k)];
       const auto& before = k == 0 ? start : layers_[static_cast<std::size_t>(k) - 1];
       started |= sub_.starts[static_cast<std::size_t>(k)];
@@ -111,7 +111,7 @@ class SubgameProgram {
       }
       for (const auto& [waiting, reached] : before) {
         // Branch and bound on the program's states: drop one that cannot reach the incumbent.
-        const std::uint64_t remaining = waiting | (sub_.all & ~started) | sub_.starts[static_cast<std::size_t>(k)];
+        const std::uint64_t remaining = waiting | later_ | sub_.starts[static_cast<std::size_t>(k)];
         if (reached.value + std::min(ceiling(k, remaining), relaxation_->bound(k, remaining)) < floor - margin) {
           continue;
         }
@@ -199,11 +199,11 @@ class SubgameProgram {
     return value;
   }
 
-  /// Adds member k to the group leaving at slot_, returning what that adds.
+  /// Adds member k to the group leaving at slot_index_, returning what that adds.
   double join(int k) {
     const auto& path = sub_.paths[static_cast<std::size_t>(k)];
     const auto& lengths = sub_.lengths[static_cast<std::size_t>(k)];
-    double gain = -sub_.deviation(k, slot_ - sub_.first_slot);
+    double gain = -sub_.deviation(k, slot_index_);
     for (std::size_t j = 0; j < path.size(); ++j) {
       int& n = counts_[static_cast<std::size_t>(path[j])];
       gain += h_[static_cast<std::size_t>(n)] * lengths[j];
@@ -371,9 +371,8 @@ class SubgameProgram {
   std::vector<int> free_;
   std::vector<std::uint64_t> pending_;  // pending_[j]: free_[j..] as a mask
   std::uint64_t later_ = 0;             // members whose window opens after the current slot
-  int slot_index_ = 0;
+  int slot_index_ = 0;                  // the slot being decided, from sub_.first_slot
   double floor_ = 0;                    // what a completion must reach to be kept
-  int slot_ = 0;
   std::uint64_t origin_ = 0;
   double base_ = 0;
   std::unordered_map<std::uint64_t, Reached>* layer_ = nullptr;
