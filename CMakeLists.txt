@@ -43,39 +43,76 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(CBC REQUIRED IMPORTED_TARGET cbc osi-clp)
+
+# Third-party engines, each behind its own option (scripts/install-deps.sh installs them all).
+option(PLATOON_WITH_CBC "Build the MILP engine of the exact maximisers (COIN-OR CBC)" ON)
 
 # The one shared game model: knows no solver.
 add_library(platoon_model
-  model/road_tree.cpp model/json_reader.cpp model/instance.cpp model/game.cpp
+  model/road_tree.cpp model/json_reader.cpp model/instance.cpp model/game.cpp model/players.cpp
   model/evaluation.cpp model/game_state.cpp model/generator.cpp model/subgames.cpp model/nfg_export.cpp)
 target_include_directories(platoon_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(platoon_model PUBLIC Boost::boost nlohmann_json::nlohmann_json)
 
-# Every solver family, each in its own folder, found through the registry.
-add_library(platoon_solvers
-  solvers/registry.cpp solvers/solution_json.cpp
-  solvers/best_response/best_response.cpp
-  solvers/exact/dynamic_program.cpp solvers/exact/lagrangian.cpp
-  solvers/enumeration/enumerate.cpp
-  solvers/milp/milp.cpp)
-target_link_libraries(platoon_solvers PUBLIC platoon_model Threads::Threads)
-# CBC stays behind solvers/milp/: only that folder includes COIN-OR headers.
-target_link_libraries(platoon_solvers PRIVATE PkgConfig::CBC)
+# What every solver shares: the entry shape, limits and stop watch, options, reports.
+add_library(platoon_solver_core solvers/solver.cpp solvers/report_format.cpp solvers/solution_json.cpp)
+target_link_libraries(platoon_solver_core PUBLIC platoon_model Threads::Threads)
 
-# The study harness, shared by the command, the tests and the benchmarks.
-add_library(platoon_study bench/study/study.cpp)
+# The registry: names to plug-ins, for the command, the study, the tests and the benchmarks.
+add_library(platoon_solvers solvers/registry.cpp)
+target_link_libraries(platoon_solvers PUBLIC platoon_solver_core)
+
+# A solver family: one folder under solvers/ and one call here (plus its line in
+# solvers/registry.cpp). OPTION is the CMake option guarding its third-party engine (the
+# family is left out when it is off), PACKAGES that engine's pkg-config modules (linked
+# privately: only the family's folder sees its headers), DEPENDS the families whose public
+# headers it uses. The registry sees PLATOON_HAS_<NAME>.
+function(platoon_solver_family name)
+  cmake_parse_arguments(F "" "OPTION" "SOURCES;DEPENDS;PACKAGES" ${ARGN})
+  if(F_OPTION AND NOT ${F_OPTION})
+    message(STATUS "platoon: solver family ${name} left out (${F_OPTION} is OFF)")
+    return()
+  endif()
+  add_library(platoon_family_${name} STATIC ${F_SOURCES})
+  target_link_libraries(platoon_family_${name} PUBLIC platoon_solver_core)
+  foreach(dependency IN LISTS F_DEPENDS)
+    target_link_libraries(platoon_family_${name} PUBLIC platoon_family_${dependency})
+  endforeach()
+  if(F_PACKAGES)
+    pkg_check_modules(PLATOON_PKG_${name} REQUIRED IMPORTED_TARGET ${F_PACKAGES})
+    target_link_libraries(platoon_family_${name} PRIVATE PkgConfig::PLATOON_PKG_${name})
+  endif()
+  target_link_libraries(platoon_solvers PUBLIC platoon_family_${name})
+  string(TOUPPER ${name} upper)
+  target_compile_definitions(platoon_solvers PRIVATE PLATOON_HAS_${upper}=1)
+endfunction()
+
+platoon_solver_family(best_response SOURCES solvers/best_response/best_response.cpp)
+platoon_solver_family(exact SOURCES solvers/exact/dynamic_program.cpp solvers/exact/lagrangian.cpp
+                      DEPENDS best_response)
+platoon_solver_family(enumeration SOURCES solvers/enumeration/enumerate.cpp DEPENDS exact best_response)
+platoon_solver_family(milp SOURCES solvers/milp/milp.cpp DEPENDS best_response
+                      OPTION PLATOON_WITH_CBC PACKAGES cbc osi-clp)
+
+# The study library: experiments over many instances, shared by the command, the fuzz
+# target, the tests and the benchmarks.
+add_library(platoon_study study/study.cpp study/study_config.cpp study/summaries.cpp study/plots.cpp)
 target_link_libraries(platoon_study PUBLIC platoon_solvers)
-
-add_library(platoon_cli_lib cli/commands.cpp)
-target_link_libraries(platoon_cli_lib PUBLIC platoon_study CLI11::CLI11)
 # Debian's interpreter, which has python3-matplotlib (a pyenv python3 on PATH would not).
 set(PLATOON_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with matplotlib, for the study's plots")
-target_compile_definitions(platoon_cli_lib PRIVATE
-  PLATOON_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/bench/plot_study.py" PLATOON_PYTHON="${PLATOON_PYTHON}")
+target_compile_definitions(platoon_study PRIVATE PLATOON_PYTHON="${PLATOON_PYTHON}")
+# The plot script sits where the program finds it, beside the build's binary as beside an
+# installed one: <bin>/../share/platoon (installed) or <bin>/share/platoon (build tree).
+configure_file(study/plot_study.py ${CMAKE_BINARY_DIR}/share/platoon/plot_study.py COPYONLY)
+
+add_library(platoon_cli_lib cli/commands.cpp cli/solver_flags.cpp)
+target_link_libraries(platoon_cli_lib PUBLIC platoon_study CLI11::CLI11)
 
 add_executable(platoon cli/main.cpp)
 target_link_libraries(platoon PRIVATE platoon_cli_lib)
+include(GNUInstallDirs)
+install(TARGETS platoon RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES study/plot_study.py DESTINATION ${CMAKE_INSTALL_DATADIR}/platoon)
 
 if(PLATOON_FUZZ)
   add_executable(platoon_fuzz fuzz/fuzz_inputs.cpp)

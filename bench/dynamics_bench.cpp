@@ -16,6 +16,17 @@ namespace {
 
 using namespace platoon;
 
+/// A figure of a solver's own report, read through the CSV cells it declares (0 when it
+/// has no such column): the benchmark knows no solver's result type.
+double report_figure(const SolverEntry& solver, const Game& game, const Result& result, const std::string& column) {
+  if (!result.report) return 0;
+  const std::vector<std::string> cells = result.report->csv_cells(game);
+  for (std::size_t k = 0; k < solver.csv_columns.size() && k < cells.size(); ++k) {
+    if (solver.csv_columns[k] == column && !cells[k].empty()) return std::stod(cells[k]);
+  }
+  return 0;
+}
+
 /// Peak resident memory of this process so far, in MiB.
 double peak_rss_mib() {
   rusage usage{};
@@ -65,7 +76,7 @@ void BM_IncrementalSpeedup(benchmark::State& state) {
   const Game& game = large_game(static_cast<int>(state.range(0)));
   const SolverEntry* solver = find_solver("best-response");
   Options plain;
-  plain.incremental = false;
+  plain.values.set("incremental", false);
   double plain_seconds = 0;
   double fast_seconds = 0;
   for (auto _ : state) {
@@ -107,7 +118,7 @@ void BM_PaperStudyExact(benchmark::State& state) {
       const Result a = enumerate->solve(game, Options{}, Hooks{});
       const Result b = potential->solve(game, Options{}, Hooks{});
       if (a.status != Status::optimal || b.status != Status::optimal) state.SkipWithError("not solved");
-      equilibria += a.equilibria->count;
+      equilibria += report_figure(*enumerate, game, a, "equilibrium_count");
     }
   }
   state.counters["instances"] = static_cast<double>(games.size());
@@ -146,16 +157,26 @@ void BM_ExactAtFifty(benchmark::State& state) {
 BENCHMARK(BM_ExactAtFifty)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
 /// Every registered solver on the paper's set-up (alpha 1500, seed 1), over N, with a
-/// 10 s limit per solve (a stopped solve is counted in `limit_reached`); the exact
-/// maximisers once per engine.
+/// 10 s limit per solve (a stopped solve is counted in `limit_reached`); solvers with an
+/// `engine` option once per engine.
 void register_solver_families() {
   struct Variant {
-    std::string label, solver, engine;
+    std::string label;
+    const SolverEntry* solver;
+    OptionValues values;
   };
   std::vector<Variant> variants;
   for (const SolverEntry& entry : registered_solvers()) {
-    variants.push_back({entry.name, entry.name, "dp"});
-    if (entry.name == "optimum" || entry.name == "potential-max") variants.push_back({entry.name + "[milp]", entry.name, "milp"});
+    const OptionSpec* engine = entry.option("engine");
+    if (engine == nullptr) {
+      variants.push_back({entry.name, &entry, {}});
+      continue;
+    }
+    for (const std::string& choice : engine->choices) {
+      OptionValues values;
+      values.set("engine", choice);
+      variants.push_back({entry.name + (choice == to_string(engine->default_value) ? "" : "[" + choice + "]"), &entry, values});
+    }
   }
   for (const Variant& v : variants) {
     auto* bench = benchmark::RegisterBenchmark(("BM_Solver/" + v.label).c_str(), [v](benchmark::State& state) {
@@ -166,16 +187,15 @@ void register_solver_families() {
       const Game game(generate_instance(o));
       Options options;
       options.limits.time_seconds = 10;
-      options.engine = v.engine;
-      const SolverEntry* solver = find_solver(v.solver);
+      options.values = v.values;
       Result result;
       for (auto _ : state) {
-        result = solver->solve(game, options, Hooks{});
+        result = v.solver->solve(game, options, Hooks{});
         benchmark::DoNotOptimize(result.profile.data());
       }
       state.counters["limit_reached"] = result.status == Status::limit_reached ? 1 : 0;
       state.counters["nodes"] = static_cast<double>(result.stats.nodes);
-      if (result.equilibria) state.counters["NE"] = result.equilibria->count;
+      if (result.report) state.counters["NE"] = report_figure(*v.solver, game, result, "equilibrium_count");
     });
     bench->Unit(benchmark::kMillisecond);
     for (int n : {5, 10, 15, 20, 30, 50}) bench->Arg(n);

@@ -6,7 +6,7 @@
 
 #include <unistd.h>
 
-#include "bench/study/study.hpp"
+#include "study/study.hpp"
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "model/json_reader.hpp"
@@ -62,21 +62,16 @@ int run_generate(const GenerateArgs& args, std::ostream& out) {
 }
 
 int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>* cancel) {
-  const SolverEntry* solver = find_solver(args.solver);
-  if (solver == nullptr) {
-    throw InvalidInput("--solver", "unknown solver \"" + args.solver + "\" (known: " + solver_names() + ")");
-  }
-  if (!args.options.write_mps.empty() && args.options.engine != "milp") {
-    throw InvalidInput("--write-mps", "needs --engine milp");
-  }
-  const Game game(load_instance(args.file));
+  const SolverEntry& solver = require_solver(args.solver, "--solver");
   Options options = args.options;
+  options.values = args.flags.values_for(solver);  // checked before the file is read
   options.limits.memory_bytes = static_cast<std::size_t>(args.memory_mib * 1024 * 1024);
+  const Game game(load_instance(args.file));
   Hooks hooks;
   hooks.cancel = cancel;
-  const Result result = solver->solve(game, options, hooks);
-  const std::string text = args.format == "text" ? text_report(game, solver->name, result)
-                                                 : solution_to_json(game, solver->name, result, args.options.trace).dump(2) + "\n";
+  const Result result = solver.solve(game, options, hooks);
+  const std::string text = args.format == "text" ? text_report(game, solver.name, result)
+                                                 : solution_to_json(game, solver.name, result, args.options.trace).dump(2) + "\n";
   out << text;
   return result.status == Status::limit_reached ? 3 : 0;
 }
@@ -110,8 +105,17 @@ int run_evaluate(const EvaluateArgs& args, std::ostream& out) {
 }
 
 int run_list_solvers(std::ostream& out) {
-  for (const SolverEntry& e : registered_solvers()) out << std::left << std::setw(20) << e.name << e.description << "\n";
+  for (const SolverEntry& e : registered_solvers()) {
+    out << e.name << ": " << e.description << "\n" << describe_options(e) << "\n";
+  }
+  out << "Give an option as --NAME VALUE or --option NAME=VALUE to `platoon solve`, or under\n"
+         "\"options\" of a study config's solver entry.\n";
   return 0;
+}
+
+void print_solver_options(const std::string& name, std::ostream& out) {
+  const SolverEntry& solver = require_solver(name, "--solver");
+  out << "\nOptions of solver " << solver.name << " (" << solver.description << "):\n" << describe_options(solver);
 }
 
 }  // namespace platoon::cli
@@ -153,11 +157,7 @@ int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomi
   }
   err << "platoon study: " << outcome.rows << " rows in " << args.output << "/runs.csv (" << outcome.resumed
       << " resumed, " << outcome.limit_rows << " stopped by a limit) in " << outcome.seconds << " s\n";
-  if (args.plots) {
-    const std::string command =
-        std::string(PLATOON_PYTHON) + " '" + std::string(PLATOON_PLOT_SCRIPT) + "' '" + args.output + "'";
-    if (std::system(command.c_str()) != 0) err << "platoon study: the plots were not drawn (see the message above)\n";
-  }
+  if (args.plots) draw_plots(args.output, err);
   err << "platoon study: results in " << args.output << "/ (runs.csv, summary.csv, summary.md, evolution.csv, plots)\n";
   return 0;
 }

@@ -6,6 +6,7 @@
 #include <ostream>
 #include <string>
 
+#include "cli/solver_flags.hpp"
 #include "model/generator.hpp"
 #include "solvers/solver.hpp"
 
@@ -19,7 +20,8 @@ int run_generate(const GenerateArgs& args, std::ostream& out);
 struct SolveArgs {
   std::string file;
   std::string solver = "best-response";
-  Options options;
+  Options options;     ///< the shared limits and --trace
+  SolverFlags flags;   ///< the solver's own options
   std::string format = "json";
   double memory_mib = 4096;
 };
@@ -31,7 +33,10 @@ struct EvaluateArgs {
 };
 int run_evaluate(const EvaluateArgs& args, std::ostream& out);
 
+/// Every registered solver with its description and option table.
 int run_list_solvers(std::ostream& out);
+/// One solver's options, for `platoon solve --solver NAME --help`.
+void print_solver_options(const std::string& name, std::ostream& out);
 
 struct StudyArgs {
   std::string config;         ///< empty: the paper's study

@@ -46,9 +46,7 @@ int run_command(int argc, char** argv) {
   solve->add_option("--time-limit", sol.options.limits.time_seconds, "seconds; 0 for none")->check(CLI::Range(0.0, 1e9));
   solve->add_option("--node-limit", sol.options.limits.nodes, "search nodes (sweeps for the dynamics); 0 for none")->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
   solve->add_flag("--trace", sol.options.trace, "record every move of the dynamics");
-  solve->add_option("--engine", sol.options.engine, "exact solvers: dp (dynamic program) or milp (CBC)")
-      ->check(CLI::IsMember({"dp", "milp"}))->capture_default_str();
-  solve->add_option("--write-mps", sol.options.write_mps, "optimum/potential-max with --engine milp: also write the MILP here");
+  sol.flags.add_to(*solve);
   solve->add_option("--memory-limit", sol.memory_mib, "exact solvers: MiB of search state before giving up")
       ->check(CLI::Range(1.0, 1e7))->capture_default_str();
   solve->add_option("--format", sol.format, "json or text")->check(CLI::IsMember({"json", "text"}))->capture_default_str();
@@ -75,7 +73,17 @@ int run_command(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    const int status = app.exit(e);
+    // `solve --solver NAME --help` also lists that solver's own options.
+    if (solve->parsed() && solve->count("--solver") > 0) {
+      try {
+        print_solver_options(sol.solver, std::cout);
+      } catch (const platoon::InvalidInput& bad) {
+        std::cerr << "platoon: " << bad.what() << "\n";
+        return 2;
+      }
+    }
+    return status;
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {

@@ -1,11 +1,11 @@
 // libFuzzer target for every loader and for the evaluation of whatever loads.
 // The first byte picks the loader: 0 instance (then evaluation, dynamics, exact search
-// under small limits), 1 study config, 2 solution file against a fixed small game.
+// under small limits, every registered solver), 1 study config, 2 solution file against a fixed small game.
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
-#include "bench/study/study.hpp"
+#include "study/study.hpp"
 #include "model/errors.hpp"
 #include "model/evaluation.hpp"
 #include "model/game_state.hpp"
@@ -35,9 +35,11 @@ void exercise_instance(const std::string& text) {
   Options options;
   options.limits.nodes = 200;
   options.limits.time_seconds = 0.5;
-  for (const char* name : {"best-response", "cooperative-local", "enumerate", "potential-max"}) {
-    const Result r = find_solver(name)->solve(game, options, Hooks{});
-    (void)solution_to_json(game, name, r, true).dump();
+  // Every registered solver, with its default options: a new one is fuzzed by registering it.
+  for (const SolverEntry& solver : registered_solvers()) {
+    const Result r = solver.solve(game, options, Hooks{});
+    (void)solution_to_json(game, solver.name, r, true).dump();
+    if (r.report) (void)r.report->csv_cells(game);
   }
 }
 

@@ -39,27 +39,29 @@ RoadTree read_network(ObjectReader& top) {
   return RoadTree::build(origin, segments, "network");
 }
 
-std::shared_ptr<const SavingModel> read_saving(ObjectReader& top) {
-  ObjectReader s(top.required("saving"), "saving");
+}  // namespace
+
+std::shared_ptr<const SavingModel> parse_saving_model(const nlohmann::json& value, const std::string& path) {
+  ObjectReader s(value, path);
   const std::string model = s.required_string("model");
   std::shared_ptr<const SavingModel> out;
   if (model == "follower") {
     out = std::make_shared<FollowerSaving>(s.required_number("kp", 0.0));
   } else if (model == "table") {
-    const json& values = json_array(s.required("values"), "saving.values");
-    if (values.empty()) throw InvalidInput("saving.values", "needs at least one value");
+    const json& values = json_array(s.required("values"), s.path_of("values"));
+    if (values.empty()) throw InvalidInput(s.path_of("values"), "needs at least one value");
     std::vector<double> f;
-    for (std::size_t k = 0; k < values.size(); ++k) f.push_back(json_number(values[k], json_path("saving.values", k), 0.0));
+    for (std::size_t k = 0; k < values.size(); ++k) f.push_back(json_number(values[k], json_path(s.path_of("values"), k), 0.0));
     out = std::make_shared<TableSaving>(std::move(f));
   } else {
-    throw InvalidInput("saving.model", "unknown model \"" + model + "\" (expected follower or table)");
+    throw InvalidInput(s.path_of("model"), "unknown model \"" + model + "\" (expected follower or table)");
   }
   s.finish();
   return out;
 }
 
-std::shared_ptr<const DeviationCost> read_deviation(ObjectReader& top) {
-  ObjectReader d(top.required("deviation"), "deviation");
+std::shared_ptr<const DeviationCost> parse_deviation_cost(const nlohmann::json& value, const std::string& path) {
+  ObjectReader d(value, path);
   const std::string model = d.required_string("model");
   std::shared_ptr<const DeviationCost> out;
   if (model == "linear") {
@@ -69,11 +71,13 @@ std::shared_ptr<const DeviationCost> read_deviation(ObjectReader& top) {
     const double late = d.required_number("late", 0.0);
     out = std::make_shared<AsymmetricDeviation>(early, late);
   } else {
-    throw InvalidInput("deviation.model", "unknown model \"" + model + "\" (expected linear or asymmetric)");
+    throw InvalidInput(d.path_of("model"), "unknown model \"" + model + "\" (expected linear or asymmetric)");
   }
   d.finish();
   return out;
 }
+
+namespace {
 
 std::vector<Vehicle> read_vehicles(ObjectReader& top, const RoadTree& network) {
   const json& list = json_array(top.required("vehicles"), "vehicles");
@@ -132,8 +136,8 @@ Instance parse_instance(const std::string& text, const std::string& default_name
   Instance instance;
   instance.name = top.optional_string("name", default_name);
   instance.network = read_network(top);
-  instance.saving = read_saving(top);
-  instance.deviation = read_deviation(top);
+  instance.saving = parse_saving_model(top.required("saving"), "saving");
+  instance.deviation = parse_deviation_cost(top.required("deviation"), "deviation");
   instance.vehicles = read_vehicles(top, instance.network);
   top.finish();
   return instance;

@@ -2,6 +2,7 @@
 /// An instance of the platoon matching game as read from a file (SPEC §3).
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,11 @@ inline constexpr std::size_t kMaxVehicles = 5'000'000;
 /// Parses an instance (`platoon-instance/1`). `default_name` is used when the file has no
 /// `name`. Throws InvalidInput naming the JSON path and the reason.
 Instance parse_instance(const std::string& text, const std::string& default_name);
+
+/// The `saving` and `deviation` objects of an instance, read by the same rules wherever
+/// they appear (instance files, study configs); errors name `path`.
+std::shared_ptr<const SavingModel> parse_saving_model(const nlohmann::json& value, const std::string& path);
+std::shared_ptr<const DeviationCost> parse_deviation_cost(const nlohmann::json& value, const std::string& path);
 
 /// Reads and parses a file; the default name is the file name without `.json`.
 Instance load_instance(const std::string& file);

@@ -79,7 +79,27 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members) {
       sub.in_window[static_cast<std::size_t>(slot - sub.first_slot)] |= std::uint64_t{1} << k;
     }
   }
+  const std::size_t span = static_cast<std::size_t>(sub.slot_span()) + 1;
+  sub.least_costs.assign(members.size() * span, 1e308);
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    const int lo = game.first_slot(members[k]) - sub.first_slot;
+    for (int t = game.last_slot(members[k]) - sub.first_slot; t >= 0; --t) {
+      const double here = t >= lo ? sub.deviation(static_cast<int>(k), t) : 1e308;
+      sub.least_costs[k * span + static_cast<std::size_t>(t)] = std::min(here, sub.least_costs[k * span + static_cast<std::size_t>(t) + 1]);
+    }
+  }
+  sub.edge_lengths.assign(static_cast<std::size_t>(sub.edge_count), 0.0);
+  for (std::size_t k = 0; k < sub.paths.size(); ++k) {
+    for (std::size_t j = 0; j < sub.paths[k].size(); ++j) {
+      sub.edge_lengths[static_cast<std::size_t>(sub.paths[k][j])] = sub.lengths[k][j];
+    }
+  }
   return sub;
+}
+
+std::string subgame_size_message(std::size_t members) {
+  return "a sub-game of " + std::to_string(members) + " vehicles exceeds the exact search's " +
+         std::to_string(kMaxSubgameVehicles);
 }
 
 }  // namespace platoon

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "model/game.hpp"
@@ -45,12 +46,24 @@ struct Subgame {
     return deviations[static_cast<std::size_t>(at)];
   }
 
+  /// min beta of member k over the slots of its window at slot index t or later
+  /// (0 <= t <= slot_span()); 1e308 past its window. Both searches bound with it.
+  double least_cost(int k, int t) const {
+    return least_costs[static_cast<std::size_t>(k) * (static_cast<std::size_t>(slot_span()) + 1) +
+                       static_cast<std::size_t>(t)];
+  }
+
   std::vector<double> deviations;     ///< per member, its window's slots in order
   std::vector<int> deviation_offset;  ///< where member k's row would hold slot index 0
+  std::vector<double> least_costs;    ///< per member, slot_span() + 1 entries, see least_cost
+  std::vector<double> edge_lengths;   ///< d(e) per local edge
 };
 
 /// Largest sub-game the exact searches take (one bit per member in a 64-bit mask).
 inline constexpr int kMaxSubgameVehicles = 64;
+
+/// The one message for a sub-game above kMaxSubgameVehicles.
+std::string subgame_size_message(std::size_t members);
 
 /// Prepares `members` (ascending, at most kMaxSubgameVehicles) for exact search.
 Subgame make_subgame(const Game& game, const std::vector<int>& members);

@@ -1,30 +1,147 @@
 #include "solvers/registry.hpp"
 
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "model/errors.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/enumeration/enumerate.hpp"
 #include "solvers/exact/exact.hpp"
+#if PLATOON_HAS_MILP
+#include "solvers/milp/milp.hpp"
+#endif
 
 namespace platoon {
+namespace {
 
-std::string to_string(Status status) {
-  switch (status) {
-    case Status::equilibrium: return "equilibrium";
-    case Status::local_optimum: return "local-optimum";
-    case Status::optimal: return "optimal";
-    case Status::limit_reached: return "limit-reached";
+std::string type_name(OptionSpec::Type type) {
+  switch (type) {
+    case OptionSpec::Type::boolean: return "bool";
+    case OptionSpec::Type::integer: return "integer";
+    case OptionSpec::Type::real: return "number";
+    case OptionSpec::Type::choice: return "choice";
+    case OptionSpec::Type::text: return "text";
   }
-  return "unknown";
+  return "value";
+}
+
+std::string option_names(const SolverEntry& solver) {
+  std::string out;
+  for (const OptionSpec& o : solver.options) out += (out.empty() ? "" : ", ") + o.name;
+  return out.empty() ? "none" : out;
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& s : items) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+/// Checks one value against its entry; InvalidInput at `path` when it does not fit.
+OptionValue checked(const OptionSpec& spec, OptionValue value, const std::string& path) {
+  using Type = OptionSpec::Type;
+  // A whole number is also a number.
+  if (spec.type == Type::real && std::holds_alternative<std::int64_t>(value)) {
+    value = static_cast<double>(std::get<std::int64_t>(value));
+  }
+  const bool fits = (spec.type == Type::boolean && std::holds_alternative<bool>(value)) ||
+                    (spec.type == Type::integer && std::holds_alternative<std::int64_t>(value)) ||
+                    (spec.type == Type::real && std::holds_alternative<double>(value)) ||
+                    ((spec.type == Type::choice || spec.type == Type::text) && std::holds_alternative<std::string>(value));
+  if (!fits) throw InvalidInput(path, "must be a " + type_name(spec.type) + ", got " + to_string(value));
+  if (spec.type == Type::integer || spec.type == Type::real) {
+    const double x = spec.type == Type::integer ? static_cast<double>(std::get<std::int64_t>(value)) : std::get<double>(value);
+    if (!(x >= spec.min && x <= spec.max)) {
+      throw InvalidInput(path, to_string(value) + " is outside [" + to_string(OptionValue(spec.min)) + ", " +
+                                   to_string(OptionValue(spec.max)) + "]");
+    }
+  }
+  if (spec.type == Type::choice) {
+    const std::string& s = std::get<std::string>(value);
+    bool known = false;
+    for (const std::string& c : spec.choices) known = known || c == s;
+    if (!known) throw InvalidInput(path, "unknown value \"" + s + "\" (expected one of: " + join(spec.choices) + ")");
+  }
+  return value;
+}
+
+std::vector<SolverEntry> make_registry() {
+  // Engines of the exact maximisers: the dynamic program, then each optional engine.
+  std::vector<MaximiserEngine> engines{dynamic_program_engine()};
+#if PLATOON_HAS_MILP
+  engines.push_back(milp_engine());
+#endif
+  // Adding a solver family: its folder under solvers/, one CMake call, one line here.
+  return {best_response_solver(), cooperative_local_solver(), enumerate_solver(), potential_max_solver(engines),
+          optimum_solver(engines)};
+}
+
+}  // namespace
+
+const OptionSpec* SolverEntry::option(std::string_view key) const {
+  for (const OptionSpec& o : options) {
+    if (o.name == key) return &o;
+  }
+  return nullptr;
+}
+
+OptionValues SolverEntry::resolve(const OptionValues& given) const {
+  OptionValues out;
+  for (const auto& [key, value] : given.all()) {
+    const OptionSpec* spec = option(key);
+    if (spec == nullptr) {
+      throw InvalidInput(key, "unknown option of solver " + name + " (its options: " + option_names(*this) + ")");
+    }
+    out.set(key, checked(*spec, value, key));
+  }
+  for (const OptionSpec& o : options) {
+    if (!out.has(o.name)) out.set(o.name, o.default_value);
+  }
+  return out;
+}
+
+OptionValue SolverEntry::parse_value(const std::string& key, const std::string& text) const {
+  const OptionSpec* spec = option(key);
+  if (spec == nullptr) {
+    throw InvalidInput(key, "unknown option of solver " + name + " (its options: " + option_names(*this) + ")");
+  }
+  switch (spec->type) {
+    case OptionSpec::Type::boolean:
+      if (text == "true" || text == "1" || text == "on") return true;
+      if (text == "false" || text == "0" || text == "off") return false;
+      throw InvalidInput(key, "must be true or false, got \"" + text + "\"");
+    case OptionSpec::Type::integer: {
+      errno = 0;
+      char* end = nullptr;
+      const long long n = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || *end != '\0' || errno != 0) throw InvalidInput(key, "must be a whole number, got \"" + text + "\"");
+      return static_cast<std::int64_t>(n);
+    }
+    case OptionSpec::Type::real: {
+      errno = 0;
+      char* end = nullptr;
+      const double x = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end != '\0' || errno != 0 || !std::isfinite(x)) {
+        throw InvalidInput(key, "must be a finite number, got \"" + text + "\"");
+      }
+      return x;
+    }
+    case OptionSpec::Type::choice:
+    case OptionSpec::Type::text: return text;
+  }
+  return text;
+}
+
+Result SolverEntry::solve(const Game& game, const Options& options, const Hooks& hooks) const {
+  Options resolved = options;
+  resolved.values = resolve(options.values);
+  return entry(game, resolved, hooks);
 }
 
 const std::vector<SolverEntry>& registered_solvers() {
-  // Adding a solver: its folder under solvers/ and one line here.
-  static const std::vector<SolverEntry> entries = {
-      {"best-response", "best-response dynamics, the paper's Algorithm 1 (an NE)", solve_best_response, false},
-      {"cooperative-local", "the paper's cooperative solution: sweeps maximising W", solve_cooperative_local, false},
-      {"enumerate", "every pure NE, with W*, the price of anarchy and of stability", solve_enumerate, true},
-      {"potential-max", "a profile maximising the potential (an NE), proven", solve_potential_max, true},
-      {"optimum", "the social optimum W*, proven (--engine dp or milp)", solve_optimum, true},
-  };
+  static const std::vector<SolverEntry> entries = make_registry();
   return entries;
 }
 
@@ -35,10 +152,30 @@ const SolverEntry* find_solver(std::string_view name) {
   return nullptr;
 }
 
+const SolverEntry& require_solver(std::string_view name, const std::string& path) {
+  const SolverEntry* s = find_solver(name);
+  if (s == nullptr) throw InvalidInput(path, "unknown solver \"" + std::string(name) + "\" (known: " + solver_names() + ")");
+  return *s;
+}
+
 std::string solver_names() {
   std::string out;
   for (const SolverEntry& e : registered_solvers()) out += (out.empty() ? "" : ", ") + e.name;
   return out;
+}
+
+std::string describe_options(const SolverEntry& solver) {
+  std::ostringstream out;
+  if (solver.options.empty()) out << "  (no options of its own)\n";
+  for (const OptionSpec& o : solver.options) {
+    out << "  --" << o.name << " <" << type_name(o.type) << ">  default " << (to_string(o.default_value).empty() ? "(none)" : to_string(o.default_value));
+    if (o.type == OptionSpec::Type::integer || o.type == OptionSpec::Type::real) {
+      out << ", range [" << to_string(OptionValue(o.min)) << ", " << to_string(OptionValue(o.max)) << "]";
+    }
+    if (o.type == OptionSpec::Type::choice) out << ", one of: " << join(o.choices);
+    out << "\n      " << o.description << "\n";
+  }
+  return out.str();
 }
 
 }  // namespace platoon

@@ -5,18 +5,12 @@
 
 #include "model/errors.hpp"
 #include "model/json_reader.hpp"
+#include "solvers/report_format.hpp"
 
 namespace platoon {
 namespace {
 
 using Json = nlohmann::ordered_json;
-
-/// Appends a member whose key is known to be new. ordered_json looks keys up linearly,
-/// which makes `object[key] = value` quadratic over 100,000 vehicle ids.
-void append_member(Json& object, const std::string& key, Json value) {
-  auto& members = static_cast<std::vector<std::pair<const std::string, Json>>&>(object.get_ref<Json::object_t&>());
-  members.emplace_back(key, std::move(value));
-}
 
 /// One member per vehicle, keyed by id, in file order.
 template <class ValueOf>
@@ -25,12 +19,6 @@ Json per_vehicle(const Game& game, ValueOf value_of) {
   for (int i = 0; i < game.vehicle_count(); ++i) append_member(out, game.vehicle(i).id, value_of(static_cast<std::size_t>(i)));
   return out;
 }
-
-Json departures_json(const Game& game, const Profile& profile) {
-  return per_vehicle(game, [&](std::size_t i) { return game.slot_time(profile[i]); });
-}
-
-Json optional_number(const std::optional<double>& x) { return x ? Json(*x) : Json(nullptr); }
 
 }  // namespace
 
@@ -72,19 +60,9 @@ Json solution_to_json(const Game& game, const std::string& solver, const Result&
   const Json figures = profile_to_json(game, result.profile, ev);
   for (const auto& [key, value] : figures.items()) out[key] = value;
   if (result.bound) out["bound"] = *result.bound;
+  if (result.stop != StopReason::none) out["stopped_by"] = to_string(result.stop);
   if (!result.message.empty()) out["message"] = result.message;
-  if (const auto& eq = result.equilibria) {
-    Json list = Json::array();
-    for (const Equilibrium& e : eq->equilibria) {
-      list.push_back({{"departures", departures_json(game, e.profile)}, {"welfare", e.welfare}, {"potential", e.potential}});
-    }
-    out["equilibria"] = std::move(list);
-    out["equilibria_listed"] = eq->listed_all;
-    out["equilibrium_count"] = eq->count;
-    out["social_optimum"] = eq->social_optimum;
-    out["price_of_anarchy"] = optional_number(eq->price_of_anarchy);
-    out["price_of_stability"] = optional_number(eq->price_of_stability);
-  }
+  if (result.report) result.report->write_json(game, out);
   Json stats;
   stats["seconds"] = result.stats.seconds;
   stats["rounds"] = result.stats.rounds;

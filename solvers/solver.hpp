@@ -1,36 +1,132 @@
 #pragma once
-/// The one entry shape every solver shares: Result solve(const Game&, const Options&, Hooks).
+/// The one entry shape every solver shares: Result solve(const Game&, const Options&, Hooks),
+/// with the stop watch that enforces the limits, the option values of a solver's own
+/// option table, and the typed extra payload a solver may attach to its result.
 
 #include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "model/game.hpp"
 
 namespace platoon {
 
-/// Why a solver stopped (SPEC §4 `status`).
+/// What happened to the problem (SPEC §4 `status`).
 enum class Status { equilibrium, local_optimum, optimal, limit_reached };
 std::string to_string(Status status);
 
+/// Why a solver stopped before finishing; `none` when it finished.
+enum class StopReason { none, time_limit, node_limit, memory_limit, cancelled, size_cap };
+/// "time-limit", "node-limit", "memory-limit", "cancelled", "size-cap" ("" for none).
+std::string to_string(StopReason reason);
+
 /// Stopping rules shared by every solver. Zero means no limit.
 struct Limits {
-  double time_seconds = 0;              ///< wall-clock seconds, >= 0
-  std::int64_t nodes = 0;               ///< search nodes (exact solvers) or sweeps (dynamics)
-  std::size_t memory_bytes = std::size_t{4} << 30;  ///< refuse work estimated above this
+  double time_seconds = 0;                          ///< wall-clock seconds, >= 0
+  std::int64_t nodes = 0;                           ///< search nodes (exact solvers) or sweeps (dynamics)
+  std::size_t memory_bytes = std::size_t{4} << 30;  ///< the process's resident size, bytes
 };
 
-/// Options of all solvers; each reads the fields that concern it.
+/// The process's resident set size now, in bytes (0 where /proc is unreadable).
+std::size_t resident_bytes();
+
+/// The one place solvers ask "should I stop?": wall clock, cancel flag, node count and the
+/// process's resident memory. One watch serves a whole solve, inner runs included (the
+/// incumbent's dynamics, local searches), so the limits hold for all of it together.
+class StopWatch {
+ public:
+  StopWatch(const Limits& limits, const std::atomic<bool>* cancel);
+
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  const Limits& limits() const { return limits_; }
+  std::int64_t nodes() const { return nodes_; }
+
+  /// Counts one search node; true (and the node is not counted) when a limit says stop:
+  /// at most limits().nodes are counted. Cheap: the clock, the cancel flag and the memory
+  /// are looked at only every few calls.
+  bool count_node() {
+    if (limits_.nodes > 0 && nodes_ >= limits_.nodes) return stop(StopReason::node_limit);
+    ++nodes_;
+    return (nodes_ & 63) == 0 && should_stop();
+  }
+  /// Counts nodes an outside engine searched (CBC's), for the report and the node limit.
+  void add_nodes(std::int64_t nodes) { nodes_ += nodes; }
+  /// True when the time is up, the cancel flag is set or memory is above the limit. The
+  /// resident size is read at most every few milliseconds.
+  bool should_stop();
+  /// True when allocating `bytes` more would take the process above its memory limit
+  /// (then reason() is memory_limit): asked before large allocations such as a rehash.
+  bool would_exceed_memory(std::size_t bytes);
+  /// Why the last stop was called for, `none` if it was not.
+  StopReason reason() const { return reason_; }
+  /// A readable reason, e.g. "time limit reached"; empty for none.
+  std::string message() const;
+
+ private:
+  bool stop(StopReason why) {
+    reason_ = why;
+    return true;
+  }
+  bool memory_above(std::size_t extra);
+
+  std::chrono::steady_clock::time_point start_;
+  Limits limits_;
+  const std::atomic<bool>* cancel_;
+  std::int64_t nodes_ = 0;
+  StopReason reason_ = StopReason::none;
+  std::chrono::steady_clock::time_point memory_checked_;
+};
+
+/// One value of a solver option.
+using OptionValue = std::variant<bool, std::int64_t, double, std::string>;
+
+/// One entry of a solver's option table, as HiGHS registers its options.
+struct OptionSpec {
+  enum class Type { boolean, integer, real, choice, text };
+  std::string name;         ///< as on the command line (`--name` or `--option name=value`)
+  std::string description;  ///< one line
+  Type type = Type::boolean;
+  OptionValue default_value;
+  double min = 0, max = 0;           ///< integer and real: the inclusive range
+  std::vector<std::string> choices;  ///< choice: the accepted values
+};
+
+/// "true", "42", "0.5", "dp": a value as a user writes it.
+std::string to_string(const OptionValue& value);
+
+/// A solver's option values by name. Solvers read them through the typed getters; the
+/// registry fills in every default and checks names, types and ranges before a solve.
+class OptionValues {
+ public:
+  void set(const std::string& name, OptionValue value) { values_[name] = std::move(value); }
+  bool has(const std::string& name) const { return values_.count(name) != 0; }
+  bool get_bool(const std::string& name) const { return std::get<bool>(at(name)); }
+  std::int64_t get_integer(const std::string& name) const { return std::get<std::int64_t>(at(name)); }
+  double get_real(const std::string& name) const { return std::get<double>(at(name)); }
+  const std::string& get_string(const std::string& name) const { return std::get<std::string>(at(name)); }
+  const std::map<std::string, OptionValue>& all() const { return values_; }
+
+ private:
+  const OptionValue& at(const std::string& name) const;
+  std::map<std::string, OptionValue> values_;
+};
+
+/// What every solve is given: the shared limits, whether to record the dynamics' moves,
+/// and the values of the solver's own options (its registry entry's table).
 struct Options {
   Limits limits;
-  bool trace = false;        ///< dynamics: record every move
-  bool incremental = true;   ///< dynamics: false uses the from-scratch reference best response
-  std::string engine = "dp";   ///< exact solvers: "dp" (dynamic program) or "milp" (CBC)
-  std::string write_mps;     ///< exact MILP solvers: also write the model to this MPS file
+  bool trace = false;  ///< dynamics: record every move
+  OptionValues values;
 };
 
 /// One move of the dynamics (SPEC §4 `trace`); `potential` is Phi after the move.
@@ -63,50 +159,39 @@ struct Stats {
   std::int64_t nodes = 0;
 };
 
-/// What an enumerating solver reports besides its profile.
-struct EquilibriumSummary {
-  std::vector<Equilibrium> equilibria;  ///< listed ones (may be capped, see count)
-  double count = 0;                     ///< how many pure NE there are (exact when complete)
-  bool listed_all = true;               ///< false when only the count is known for some
-  double best_welfare = 0;
-  double worst_welfare = 0;
-  Profile worst;
-  double social_optimum = 0;            ///< W*
-  std::optional<double> price_of_anarchy;
-  std::optional<double> price_of_stability;
+/// A solver's own results beyond the shared ones, with the one hook that reports them:
+/// its members of the solution JSON and its cells of the study's CSV, under the columns
+/// its registry entry declares.
+class SolverReport {
+ public:
+  virtual ~SolverReport() = default;
+  /// Adds the solver's members to a `platoon-solution/1` object.
+  virtual void write_json(const Game& game, nlohmann::ordered_json& solution) const = 0;
+  /// One cell per column the registry entry declares (SolverEntry::csv_columns), in order.
+  virtual std::vector<std::string> csv_cells(const Game& game) const = 0;
+  /// Every profile the report claims is a pure NE (for the conformance tests).
+  virtual std::vector<Profile> claimed_equilibria() const { return {}; }
 };
 
 struct Result {
   Status status = Status::limit_reached;
+  StopReason stop = StopReason::none;  ///< why a limit stopped it (status limit_reached)
   Profile profile;
   Stats stats;
   std::vector<Move> trace;
-  std::optional<double> bound;                    ///< proven upper bound on the objective
-  std::optional<EquilibriumSummary> equilibria;   ///< enumerate only
-  std::string message;                            ///< why a limit stopped it, if one did
+  std::optional<double> bound;                 ///< proven upper bound on the objective
+  std::shared_ptr<const SolverReport> report;  ///< the solver's own results, if any
+  std::string message;                         ///< details of why a limit stopped it
+
+  /// The report as its concrete type, or nullptr when the solver attached another or none.
+  template <class T>
+  const T* report_as() const {
+    return dynamic_cast<const T*>(report.get());
+  }
 };
 
-/// Deadline and cancel checks, the one place solvers ask "should I stop?".
-class StopWatch {
- public:
-  StopWatch(const Limits& limits, const std::atomic<bool>* cancel)
-      : start_(std::chrono::steady_clock::now()), limits_(limits), cancel_(cancel) {}
-  double seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  }
-  bool cancelled() const { return cancel_ != nullptr && cancel_->load(std::memory_order_relaxed); }
-  bool out_of_time() const { return limits_.time_seconds > 0 && seconds() >= limits_.time_seconds; }
-  /// Why to stop now, or empty to go on.
-  std::string stop_reason() const {
-    if (cancelled()) return "interrupted";
-    if (out_of_time()) return "time limit reached";
-    return {};
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_;
-  Limits limits_;
-  const std::atomic<bool>* cancel_;
-};
+/// Marks `result` as stopped by `watch`'s reason (limit_reached, typed reason, message),
+/// prefixing `where` to the message when given.
+void mark_stopped(Result& result, const StopWatch& watch, const std::string& where = {});
 
 }  // namespace platoon

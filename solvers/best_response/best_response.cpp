@@ -39,39 +39,48 @@ class SlotChanges {
   std::vector<std::int64_t> tree_;
 };
 
-Result run_sweeps(const Game& game, const Options& options, const Hooks& hooks, Objective objective,
-                  Status converged) {
-  StopWatch watch(options.limits, hooks.cancel);
+struct SweepSettings {
+  bool incremental = true;
+  bool trace = false;
+};
+
+/// The best response of vehicle i now, or its current slot; `answered` and `changes`
+/// let the incremental path skip a vehicle whose window is unchanged since it last answered.
+int next_slot(const Game& game, GameState& state, int i, Objective objective, const SweepSettings& settings,
+              const SlotChanges& changes, std::vector<std::int64_t>& answered, std::int64_t clock) {
+  if (!settings.incremental) return plain_best_response(game, state.profile(), i, objective).slot;
+  std::int64_t& last = answered[static_cast<std::size_t>(i)];
+  if (changes.latest(game.first_slot(i), game.last_slot(i)) < last) return state.slot_of(i);
+  const int to = state.best_response(i, objective).slot;
+  last = clock + (to != state.slot_of(i) ? 1 : 0) + 1;
+  return to;
+}
+
+/// Sweeps until one changes nothing or `watch` says stop. Each sweep is one node.
+Result run_sweeps(const Game& game, const SweepSettings& settings, const Hooks& hooks, Objective objective,
+                  Status converged, StopWatch& watch) {
   GameState state(game, game.preferred_profile());
   Result result;
-  const bool record = options.trace || hooks.on_move;
+  const bool record = settings.trace || hooks.on_move;
   double potential = record ? evaluate(game, state.profile()).potential : 0.0;
   // Stamps grow with every move, so a newer mark always overwrites an older maximum.
   SlotChanges changes(game.slot_count());
   std::vector<std::int64_t> answered(static_cast<std::size_t>(game.vehicle_count()), -1);
   std::int64_t clock = 0;
   bool changed = true;
-  while (changed) {
-    if (std::string why = watch.stop_reason(); !why.empty()) {
-      result.message = why;
-      break;
-    }
-    if (options.limits.nodes > 0 && result.stats.rounds >= options.limits.nodes) {
-      result.message = "sweep limit reached";
-      break;
-    }
+  bool stopped = false;
+  while (changed && !stopped) {
+    if (watch.should_stop() || watch.count_node()) break;
     ++result.stats.rounds;
     changed = false;
     for (int i = 0; i < game.vehicle_count(); ++i) {
-      int to;
-      if (options.incremental) {
-        if (changes.latest(game.first_slot(i), game.last_slot(i)) < answered[static_cast<std::size_t>(i)]) continue;
-        to = state.best_response(i, objective).slot;
-        answered[static_cast<std::size_t>(i)] = clock + (to != state.slot_of(i) ? 1 : 0) + 1;
-      } else {
-        to = plain_best_response(game, state.profile(), i, objective).slot;
+      // Sweeps over many vehicles take long: limits are looked at inside them too.
+      if ((i & 1023) == 1023 && watch.should_stop()) {
+        stopped = true;
+        break;
       }
       const int from = state.slot_of(i);
+      const int to = next_slot(game, state, i, objective, settings, changes, answered, clock);
       if (to == from) continue;
       if (record) {
         // The potential moves exactly as the mover's utility does (Theorem 1).
@@ -85,25 +94,53 @@ Result run_sweeps(const Game& game, const Options& options, const Hooks& hooks, 
       changed = true;
       if (record) {
         const Move move{static_cast<int>(result.stats.rounds), i, from, to, potential};
-        if (options.trace) result.trace.push_back(move);
+        if (settings.trace) result.trace.push_back(move);
         if (hooks.on_move) hooks.on_move(move);
       }
     }
   }
-  result.status = changed ? Status::limit_reached : converged;
+  if (changed || stopped) {
+    mark_stopped(result, watch);
+  } else {
+    result.status = converged;
+  }
   result.profile = state.profile();
   result.stats.seconds = watch.seconds();
   return result;
 }
 
-}  // namespace
-
-Result solve_best_response(const Game& game, const Options& options, const Hooks& hooks) {
-  return run_sweeps(game, options, hooks, Objective::utility, Status::equilibrium);
+SolverEntry sweep_solver(std::string name, std::string description, Objective objective, Status converged) {
+  SolverEntry entry;
+  entry.name = std::move(name);
+  entry.description = std::move(description);
+  entry.profile_is_equilibrium = objective == Objective::utility;
+  entry.options = {{"incremental", "false: the from-scratch reference best response (for checking; slower)",
+                    OptionSpec::Type::boolean, true, 0, 0, {}}};
+  entry.entry = [objective, converged](const Game& game, const Options& options, const Hooks& hooks) {
+    StopWatch watch(options.limits, hooks.cancel);
+    const SweepSettings settings{options.values.get_bool("incremental"), options.trace};
+    Result r = run_sweeps(game, settings, hooks, objective, converged, watch);
+    r.stats.nodes = watch.nodes();
+    return r;
+  };
+  return entry;
 }
 
-Result solve_cooperative_local(const Game& game, const Options& options, const Hooks& hooks) {
-  return run_sweeps(game, options, hooks, Objective::welfare, Status::local_optimum);
+}  // namespace
+
+SolverEntry best_response_solver() {
+  return sweep_solver("best-response", "best-response dynamics, the paper's Algorithm 1 (an NE)", Objective::utility,
+                      Status::equilibrium);
+}
+
+SolverEntry cooperative_local_solver() {
+  return sweep_solver("cooperative-local", "the paper's cooperative solution: sweeps maximising W", Objective::welfare,
+                      Status::local_optimum);
+}
+
+Result sweep_dynamics(const Game& game, Objective objective, StopWatch& watch) {
+  return run_sweeps(game, SweepSettings{}, Hooks{}, objective,
+                    objective == Objective::utility ? Status::equilibrium : Status::local_optimum, watch);
 }
 
 }  // namespace platoon

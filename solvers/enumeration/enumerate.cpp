@@ -7,6 +7,7 @@
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/exact/exact.hpp"
+#include "solvers/report_format.hpp"
 
 namespace platoon {
 namespace {
@@ -27,30 +28,19 @@ struct LocalSet {
 
 class SubgameSearch {
  public:
-  SubgameSearch(const Game& game, const Subgame& sub, const Limits& limits, const StopWatch& watch,
-                std::int64_t& nodes)
-      : game_(game), sub_(sub), limits_(limits), watch_(watch), nodes_(nodes),
+  SubgameSearch(const Game& game, const Subgame& sub, StopWatch& watch, std::size_t max_listed)
+      : game_(game), sub_(sub), watch_(watch), max_listed_(max_listed),
         f_(game.marginals(Objective::utility)),
         counts_(static_cast<std::size_t>(sub.slot_span()) * static_cast<std::size_t>(sub.edge_count), 0),
         slot_(static_cast<std::size_t>(sub.size()), -1),
         stay_(static_cast<std::size_t>(sub.size()), 0.0) {}
 
-  /// Fills `out`; false (with `message`) when a limit stopped the search.
-  bool run(LocalSet& out, std::string& message) {
+  /// Fills `out`; false when a limit stopped the search (the watch says which).
+  bool run(LocalSet& out) {
     out_ = &out;
-    message_ = &message;
     undecided_ = sub_.all;
     best_before_.assign(static_cast<std::size_t>(sub_.slot_span()) + 1,
                         std::vector<double>(static_cast<std::size_t>(sub_.size()), -1e308));
-    const std::size_t span = static_cast<std::size_t>(sub_.slot_span()) + 1;
-    least_cost_.assign(static_cast<std::size_t>(sub_.size()) * span, 1e308);
-    for (int m = 0; m < sub_.size(); ++m) {
-      for (int k = window_end(m) - 1; k >= 0; --k) {
-        const double after = k + 1 >= window_start(m) ? sub_.deviation(m, k + 1) : 1e308;
-        least_cost_[static_cast<std::size_t>(m) * span + static_cast<std::size_t>(k)] =
-            std::min(after, least_cost_[static_cast<std::size_t>(m) * span + static_cast<std::size_t>(k) + 1]);
-      }
-    }
     prepare_pairs();
     return at_slot(0, 0);
   }
@@ -194,23 +184,7 @@ class SubgameSearch {
   }
 
   /// min beta_m over the slots of m's window after slot index k.
-  double least_cost_after(int m, int k) const {
-    return least_cost_[static_cast<std::size_t>(m) * static_cast<std::size_t>(sub_.slot_span() + 1) + static_cast<std::size_t>(k)];
-  }
-
-  bool check_limits() {
-    if (limits_.nodes > 0 && nodes_ >= limits_.nodes) {
-      *message_ = "node limit reached";
-      return false;
-    }
-    if ((nodes_ & 1023) == 0) {
-      if (std::string why = watch_.stop_reason(); !why.empty()) {
-        *message_ = why;
-        return false;
-      }
-    }
-    return true;
-  }
+  double least_cost_after(int m, int k) const { return sub_.least_cost(m, k + 1); }
 
   bool at_slot(int k, std::uint64_t waiting) {
     if (k == sub_.slot_span()) {
@@ -235,8 +209,7 @@ class SubgameSearch {
 
   bool choose(int k, const std::vector<int>& free, std::size_t next, std::uint64_t group, std::uint64_t waiting) {
     if (next == free.size()) {
-      ++nodes_;
-      if (!check_limits()) return false;
+      if (watch_.count_node()) return false;
       std::vector<double>& next = best_before_[static_cast<std::size_t>(k) + 1];
       if (!consistent(k, group, next)) return true;
       if (!waiting_can_stay(k, waiting, undecided_ & ~group, next)) return true;
@@ -287,7 +260,7 @@ class SubgameSearch {
     for (int k = 0; k < sub_.slot_span(); ++k) {
       const int* c = counts_at(k);
       for (int e2 = 0; e2 < sub_.edge_count; ++e2) {
-        if (c[e2] > 0) edge_potential += game_.potential_term(c[e2]) * edge_length_of(e2);
+        if (c[e2] > 0) edge_potential += game_.potential_term(c[e2]) * sub_.edge_lengths[static_cast<std::size_t>(e2)];
       }
     }
     e.welfare = fuel - deviation;
@@ -295,42 +268,124 @@ class SubgameSearch {
     out_->count += 1;
     if (e.welfare > out_->best.welfare) out_->best = e;
     if (e.welfare < out_->worst.welfare) out_->worst = e;
-    if (out_->listed.size() < kMaxListedEquilibria) out_->listed.push_back(std::move(e));
-  }
-
-  double edge_length_of(int local_edge) {
-    if (local_lengths_.empty()) {
-      local_lengths_.assign(static_cast<std::size_t>(sub_.edge_count), 0.0);
-      for (int m = 0; m < sub_.size(); ++m) {
-        for (std::size_t j = 0; j < sub_.paths[static_cast<std::size_t>(m)].size(); ++j) {
-          local_lengths_[static_cast<std::size_t>(sub_.paths[static_cast<std::size_t>(m)][j])] = sub_.lengths[static_cast<std::size_t>(m)][j];
-        }
-      }
-    }
-    return local_lengths_[static_cast<std::size_t>(local_edge)];
+    if (out_->listed.size() < max_listed_) out_->listed.push_back(std::move(e));
   }
 
   const Game& game_;
   const Subgame& sub_;
-  const Limits& limits_;
-  const StopWatch& watch_;
-  std::int64_t& nodes_;
+  StopWatch& watch_;
+  const std::size_t max_listed_;
   const std::vector<double>& f_;  // f(m + 1) at index m
   std::vector<int> counts_;       // per slot index and local edge
   std::vector<int> slot_;         // per member: slot index, -1 undecided
   std::vector<double> stay_;      // per decided member: its utility
-  std::vector<double> local_lengths_;
   std::uint64_t undecided_ = 0;        // members without a slot yet
   // best_before_[k][m]: m's best value at a decided slot before slot index k (m undecided).
   std::vector<std::vector<double>> best_before_;
-  std::vector<double> least_cost_;     // per member and slot index, see least_cost_after
   const bool nondecreasing_ = game_.saving_nondecreasing();
   std::vector<int> shared_;            // per pair, see prepare_pairs
   std::vector<double> off_path_;
   std::vector<double> suffix_;
   LocalSet* out_ = nullptr;
-  std::string* message_ = nullptr;
 };
+
+/// Every sub-game searched as far as the limits allow; `stopped` tells whether one was cut.
+std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups,
+                                      StopWatch& watch, std::size_t max_listed, Result& result) {
+  std::vector<LocalSet> sets(groups.size());
+  for (std::size_t g = 0; g < groups.size() && result.stop == StopReason::none; ++g) {
+    if (static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
+      result.stop = StopReason::size_cap;
+      result.message = subgame_size_message(groups[g].size());
+      break;
+    }
+    const Subgame sub = make_subgame(game, groups[g]);
+    SubgameSearch search(game, sub, watch, max_listed);
+    if (!search.run(sets[g])) mark_stopped(result, watch);
+  }
+  return sets;
+}
+
+/// The product of the sub-games' lists, when it is small enough to list.
+void list_products(const Game& game, const std::vector<std::vector<int>>& groups, const std::vector<LocalSet>& sets,
+                   std::size_t max_listed, const Hooks& hooks, EquilibriumSummary& summary) {
+  std::vector<std::size_t> pick(groups.size(), 0);
+  for (;;) {
+    Equilibrium e;
+    e.profile = game.preferred_profile();
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      const LocalEquilibrium& local = sets[g].listed[pick[g]];
+      for (std::size_t k = 0; k < groups[g].size(); ++k) e.profile[static_cast<std::size_t>(groups[g][k])] = local.slots[k];
+      e.welfare += local.welfare;
+      e.potential += local.potential;
+    }
+    if (hooks.on_equilibrium) hooks.on_equilibrium(e);
+    summary.equilibria.push_back(std::move(e));
+    if (summary.equilibria.size() >= max_listed) return;
+    std::size_t g = 0;
+    while (g < groups.size() && ++pick[g] == sets[g].listed.size()) pick[g++] = 0;
+    if (g == groups.size()) return;
+  }
+}
+
+Result solve_enumerate(const Game& game, const Options& options, const Hooks& hooks) {
+  StopWatch watch(options.limits, hooks.cancel);
+  const std::size_t max_listed = static_cast<std::size_t>(options.values.get_integer("max-listed"));
+  Result result;
+  const std::vector<std::vector<int>> groups = independent_subgames(game);
+  const std::vector<LocalSet> sets = search_subgames(game, groups, watch, max_listed, result);
+  auto summary = std::make_shared<EquilibriumSummary>();
+  summary->complete = result.stop == StopReason::none;
+  summary->count = 1;
+  bool any_missing = false;
+  Profile best = game.preferred_profile();
+  Profile worst = best;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const LocalSet& set = sets[g];
+    // A sub-game of a potential game has at least one NE: a stopped search still counts 1.
+    summary->count *= summary->complete ? set.count : std::max(1.0, set.count);
+    if (set.count == 0) {
+      any_missing = true;
+      continue;
+    }
+    for (std::size_t k = 0; k < groups[g].size(); ++k) {
+      best[static_cast<std::size_t>(groups[g][k])] = set.best.slots[k];
+      worst[static_cast<std::size_t>(groups[g][k])] = set.worst.slots[k];
+    }
+  }
+  // Products of listed sub-game NE are NE: list the first max_listed of them.
+  if (!any_missing && max_listed > 0) list_products(game, groups, sets, max_listed, hooks, *summary);
+  summary->listed_all = summary->complete && summary->count == static_cast<double>(summary->equilibria.size());
+
+  // The best NE is within PoS of W*: a far better incumbent than the cooperative sweep.
+  const Maximum optimum = maximise(game, ExactObjective::welfare, watch, any_missing ? nullptr : &best);
+  summary->social_optimum = optimum.value;
+  summary->optimum_proven = optimum.proven;
+  if (!any_missing) {
+    // Figures of whole profiles are recomputed from scratch, as every reported figure is.
+    summary->best_welfare = evaluate(game, best).welfare;
+    summary->worst_welfare = evaluate(game, worst).welfare;
+    summary->worst = worst;
+    if (summary->complete && optimum.proven) {
+      summary->price_of_anarchy = welfare_ratio(optimum.value, summary->worst_welfare);
+      summary->price_of_stability = welfare_ratio(optimum.value, summary->best_welfare);
+    }
+    result.profile = best;
+  } else {
+    // Only reachable when a limit stopped the search: best response still gives an NE.
+    StopWatch unlimited(Limits{0, 0, 0}, nullptr);
+    result.profile = sweep_dynamics(game, Objective::utility, unlimited).profile;
+  }
+  if (result.stop == StopReason::none && !optimum.proven) {
+    result.stop = optimum.stop;
+    result.message = optimum.message;
+  }
+  result.status = result.stop == StopReason::none ? Status::optimal : Status::limit_reached;
+  result.report = std::move(summary);
+  result.stats.nodes = watch.nodes();
+  result.stats.seconds = watch.seconds();
+  return result;
+}
 
 }  // namespace
 
@@ -340,86 +395,60 @@ std::optional<double> welfare_ratio(double optimum, double welfare) {
   return std::nullopt;
 }
 
-Result solve_enumerate(const Game& game, const Options& options, const Hooks& hooks) {
-  const StopWatch watch(options.limits, hooks.cancel);
-  Result result;
-  const std::vector<std::vector<int>> groups = independent_subgames(game);
-  std::vector<LocalSet> sets(groups.size());
-  std::string message;
-  for (std::size_t g = 0; g < groups.size() && message.empty(); ++g) {
-    if (static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
-      message = "a sub-game of " + std::to_string(groups[g].size()) + " vehicles exceeds the exact search's " +
-                std::to_string(kMaxSubgameVehicles);
-      break;
-    }
-    const Subgame sub = make_subgame(game, groups[g]);
-    SubgameSearch search(game, sub, options.limits, watch, result.stats.nodes);
-    search.run(sets[g], message);
+void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& out) const {
+  using Json = nlohmann::ordered_json;
+  Json list = Json::array();
+  for (const Equilibrium& e : equilibria) {
+    list.push_back({{"departures", departures_json(game, e.profile)}, {"welfare", e.welfare}, {"potential", e.potential}});
   }
-  const bool complete = message.empty();
+  out["equilibria"] = std::move(list);
+  out["equilibria_listed"] = listed_all;
+  out["equilibrium_count"] = count_json(count);
+  out["equilibrium_count_exact"] = complete;
+  out["social_optimum"] = social_optimum;
+  out["social_optimum_proven"] = optimum_proven;
+  out["price_of_anarchy"] = price_of_anarchy ? Json(*price_of_anarchy) : Json(nullptr);
+  out["price_of_stability"] = price_of_stability ? Json(*price_of_stability) : Json(nullptr);
+}
 
-  EquilibriumSummary summary;
-  summary.count = 1;
-  bool all_listed = true;
-  bool any_missing = false;
-  Profile best = game.preferred_profile();
-  Profile worst = best;
-  for (std::size_t g = 0; g < groups.size(); ++g) {
-    const LocalSet& set = sets[g];
-    summary.count *= set.count;
-    if (set.count == 0) {
-      any_missing = true;
-      continue;
-    }
-    all_listed = all_listed && set.count == static_cast<double>(set.listed.size());
-    for (std::size_t k = 0; k < groups[g].size(); ++k) {
-      best[static_cast<std::size_t>(groups[g][k])] = set.best.slots[k];
-      worst[static_cast<std::size_t>(groups[g][k])] = set.worst.slots[k];
-    }
-  }
+std::vector<std::string> EquilibriumSummary::csv_columns() {
+  return {"equilibrium_count", "equilibrium_count_exact", "poa", "pos", "worst_welfare", "worst_fuel_saving",
+          "worst_non_platooning_share"};
+}
 
-  // The product of the sub-games' lists, when it is small enough to list.
-  if (!any_missing && all_listed && summary.count <= static_cast<double>(kMaxListedEquilibria)) {
-    std::vector<std::size_t> pick(groups.size(), 0);
-    for (;;) {
-      Equilibrium e;
-      e.profile = game.preferred_profile();
-      for (std::size_t g = 0; g < groups.size(); ++g) {
-        const LocalEquilibrium& local = sets[g].listed[pick[g]];
-        for (std::size_t k = 0; k < groups[g].size(); ++k) e.profile[static_cast<std::size_t>(groups[g][k])] = local.slots[k];
-        e.welfare += local.welfare;
-        e.potential += local.potential;
-      }
-      if (hooks.on_equilibrium) hooks.on_equilibrium(e);
-      summary.equilibria.push_back(std::move(e));
-      std::size_t g = 0;
-      while (g < groups.size() && ++pick[g] == sets[g].listed.size()) pick[g++] = 0;
-      if (g == groups.size()) break;
-    }
+std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
+  std::vector<std::string> cells{format_count(count), complete ? "true" : "false",
+                                 price_of_anarchy ? format_number(*price_of_anarchy) : "",
+                                 price_of_stability ? format_number(*price_of_stability) : ""};
+  if (worst.empty()) {
+    cells.insert(cells.end(), 3, "");
+    return cells;
   }
-  summary.listed_all = summary.count == static_cast<double>(summary.equilibria.size());
+  const Evaluation ev = evaluate(game, worst);
+  cells.push_back(format_number(ev.welfare));
+  cells.push_back(format_number(ev.fuel_saving));
+  cells.push_back(format_number(ev.non_platooning_share));
+  return cells;
+}
 
-  // The best NE is within PoS of W*: a far better incumbent than the cooperative sweep.
-  const Maximum optimum = maximise(game, ExactObjective::welfare, options.limits, watch, any_missing ? nullptr : &best);
-  result.stats.nodes += optimum.nodes;
-  summary.social_optimum = optimum.value;
-  if (!any_missing) {
-    // Figures of whole profiles are recomputed from scratch, as every reported figure is.
-    summary.best_welfare = evaluate(game, best).welfare;
-    summary.worst_welfare = evaluate(game, worst).welfare;
-    summary.worst = worst;
-    summary.price_of_anarchy = welfare_ratio(optimum.value, summary.worst_welfare);
-    summary.price_of_stability = welfare_ratio(optimum.value, summary.best_welfare);
-    result.profile = best;
-  } else {
-    // Only reachable when a limit stopped the search: best response still gives an NE.
-    result.profile = solve_best_response(game, Options{}).profile;
-  }
-  result.status = complete && optimum.proven ? Status::optimal : Status::limit_reached;
-  result.message = complete ? optimum.message : message;
-  result.equilibria = std::move(summary);
-  result.stats.seconds = watch.seconds();
-  return result;
+std::vector<Profile> EquilibriumSummary::claimed_equilibria() const {
+  std::vector<Profile> out;
+  for (const Equilibrium& e : equilibria) out.push_back(e.profile);
+  if (!worst.empty()) out.push_back(worst);
+  return out;
+}
+
+SolverEntry enumerate_solver() {
+  SolverEntry entry;
+  entry.name = "enumerate";
+  entry.description = "every pure NE, with W*, the price of anarchy and of stability";
+  entry.exact = true;
+  entry.profile_is_equilibrium = true;
+  entry.options = {{"max-listed", "most equilibria listed in the solution (all are counted)", OptionSpec::Type::integer,
+                    static_cast<std::int64_t>(kMaxListedEquilibria), 0, 1e7, {}}};
+  entry.csv_columns = EquilibriumSummary::csv_columns();
+  entry.entry = solve_enumerate;
+  return entry;
 }
 
 }  // namespace platoon

@@ -1,13 +1,41 @@
 #pragma once
 /// Every pure Nash equilibrium, with the social optimum, the price of anarchy and of stability.
 
-#include "solvers/solver.hpp"
+#include <optional>
+#include <vector>
+
+#include "solvers/registry.hpp"
 
 namespace platoon {
 
-/// Most equilibria listed in a Result; beyond that they are counted and summarised (best
-/// and worst by welfare), not listed.
+/// Most equilibria listed by default (option `max-listed`); beyond that they are counted
+/// and summarised (best and worst by welfare), not listed.
 inline constexpr std::size_t kMaxListedEquilibria = 10000;
+
+/// What `enumerate` reports besides its profile (Result::report).
+class EquilibriumSummary : public SolverReport {
+ public:
+  std::vector<Equilibrium> equilibria;  ///< listed ones (may be capped, see count)
+  /// How many pure NE there are when `complete`; otherwise a lower bound (every sub-game
+  /// of a potential game has at least one).
+  double count = 0;
+  bool complete = true;      ///< every sub-game was searched to the end
+  bool listed_all = true;    ///< `equilibria` holds all `count` of them
+  double best_welfare = 0;   ///< of the NE found
+  double worst_welfare = 0;
+  Profile worst;             ///< empty when no NE was found
+  double social_optimum = 0; ///< W* (the best known when not proven)
+  bool optimum_proven = true;
+  /// Exact only when complete and W* proven; absent otherwise (never a partial ratio).
+  std::optional<double> price_of_anarchy;
+  std::optional<double> price_of_stability;
+
+  void write_json(const Game& game, nlohmann::ordered_json& solution) const override;
+  std::vector<std::string> csv_cells(const Game& game) const override;
+  std::vector<Profile> claimed_equilibria() const override;
+  /// The columns csv_cells fills.
+  static std::vector<std::string> csv_columns();
+};
 
 /// `enumerate`: splits the game into independent sub-games (their NE sets multiply) and
 /// searches each over its slots in time order: at each slot a subset of the members whose
@@ -17,7 +45,7 @@ inline constexpr std::size_t kMaxListedEquilibria = 10000;
 /// certainly move (SPEC §2 tolerance). Valid for any saving table. Reports every NE found
 /// through hooks.on_equilibrium, `departures` = the best NE by welfare, W* from the exact
 /// maximiser, PoA = W* / min W, PoS = W* / max W (SPEC §2 for non-positive denominators).
-Result solve_enumerate(const Game& game, const Options& options, const Hooks& hooks = {});
+SolverEntry enumerate_solver();
 
 /// SPEC §2: W* / W when W > 0; 1 when W* = 0 (within tolerance); null otherwise.
 std::optional<double> welfare_ratio(double optimum, double welfare);

@@ -9,7 +9,7 @@
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
-#include "solvers/milp/milp.hpp"
+#include "model/errors.hpp"
 
 namespace platoon {
 namespace {
@@ -21,31 +21,26 @@ struct Reached {
   std::uint64_t chosen;    // members leaving at this slot
 };
 
-/// Conservative bytes per stored state (hash node, bucket, payload).
-constexpr std::size_t kBytesPerState = 80;
 /// From how many undecided free members on the exact priced cut is tried in a choice.
 constexpr std::size_t kExactCutFrom = 6;
 /// Subgradient steps for the relaxation's prices, once per sub-game.
 constexpr int kPriceIterations = 300;
 
+/// What the members not in a slot's group cost a completion at least, kept as the choice
+/// goes: least deviation costs (plain bound) and prices (relaxation bound). Pending
+/// members count at this slot or later, the rest from the next slot on.
+struct Rest {
+  double cost;
+  double priced;
+  double priced_after;  // prices of the pending members and those leaving later
+};
+
 class SubgameProgram {
  public:
-  SubgameProgram(const Game& game, const Subgame& sub, const std::vector<double>& marginal, const Limits& limits,
-                 const StopWatch& watch, std::int64_t& nodes, std::size_t& stored, double pricing_from)
-      : game_(game), sub_(sub), h_(marginal), limits_(limits), watch_(watch), nodes_(nodes), stored_(stored),
-        pricing_from_(pricing_from),
+  SubgameProgram(const Game& game, const Subgame& sub, const std::vector<double>& marginal, StopWatch& watch,
+                 std::size_t& stored, double pricing_from)
+      : game_(game), sub_(sub), h_(marginal), watch_(watch), stored_(stored), pricing_from_(pricing_from),
         counts_(static_cast<std::size_t>(sub.edge_count), 0) {
-    const std::size_t span = static_cast<std::size_t>(sub.slot_span());
-    least_cost_.assign(static_cast<std::size_t>(sub.size()) * (span + 1), 1e308);
-    for (int m = 0; m < sub.size(); ++m) {
-      const int vehicle = sub.vehicles[static_cast<std::size_t>(m)];
-      const int lo = game.first_slot(vehicle) - sub.first_slot;
-      for (int k = game.last_slot(vehicle) - sub.first_slot; k >= 0; --k) {
-        const double here = k >= lo ? sub.deviation(m, k) : 1e308;
-        least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k)] =
-            std::min(here, least_cost_[static_cast<std::size_t>(m) * (span + 1) + static_cast<std::size_t>(k) + 1]);
-      }
-    }
     prepare_edge_ceiling();
   }
 
@@ -70,12 +65,48 @@ class SubgameProgram {
   }
 
   /// Solves the sub-game: `best` comes in as a known profile of the members and leaves as
-  /// the best found, `value` its objective. False (with `message`) when a limit stopped
-  /// the search; `best` is then the best known and bound() still holds.
-  bool run(std::vector<int>& best, double& value, std::string& message) {
+  /// the best found, `value` its objective. False when a limit stopped the search (the
+  /// watch says which; `where` says at which slot); `best` is then the best known and
+  /// bound() still holds.
+  bool run(std::vector<int>& best, double& value, std::string& where) {
+    double floor = incumbent(best);
+    value = floor;
+    const double margin = 1e-9 * std::max(1.0, std::abs(floor));
+    layers_.resize(static_cast<std::size_t>(sub_.slot_span()));
+    for (int k = 0; k < sub_.slot_span(); ++k) {
+      if (!expand_slot(k, floor - margin)) {
+        where = " (at slot " + std::to_string(k + 1) + " of " + std::to_string(sub_.slot_span()) +
+                " of a sub-game of " + std::to_string(sub_.size()) + " vehicles";
+        where += watch_.reason() == StopReason::memory_limit ? ", " + std::to_string(stored_) + " states kept)" : ")";
+        return false;
+      }
+      stored_ += layers_[static_cast<std::size_t>(k)].size();
+    }
+    // Every window has closed by the last slot, so the only final state is "nobody waits";
+    // if bounding dropped every path to it, the incumbent was optimal.
+    if (!layers_.back().count(0) || layers_.back().at(0).value < floor) return true;
+    value = layers_.back().at(0).value;
+    trace_back(best);
+    return true;
+  }
+
+  /// About how many transitions the program has without bounds: 2^(members in the window)
+  /// per slot.
+  double transitions_estimate() const {
+    double total = 0;
+    for (std::uint64_t present : sub_.in_window) total += std::ldexp(1.0, std::popcount(present));
+    return total;
+  }
+
+  /// A proven upper bound on the sub-game's objective (once run() has started).
+  double bound() const { return relaxation_ ? relaxation_->bound(0, sub_.all) : 1e308; }
+
+ private:
+  /// The relaxation bounds the states; its relaxed solutions, repaired into profiles and
+  /// improved by moving one member at a time, give the incumbent the bound is held to.
+  /// Returns its value; `best` becomes it.
+  double incumbent(std::vector<int>& best) {
     double floor = value_of(best);
-    // The relaxation bounds the states; its relaxed solutions, repaired into profiles and
-    // improved by moving one member at a time, give the incumbent the bound is held to.
     relaxation_.emplace(sub_, platoon_term_, watch_);
     // Where the program is small, pricing would cost more than it saves (the bound of
     // unpriced members is left infinite, so the plain bounds decide).
@@ -92,90 +123,74 @@ class SubgameProgram {
       }
       return v;
     });
-    floor = improve(best);
-    value = floor;
-    const double margin = 1e-9 * std::max(1.0, std::abs(floor));
-    layers_.resize(static_cast<std::size_t>(sub_.slot_span()));
-    const std::unordered_map<std::uint64_t, Reached> start{{0, {0.0, 0, 0}}};
-    std::uint64_t started = 0;
-    for (int k = 0; k < sub_.slot_span(); ++k) {
-      auto& layer = layers_[static_cast<std::size_t>(k)];
-      const auto& before = k == 0 ? start : layers_[static_cast<std::size_t>(k) - 1];
-      started |= sub_.starts[static_cast<std::size_t>(k)];
-      slot_index_ = k;
-      later_ = sub_.all & ~started;
-      double later_cost = 0, later_price = 0;
-      for (std::uint64_t m = later_; m != 0; m &= m - 1) {
-        later_cost += least_cost(std::countr_zero(m), k + 1);
-        later_price += relaxation_->price(std::countr_zero(m));
-      }
-      for (const auto& [waiting, reached] : before) {
-        // Branch and bound on the program's states: drop one that cannot reach the incumbent.
-        const std::uint64_t remaining = waiting | later_ | sub_.starts[static_cast<std::size_t>(k)];
-        if (reached.value + std::min(ceiling(k, remaining), relaxation_->bound(k, remaining)) < floor - margin) {
-          continue;
-        }
-        const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
-        const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
-        free_.clear();
-        for (std::uint64_t rest = available & ~must; rest != 0; rest &= rest - 1) free_.push_back(std::countr_zero(rest));
-        pending_.assign(free_.size() + 1, 0);
-        for (std::size_t j = free_.size(); j-- > 0;) pending_[j] = pending_[j + 1] | (std::uint64_t{1} << free_[j]);
-        floor_ = floor - margin;
-        origin_ = waiting;
-        base_ = reached.value;
-        layer_ = &layer;
-        double group = 0;
-        for (std::uint64_t m = must; m != 0; m &= m - 1) group += join(std::countr_zero(m));
-        Rest rest{later_cost, later_price, later_price};
-        for (int m : free_) {
-          rest.cost += least_cost(m, k);
-          rest.priced += priced_join(m);
-          rest.priced_after += relaxation_->price(m);
-        }
-        if (!choose(0, must, available & ~must, group, rest, message)) {
-          message += " (at slot " + std::to_string(k + 1) + " of " + std::to_string(sub_.slot_span()) +
-                     " of a sub-game of " + std::to_string(sub_.size()) + " vehicles)";
-          return false;
-        }
-        for (std::uint64_t m = must; m != 0; m &= m - 1) leave(std::countr_zero(m));
-      }
-      stored_ += layer.size();
-      if (stored_ * kBytesPerState > limits_.memory_bytes) {
-        message = "memory limit reached (" + std::to_string(stored_) + " states)";
-        return false;
-      }
+    return improve(best);
+  }
+
+  /// Fills layer k from layer k - 1: every state that may still reach `floor` tries every
+  /// choice of who leaves at slot k. False when a limit stopped it.
+  bool expand_slot(int k, double floor) {
+    static const std::unordered_map<std::uint64_t, Reached> start{{0, {0.0, 0, 0}}};
+    auto& layer = layers_[static_cast<std::size_t>(k)];
+    const auto& before = k == 0 ? start : layers_[static_cast<std::size_t>(k) - 1];
+    started_ |= sub_.starts[static_cast<std::size_t>(k)];
+    slot_index_ = k;
+    later_ = sub_.all & ~started_;
+    double later_cost = 0, later_price = 0;
+    for (std::uint64_t m = later_; m != 0; m &= m - 1) {
+      later_cost += sub_.least_cost(std::countr_zero(m), k + 1);
+      later_price += relaxation_->price(std::countr_zero(m));
     }
-    // Every window has closed by the last slot, so the only final state is "nobody waits";
-    // if bounding dropped every path to it, the incumbent was optimal.
-    if (!layers_.back().count(0) || layers_.back().at(0).value < floor) return true;
+    floor_ = floor;
+    layer_ = &layer;
+    std::uint64_t visited = 0;
+    for (const auto& [waiting, reached] : before) {
+      // Bounding many states in a row takes time too: limits are looked at here as well.
+      if ((++visited & 255) == 0 && watch_.should_stop()) return false;
+      // Branch and bound on the program's states: drop one that cannot reach the incumbent.
+      const std::uint64_t remaining = waiting | later_ | sub_.starts[static_cast<std::size_t>(k)];
+      if (reached.value + std::min(ceiling(k, remaining), relaxation_->bound(k, remaining)) < floor) continue;
+      if (!expand_state(k, waiting, reached.value, Rest{later_cost, later_price, later_price})) return false;
+    }
+    return true;
+  }
+
+  /// Every choice of who leaves at slot k from the state `waiting` reached with `value`.
+  bool expand_state(int k, std::uint64_t waiting, double value, Rest rest) {
+    const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
+    const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
+    free_.clear();
+    for (std::uint64_t r = available & ~must; r != 0; r &= r - 1) free_.push_back(std::countr_zero(r));
+    pending_.assign(free_.size() + 1, 0);
+    for (std::size_t j = free_.size(); j-- > 0;) pending_[j] = pending_[j + 1] | (std::uint64_t{1} << free_[j]);
+    origin_ = waiting;
+    base_ = value;
+    double group = 0;
+    for (std::uint64_t m = must; m != 0; m &= m - 1) group += join(std::countr_zero(m));
+    for (int m : free_) {
+      rest.cost += sub_.least_cost(m, k);
+      rest.priced += priced_join(m);
+      rest.priced_after += relaxation_->price(m);
+    }
+    const bool ok = choose(0, must, available & ~must, group, rest);
+    for (std::uint64_t m = must; m != 0; m &= m - 1) leave(std::countr_zero(m));
+    return ok;
+  }
+
+  /// The best profile from the final state back through the layers.
+  void trace_back(std::vector<int>& best) const {
     std::uint64_t waiting = 0;
-    value = layers_.back().at(0).value;
     for (int k = sub_.slot_span() - 1; k >= 0; --k) {
       const Reached& r = layers_[static_cast<std::size_t>(k)].at(waiting);
       for (std::uint64_t c = r.chosen; c != 0; c &= c - 1) best[static_cast<std::size_t>(std::countr_zero(c))] = sub_.first_slot + k;
       waiting = r.previous;
     }
-    return true;
   }
 
-  /// About how many transitions the program has without bounds: 2^(members in the window)
-  /// per slot.
-  double transitions_estimate() const {
-    double total = 0;
-    for (std::uint64_t present : sub_.in_window) total += std::ldexp(1.0, std::popcount(present));
-    return total;
-  }
-
-  /// A proven upper bound on the sub-game's objective (once run() has started).
-  double bound() const { return relaxation_ ? relaxation_->bound(0, sub_.all) : 1e308; }
-
- private:
   /// Moves one member at a time to the slot of its window that raises the objective most,
   /// until none does; returns the objective.
   double improve(std::vector<int>& slots) {
     double value = value_of(slots);
-    for (bool moved = true; moved && watch_.stop_reason().empty();) {
+    for (bool moved = true; moved && !watch_.should_stop();) {
       moved = false;
       for (int m = 0; m < sub_.size(); ++m) {
         const int vehicle = sub_.vehicles[static_cast<std::size_t>(m)];
@@ -216,44 +231,25 @@ class SubgameProgram {
   }
 
   /// Each subset of the free members joins the group or waits; every leaf is one transition.
-  /// What the members not in the group cost a completion at least, kept as the choice
-  /// goes: least deviation costs (plain bound) and prices (relaxation bound). Pending
-  /// members count at this slot or later, the rest from the next slot on.
-  struct Rest {
-    double cost;
-    double priced;
-    double priced_after;  // prices of the pending members and those leaving later
-  };
-  double least_cost(int m, int k) const {
-    return least_cost_[static_cast<std::size_t>(m) * (static_cast<std::size_t>(sub_.slot_span()) + 1) + static_cast<std::size_t>(k)];
-  }
+  double least_cost(int m, int k) const { return sub_.least_cost(m, k); }
   double priced_join(int m) const { return std::max(-sub_.deviation(m, slot_index_), relaxation_->price(m)); }
 
-  bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, Rest rest, std::string& message) {
+  bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, Rest rest) {
     if (next == free_.size()) {
-      if ((++nodes_ & 4095) == 0 || (limits_.nodes > 0 && nodes_ >= limits_.nodes)) {
-        if (limits_.nodes > 0 && nodes_ >= limits_.nodes) {
-          message = "node limit reached";
-          return false;
-        }
-        if (std::string why = watch_.stop_reason(); !why.empty()) {
-          message = why;
-          return false;
-        }
-      }
+      if (watch_.count_node()) return false;
       const double value = base_ + group;
+      // A rehash briefly holds two bucket arrays: ask before the table grows.
+      if (layer_->size() + 1 > layer_->bucket_count() * layer_->max_load_factor() &&
+          watch_.would_exceed_memory(2 * layer_->bucket_count() * sizeof(void*) + (std::size_t{1} << 20))) {
+        return false;
+      }
       auto [it, fresh] = layer_->try_emplace(waiting, Reached{value, origin_, chosen});
       // Ties keep the first transition found, so the result does not depend on hashing.
       if (!fresh && value > it->second.value) it->second = Reached{value, origin_, chosen};
       return true;
     }
     // Cuts can run long without reaching a leaf: limits are looked at here too.
-    if ((++cuts_ & 1023) == 0) {
-      if (std::string why = watch_.stop_reason(); !why.empty()) {
-        message = why;
-        return false;
-      }
-    }
+    if ((++cuts_ & 255) == 0 && watch_.should_stop()) return false;
     if (next > 0 && partial_ceiling(next, waiting, group, rest) < floor_) return true;
     // High in the tree of choices, where a cut saves most, the slot's problem is solved
     // exactly over the pending members with the group so far forced in.
@@ -268,11 +264,11 @@ class SubgameProgram {
     // Members whose windows have not closed may wait: leave k for later first.
     const Rest waits{rest.cost + least_cost(k, slot_index_ + 1) - least_cost(k, slot_index_),
                      rest.priced + relaxation_->price(k) - priced_join(k), rest.priced_after};
-    if (!choose(next + 1, chosen, waiting, group, waits, message)) return false;
+    if (!choose(next + 1, chosen, waiting, group, waits)) return false;
     const Rest joins{rest.cost - least_cost(k, slot_index_), rest.priced - priced_join(k),
                      rest.priced_after - relaxation_->price(k)};
     const double gain = join(k);
-    const bool ok = choose(next + 1, chosen | bit, waiting & ~bit, group + gain, joins, message);
+    const bool ok = choose(next + 1, chosen | bit, waiting & ~bit, group + gain, joins);
     leave(k);
     return ok;
   }
@@ -281,15 +277,12 @@ class SubgameProgram {
   /// users of an edge earn at most edge_ceiling_[n] per metre of it in total, however they
   /// split into platoons, and each pays at least its least deviation cost from k on.
   double ceiling(int k, std::uint64_t remaining) const {
-    const std::size_t span = static_cast<std::size_t>(sub_.slot_span());
     double total = 0;
     for (int e = 0; e < sub_.edge_count; ++e) {
       total += edge_ceiling_[static_cast<std::size_t>(std::popcount(sub_.users[static_cast<std::size_t>(e)] & remaining))] *
-               edge_lengths_[static_cast<std::size_t>(e)];
+               sub_.edge_lengths[static_cast<std::size_t>(e)];
     }
-    for (std::uint64_t r = remaining; r != 0; r &= r - 1) {
-      total -= least_cost_[static_cast<std::size_t>(std::countr_zero(r)) * (span + 1) + static_cast<std::size_t>(k)];
-    }
+    for (std::uint64_t r = remaining; r != 0; r &= r - 1) total -= sub_.least_cost(std::countr_zero(r), k);
     return total;
   }
 
@@ -310,7 +303,7 @@ class SubgameProgram {
       const int c = counts_[static_cast<std::size_t>(e)];
       const int p = std::popcount(users & pending);
       const int w = std::popcount(users & after);
-      const double length = edge_lengths_[static_cast<std::size_t>(e)];
+      const double length = sub_.edge_lengths[static_cast<std::size_t>(e)];
       const auto added = [&](int a) {
         return platoon_term_[static_cast<std::size_t>(c) + static_cast<std::size_t>(a)] - platoon_term_[static_cast<std::size_t>(c)];
       };
@@ -342,34 +335,24 @@ class SubgameProgram {
       platoon_term_[at] = platoon_term_[at - 1] + h_[at - 1];
       edge_ceiling_[at] = game_.saving_nondecreasing() ? platoon_term_[at] : static_cast<double>(k) * game_.best_share(k);
     }
-    edge_lengths_.assign(static_cast<std::size_t>(sub_.edge_count), 0.0);
-    for (int m = 0; m < n; ++m) {
-      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
-      for (std::size_t j = 0; j < path.size(); ++j) {
-        edge_lengths_[static_cast<std::size_t>(path[j])] = sub_.lengths[static_cast<std::size_t>(m)][j];
-      }
-    }
   }
 
   const Game& game_;
   const Subgame& sub_;
   const std::vector<double>& h_;
-  const Limits& limits_;
-  const StopWatch& watch_;
-  std::int64_t& nodes_;
+  StopWatch& watch_;
   std::size_t& stored_;
   const double pricing_from_;
   bool priced_ = false;
   std::uint64_t cuts_ = 0;  // internal nodes of the choices, for the limit checks
   std::vector<int> counts_;
-  std::vector<double> least_cost_;
   std::optional<SlotRelaxation> relaxation_;
   std::vector<double> edge_ceiling_;  // per number of users, see prepare_edge_ceiling
   std::vector<double> platoon_term_;  // the objective's edge term of one platoon of n
-  std::vector<double> edge_lengths_;  // per local edge
   std::vector<std::unordered_map<std::uint64_t, Reached>> layers_;
   std::vector<int> free_;
   std::vector<std::uint64_t> pending_;  // pending_[j]: free_[j..] as a mask
+  std::uint64_t started_ = 0;           // members whose window opened by the current slot
   std::uint64_t later_ = 0;             // members whose window opens after the current slot
   int slot_index_ = 0;                  // the slot being decided, from sub_.first_slot
   double floor_ = 0;                    // what a completion must reach to be kept
@@ -400,36 +383,96 @@ double objective_of(const Game& game, const Profile& s, ExactObjective objective
   return objective == ExactObjective::welfare ? ev.welfare : ev.potential;
 }
 
+/// The sub-game of `members` solved as far as the limits allow: `best` (the best known on
+/// entry) becomes the best found; returns the bound, `solved` says whether it is proven.
+double solve_subgame(const Game& game, const std::vector<int>& members, const std::vector<double>& marginal,
+                     const std::vector<Profile>& known, StopWatch& watch, std::size_t& stored, double pricing_from,
+                     std::vector<int>& best, bool& solved, std::string& where) {
+  const Subgame sub = make_subgame(game, members);
+  SubgameProgram program(game, sub, marginal, watch, stored, pricing_from);
+  for (const Profile& profile : known) {
+    std::vector<int> slots = restrict_to(profile, members);
+    if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);
+  }
+  double value = 0;
+  solved = program.run(best, value, where);
+  return solved ? value : std::min(trivial_bound(game, members), program.bound());
+}
+
 Result to_result(const Maximum& m, const StopWatch& watch) {
   Result r;
   r.status = m.proven ? Status::optimal : Status::limit_reached;
+  r.stop = m.stop;
   r.profile = m.profile;
   r.bound = m.bound;
   r.message = m.message;
-  r.stats.nodes = m.nodes;
+  r.stats.nodes = watch.nodes();
   r.stats.seconds = watch.seconds();
   return r;
 }
 
-Result solve_exact(const Game& game, const Options& options, const Hooks& hooks, ExactObjective objective) {
-  const StopWatch watch(options.limits, hooks.cancel);
-  if (options.engine == "milp") return to_result(maximise_milp(game, objective, options, watch), watch);
-  return to_result(maximise(game, objective, options.limits, watch), watch);
+/// The option `engine` with one choice per engine, then each engine's own options.
+std::vector<OptionSpec> engine_options(const std::vector<MaximiserEngine>& engines) {
+  OptionSpec engine{"engine", "how to maximise:", OptionSpec::Type::choice, engines.front().name, 0, 0, {}};
+  std::vector<OptionSpec> out;
+  for (const MaximiserEngine& e : engines) {
+    engine.choices.push_back(e.name);
+    engine.description += " " + e.name + " (" + e.description + ")";
+  }
+  out.push_back(engine);
+  for (const MaximiserEngine& e : engines) {
+    for (OptionSpec o : e.options) {
+      o.description += " [engine " + e.name + " only]";
+      out.push_back(std::move(o));
+    }
+  }
+  return out;
+}
+
+SolverEntry exact_solver(std::string name, std::string description, ExactObjective objective,
+                         const std::vector<MaximiserEngine>& engines) {
+  SolverEntry entry;
+  entry.name = std::move(name);
+  entry.description = std::move(description);
+  entry.exact = true;
+  entry.maximises = objective == ExactObjective::welfare ? Maximises::welfare : Maximises::potential;
+  entry.profile_is_equilibrium = objective == ExactObjective::potential;
+  entry.options = engine_options(engines);
+  entry.entry = [objective, engines](const Game& game, const Options& options, const Hooks& hooks) {
+    const std::string& chosen = options.values.get_string("engine");
+    const MaximiserEngine* engine = nullptr;
+    for (const MaximiserEngine& e : engines) {
+      if (e.name == chosen) engine = &e;
+    }
+    // An option of another engine would be silently ignored: refuse it by name.
+    for (const MaximiserEngine& e : engines) {
+      if (&e == engine) continue;
+      for (const OptionSpec& o : e.options) {
+        if (options.values.has(o.name) && options.values.all().at(o.name) != o.default_value) {
+          throw InvalidInput(o.name, "is an option of engine " + e.name + ", not of engine " + chosen);
+        }
+      }
+    }
+    StopWatch watch(options.limits, hooks.cancel);
+    return to_result(engine->maximise(game, objective, options.values, watch), watch);
+  };
+  return entry;
 }
 
 }  // namespace
 
-Maximum maximise(const Game& game, ExactObjective objective, const Limits& limits, const StopWatch& watch,
-                 const Profile* hint, double pricing_from) {
+Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, const Profile* hint,
+                 double pricing_from) {
   // W and Phi add, per slot, what each member brings to the group already there:
   // (m+1) f(m+1) - m f(m) for W, r(m+1) - r(m) = f(m+1) for Phi.
   const std::vector<double>& marginal =
       game.marginals(objective == ExactObjective::welfare ? Objective::welfare : Objective::utility);
   // Known profiles, sub-game by sub-game the best of them: the incumbent that bounds the
   // program, and the answer for sub-games a limit stops. Best response gives an NE, which
-  // for W often beats the cooperative sweep (that one freezes in pairs).
-  std::vector<Profile> known{solve_best_response(game, Options{}).profile};
-  if (objective == ExactObjective::welfare) known.push_back(solve_cooperative_local(game, Options{}).profile);
+  // for W often beats the cooperative sweep (that one freezes in pairs). They run under
+  // the caller's watch, so its limits hold for them too.
+  std::vector<Profile> known{sweep_dynamics(game, Objective::utility, watch).profile};
+  if (objective == ExactObjective::welfare) known.push_back(sweep_dynamics(game, Objective::welfare, watch).profile);
   if (hint != nullptr) {
     game.check_profile(*hint);
     known.push_back(*hint);
@@ -437,32 +480,32 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
   Maximum out;
   out.profile = game.preferred_profile();
   out.proven = true;
+  // A limit that stopped the dynamics stops the search before it starts.
+  if (watch.should_stop()) {
+    out.stop = watch.reason();
+    out.message = watch.message();
+  }
   std::size_t stored = 0;
   for (const std::vector<int>& members : independent_subgames(game)) {
     std::vector<int> best = restrict_to(known.front(), members);
     double bound = trivial_bound(game, members);
-    std::string message = out.message;
     bool solved = false;
     if (static_cast<int>(members.size()) > kMaxSubgameVehicles) {
-      message = "a sub-game of " + std::to_string(members.size()) + " vehicles exceeds the exact search's " +
-                std::to_string(kMaxSubgameVehicles);
-    } else if (message.empty()) {
-      const Subgame sub = make_subgame(game, members);
-      SubgameProgram program(game, sub, marginal, limits, watch, out.nodes, stored, pricing_from);
-      for (const Profile& profile : known) {
-        std::vector<int> slots = restrict_to(profile, members);
-        if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);
+      if (out.stop == StopReason::none) {
+        out.stop = StopReason::size_cap;
+        out.message = subgame_size_message(members.size());
       }
-      double value = 0;
-      solved = program.run(best, value, message);
-      bound = solved ? value : std::min(bound, program.bound());
+    } else if (out.stop == StopReason::none) {
+      std::string where;
+      bound = solve_subgame(game, members, marginal, known, watch, stored, pricing_from, best, solved, where);
+      if (!solved) {
+        out.stop = watch.reason();
+        out.message = watch.message() + where;
+      }
     }
     for (std::size_t k = 0; k < members.size(); ++k) out.profile[static_cast<std::size_t>(members[k])] = best[k];
     out.bound += bound;
-    if (!solved) {
-      out.proven = false;
-      if (out.message.empty()) out.message = message;
-    }
+    out.proven = out.proven && solved;
   }
   // The value is recomputed from scratch: the program's sum and the evaluation agree to
   // rounding, and the reported figure is the evaluation's.
@@ -471,12 +514,26 @@ Maximum maximise(const Game& game, ExactObjective objective, const Limits& limit
   return out;
 }
 
-Result solve_optimum(const Game& game, const Options& options, const Hooks& hooks) {
-  return solve_exact(game, options, hooks, ExactObjective::welfare);
+MaximiserEngine dynamic_program_engine() {
+  MaximiserEngine engine;
+  engine.name = "dp";
+  engine.description = "the bounded dynamic program";
+  engine.options = {{"pricing-from",
+                     "bound sub-games with more unbounded transitions than this by the Lagrangian relaxation too",
+                     OptionSpec::Type::real, kPricingFrom, 0, 1e300, {}}};
+  engine.maximise = [](const Game& game, ExactObjective objective, const OptionValues& values, StopWatch& watch) {
+    return maximise(game, objective, watch, nullptr, values.get_real("pricing-from"));
+  };
+  return engine;
 }
 
-Result solve_potential_max(const Game& game, const Options& options, const Hooks& hooks) {
-  return solve_exact(game, options, hooks, ExactObjective::potential);
+SolverEntry optimum_solver(const std::vector<MaximiserEngine>& engines) {
+  return exact_solver("optimum", "the social optimum W*, proven", ExactObjective::welfare, engines);
+}
+
+SolverEntry potential_max_solver(const std::vector<MaximiserEngine>& engines) {
+  return exact_solver("potential-max", "a profile maximising the potential (an NE), proven", ExactObjective::potential,
+                      engines);
 }
 
 }  // namespace platoon

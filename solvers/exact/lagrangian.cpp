@@ -5,7 +5,7 @@
 
 namespace platoon {
 
-SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& platoon_term, const StopWatch& watch)
+SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& platoon_term, StopWatch& watch)
     : sub_(sub), term_(platoon_term), watch_(watch) {
   const std::size_t edges = static_cast<std::size_t>(sub.edge_count);
   // Index `edges` is a virtual edge above the origin: its children are the first edges.
@@ -104,7 +104,7 @@ void SlotRelaxation::optimise(double target, int iterations,
   std::vector<int> slot_of(n);
   double theta = 1.0;
   int stale = 0;
-  for (int it = 0; it < iterations && watch_.stop_reason().empty(); ++it) {
+  for (int it = 0; it < iterations && !watch_.should_stop(); ++it) {
     std::fill(times_chosen.begin(), times_chosen.end(), 0);
     std::fill(slot_of.begin(), slot_of.end(), -1);
     for (std::size_t t = span; t-- > 0;) {

@@ -22,7 +22,7 @@ class SlotRelaxation {
   /// `platoon_term[n]`: the objective's edge term per metre for a platoon of n (n f(n) for
   /// W, r(n) for Phi), for 0 <= n <= sub.size(). The steps stop early when `watch` says
   /// so: the bound holds for any prices.
-  SlotRelaxation(const Subgame& sub, const std::vector<double>& platoon_term, const StopWatch& watch);
+  SlotRelaxation(const Subgame& sub, const std::vector<double>& platoon_term, StopWatch& watch);
 
   /// Improves the prices by subgradient steps toward `target` (a known value: the bound
   /// cannot go below it). Keeps the best prices found. After each step `repair` gets the
@@ -51,7 +51,7 @@ class SlotRelaxation {
 
   const Subgame& sub_;
   const std::vector<double>& term_;
-  const StopWatch& watch_;
+  StopWatch& watch_;
   std::vector<int> parent_;                 // per local edge, -1 at the origin
   std::vector<std::vector<int>> children_;  // per local edge
   std::vector<int> roots_;

@@ -5,11 +5,13 @@
 #include <CoinMpsIO.hpp>
 #include <CoinPackedMatrix.hpp>
 #include <OsiClpSolverInterface.hpp>
+#include <algorithm>
 #include <cmath>
 #include <map>
 
 #include "model/errors.hpp"
 #include "model/evaluation.hpp"
+#include "solvers/best_response/best_response.hpp"
 
 namespace platoon {
 namespace {
@@ -86,17 +88,33 @@ MilpModel build_model(const Game& game, ExactObjective objective) {
 /// Lets CBC stop on our stop watch (Ctrl-C, wall-clock deadline) between nodes.
 class StopWatchHandler : public CbcEventHandler {
  public:
-  explicit StopWatchHandler(const StopWatch& watch) : watch_(watch) {}
-  CbcAction event(CbcEvent) override { return watch_.stop_reason().empty() ? noAction : stop; }
+  explicit StopWatchHandler(StopWatch& watch) : watch_(watch) {}
+  CbcAction event(CbcEvent) override { return watch_.should_stop() ? stop : noAction; }
   CbcEventHandler* clone() const override { return new StopWatchHandler(*this); }
 
  private:
-  const StopWatch& watch_;
+  StopWatch& watch_;
 };
 
-}  // namespace
+void write_mps(const Game& game, const MilpModel& m, const CoinPackedMatrix& matrix, const std::string& file) {
+  CoinMpsIO writer;
+  const std::vector<char> integral(m.objective.size(), 1);
+  // The char* overload: CoinUtils 2.11 leaks the names passed as std::vector<std::string>.
+  std::vector<const char*> column_names, row_names;
+  for (const std::string& n : m.column_names) column_names.push_back(n.c_str());
+  for (const std::string& n : m.row_names) row_names.push_back(n.c_str());
+  writer.setMpsData(matrix, COIN_DBL_MAX, m.column_lower.data(), m.column_upper.data(), m.objective.data(),
+                    integral.data(), m.row_lower.data(), m.row_upper.data(), column_names.data(), row_names.data());
+  writer.setProblemName(game.instance().name.c_str());
+  if (writer.writeMps(file.c_str(), /*compression=*/0) != 0) throw InvalidInput("write-mps", "cannot write " + file);
+}
 
-Maximum maximise_milp(const Game& game, ExactObjective objective, const Options& options, const StopWatch& watch) {
+double objective_of(const Game& game, const Profile& s, ExactObjective objective) {
+  const Evaluation ev = evaluate(game, s);
+  return objective == ExactObjective::welfare ? ev.welfare : ev.potential;
+}
+
+Maximum maximise_milp(const Game& game, ExactObjective objective, const std::string& mps_file, StopWatch& watch) {
   const MilpModel m = build_model(game, objective);
   OsiClpSolverInterface solver;
   const CoinPackedMatrix matrix(false, m.rows.data(), m.columns.data(), m.elements.data(),
@@ -105,37 +123,29 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, const Options&
                      m.row_upper.data());
   for (int c = 0; c < static_cast<int>(m.objective.size()); ++c) solver.setInteger(c);
   solver.messageHandler()->setLogLevel(0);
-  if (!options.write_mps.empty()) {
-    CoinMpsIO writer;
-    const std::vector<char> integral(m.objective.size(), 1);
-    // The char* overload: CoinUtils 2.11 leaks the names passed as std::vector<std::string>.
-    std::vector<const char*> column_names, row_names;
-    for (const std::string& n : m.column_names) column_names.push_back(n.c_str());
-    for (const std::string& n : m.row_names) row_names.push_back(n.c_str());
-    writer.setMpsData(matrix, COIN_DBL_MAX, m.column_lower.data(), m.column_upper.data(), m.objective.data(),
-                      integral.data(), m.row_lower.data(), m.row_upper.data(), column_names.data(), row_names.data());
-    writer.setProblemName(game.instance().name.c_str());
-    if (writer.writeMps(options.write_mps.c_str(), /*compression=*/0) != 0) {
-      throw InvalidInput("--write-mps", "cannot write " + options.write_mps);
-    }
-  }
+  if (!mps_file.empty()) write_mps(game, m, matrix, mps_file);
+  // Best response's NE is the answer whenever CBC has nothing better when a limit stops it.
+  const Profile fallback = sweep_dynamics(game, Objective::utility, watch).profile;
+  const Limits& limits = watch.limits();
 
   CbcModel model(solver);
   model.setLogLevel(0);
   model.messageHandler()->setLogLevel(0);
   // Wall-clock time, as every other solver counts it (CBC counts CPU time by default).
   model.setUseElapsedTime(true);
-  if (options.limits.time_seconds > 0) model.setMaximumSeconds(std::max(0.01, options.limits.time_seconds - watch.seconds()));
+  if (limits.time_seconds > 0) model.setMaximumSeconds(std::max(0.01, limits.time_seconds - watch.seconds()));
   StopWatchHandler handler(watch);
   model.passInEventHandler(&handler);
-  if (options.limits.nodes > 0) model.setMaximumNodes(static_cast<int>(std::min<std::int64_t>(options.limits.nodes, 1 << 30)));
+  if (limits.nodes > 0) {
+    model.setMaximumNodes(static_cast<int>(std::clamp<std::int64_t>(limits.nodes - watch.nodes(), 1, 1 << 30)));
+  }
   // Exact: stop only when the gap is closed to well inside the tolerance of SPEC §2.
   model.setAllowableGap(1e-10);
   model.setAllowableFractionGap(0.0);
   model.branchAndBound();
+  watch.add_nodes(model.getNodeCount());
 
   Maximum out;
-  out.nodes = model.getNodeCount();
   out.profile = game.preferred_profile();
   if (const double* best = model.bestSolution()) {
     for (std::size_t c = 0; c < m.x_meaning.size(); ++c) {
@@ -143,19 +153,38 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, const Options&
       if (i >= 0 && best[c] > 0.5) out.profile[static_cast<std::size_t>(i)] = t;
     }
   }
-  const Evaluation ev = evaluate(game, out.profile);
-  out.value = objective == ExactObjective::welfare ? ev.welfare : ev.potential;
+  out.value = objective_of(game, out.profile, objective);
   out.proven = model.isProvenOptimal() && model.bestSolution() != nullptr;
+  if (!out.proven && objective_of(game, fallback, objective) > out.value) {
+    out.profile = fallback;
+    out.value = objective_of(game, fallback, objective);
+  }
   out.bound = out.proven ? std::max(out.value, -model.getObjValue()) : -model.getBestPossibleObjValue();
-  // The model keeps its own copy of the handler: ask the watch again for the reason.
-  const std::string stopped = watch.stop_reason();
   if (!out.proven) {
-    out.message = !stopped.empty()                ? stopped
-                  : model.isSecondsLimitReached() ? "time limit reached"
-                  : model.isNodeLimitReached()  ? "node limit reached"
-                                                : "CBC stopped without proving optimality";
+    // The model keeps its own copy of the handler; the watch knows why it said stop.
+    out.stop = watch.reason() != StopReason::none ? watch.reason()
+               : model.isSecondsLimitReached()    ? StopReason::time_limit
+               : model.isNodeLimitReached()       ? StopReason::node_limit
+                                                  : StopReason::none;
+    out.message = watch.reason() != StopReason::none ? watch.message()
+                  : model.isSecondsLimitReached()    ? "time limit reached"
+                  : model.isNodeLimitReached()       ? "node limit reached"
+                                                     : "CBC stopped without proving optimality";
   }
   return out;
+}
+
+}  // namespace
+
+MaximiserEngine milp_engine() {
+  MaximiserEngine engine;
+  engine.name = "milp";
+  engine.description = "CBC on the incremental-indicator MILP";
+  engine.options = {{"write-mps", "also write the MILP to this MPS file", OptionSpec::Type::text, std::string(), 0, 0, {}}};
+  engine.maximise = [](const Game& game, ExactObjective objective, const OptionValues& values, StopWatch& watch) {
+    return maximise_milp(game, objective, values.get_string("write-mps"), watch);
+  };
+  return engine;
 }
 
 }  // namespace platoon

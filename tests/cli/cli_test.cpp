@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "solvers/registry.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -185,7 +187,8 @@ TEST_F(Cli, ExportNfgRefusesLargeGamesWithExitTwo) {
 TEST_F(Cli, SolutionsAreByteIdenticalAcrossRunsTimingAside) {
   CommandRun gen = run("generate --network random --nodes 40 --vehicles 14 --alpha 900 --seed 21");
   const fs::path inst = write("inst.json", gen.out);
-  for (const char* solver : {"best-response", "cooperative-local", "enumerate", "potential-max", "optimum"}) {
+  for (const platoon::SolverEntry& entry : platoon::registered_solvers()) {
+    const std::string solver = entry.name;
     auto strip = [](std::string text) {
       auto j = nlohmann::ordered_json::parse(text);
       j["stats"].erase("seconds");
@@ -199,11 +202,52 @@ TEST_F(Cli, SolutionsAreByteIdenticalAcrossRunsTimingAside) {
 }
 
 TEST_F(Cli, ShippedInstancesSolve) {
+  int solved = 0;
   for (const auto& entry : fs::directory_iterator(fs::path(PLATOON_SOURCE_DIR) / "instances")) {
     if (entry.path().extension() != ".json") continue;
     CommandRun r = run("solve " + entry.path().string());
     EXPECT_EQ(r.status, 0) << entry.path() << ": " << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "equilibrium") << entry.path();
+    ++solved;
   }
+  EXPECT_GE(solved, 5) << "instances/ lost its files";
+}
+
+TEST_F(Cli, SolverOptionsComeFromTheRegistryAndAreCheckedByName) {
+  const std::string inst = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string();
+  // An option of another solver: refused by name, nothing on stdout.
+  CommandRun foreign = run("solve " + inst + " --solver best-response --engine milp");
+  EXPECT_EQ(foreign.status, 2);
+  EXPECT_TRUE(foreign.out.empty());
+  EXPECT_NE(foreign.err.find("--engine: unknown option of solver best-response"), std::string::npos) << foreign.err;
+  CommandRun range = run("solve " + inst + " --solver enumerate --option max-listed=-1");
+  EXPECT_EQ(range.status, 2);
+  EXPECT_NE(range.err.find("max-listed"), std::string::npos) << range.err;
+  EXPECT_NE(range.err.find("outside"), std::string::npos) << range.err;
+  CommandRun choice = run("solve " + inst + " --solver optimum --engine simplex");
+  EXPECT_EQ(choice.status, 2);
+  EXPECT_NE(choice.err.find("expected one of: dp"), std::string::npos) << choice.err;
+  CommandRun mismatch = run("solve " + inst + " --solver optimum --write-mps " + (dir_ / "x.mps").string());
+  EXPECT_EQ(mismatch.status, 2);
+  EXPECT_NE(mismatch.err.find("write-mps: is an option of engine milp"), std::string::npos) << mismatch.err;
+  EXPECT_FALSE(fs::exists(dir_ / "x.mps"));
+  // The same option through --option, and a value that changes the answer's listing.
+  CommandRun listed = run("solve " + inst + " --solver enumerate --option max-listed=1");
+  ASSERT_EQ(listed.status, 0) << listed.err;
+  const auto s = nlohmann::json::parse(listed.out);
+  EXPECT_EQ(s["equilibria"].size(), 1u);
+  EXPECT_GT(s["equilibrium_count"].get<int>(), 1);
+  EXPECT_EQ(s["equilibria_listed"], false);
+  // Listed in `platoon solvers` and in the solver's --help.
+  CommandRun list = run("solvers");
+  for (const platoon::SolverEntry& e : platoon::registered_solvers()) {
+    EXPECT_NE(list.out.find(e.name + ": "), std::string::npos) << e.name;
+    for (const platoon::OptionSpec& o : e.options) EXPECT_NE(list.out.find("--" + o.name + " <"), std::string::npos) << o.name;
+  }
+  CommandRun help = run("solve --solver enumerate --help");
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.out.find("Options of solver enumerate"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("--max-listed <integer>  default 10000"), std::string::npos) << help.out;
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // The incremental state against evaluation from scratch and the plain best response.
 #include <gtest/gtest.h>
 
+#include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "tests/support.hpp"
 
@@ -11,7 +12,7 @@ class GameStateStorage : public ::testing::TestWithParam<Storage> {};
 
 TEST_P(GameStateStorage, ValuesAndBestResponsesMatchThePlainReference) {
   Rng rng(99);
-  int moves = 0;
+  int moved = 0;
   for (int g = 0; g < 400; ++g) {
     const Game game(testing::random_small_instance(rng, 8, 8));
     Profile s = testing::decode_profile(game, static_cast<long long>(rng.below(static_cast<std::uint64_t>(testing::profile_count(game)))));
@@ -32,8 +33,8 @@ TEST_P(GameStateStorage, ValuesAndBestResponsesMatchThePlainReference) {
       // Move a random vehicle somewhere and check that counts follow.
       const int i = static_cast<int>(rng.below(static_cast<std::uint64_t>(game.vehicle_count())));
       const int t = game.first_slot(i) + static_cast<int>(rng.below(static_cast<std::uint64_t>(game.action_count(i))));
+      moved += t != state.slot_of(i);
       state.move(i, t);
-      ++moves;
       for (int e = 0; e < game.network().edge_count(); ++e) {
         for (int slot = 0; slot < game.slot_count(); ++slot) {
           int n = 0;
@@ -45,7 +46,9 @@ TEST_P(GameStateStorage, ValuesAndBestResponsesMatchThePlainReference) {
       }
     }
   }
-  EXPECT_EQ(moves, 400 * 20);
+  // The random moves must have changed the profile often (2,793 of the 8,000 did when this
+  // was written), or the count checks saw little.
+  EXPECT_GT(moved, 2000);
 }
 
 INSTANTIATE_TEST_SUITE_P(BothPaths, GameStateStorage, ::testing::Values(Storage::dense, Storage::sparse));
@@ -55,7 +58,13 @@ TEST(GameState, RejectsAProfileOutsideTheActionSets) {
   const Game game(testing::random_small_instance(rng));
   Profile s = game.preferred_profile();
   s[0] = game.last_slot(0) + 1;
-  EXPECT_THROW(GameState(game, s), std::exception);
+  try {
+    GameState state(game, s);
+    ADD_FAILURE() << "a slot outside the window was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.path(), "departures." + game.vehicle(0).id);
+    EXPECT_NE(e.reason().find("is not an action of this vehicle"), std::string::npos) << e.reason();
+  }
 }
 
 TEST(GameState, ImprovementsAreEmptyExactlyAtEquilibria) {

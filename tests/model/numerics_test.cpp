@@ -40,7 +40,6 @@ Instance extreme_instance(Rng& rng) {
 
 TEST(Numerics, TiesGroupExactlyAndFastPathsAgreeAtExtremeMagnitudes) {
   Rng rng(1e9);
-  int agreeing = 0;
   for (int g = 0; g < 300; ++g) {
     const Instance inst = extreme_instance(rng);
     const Game game(inst);
@@ -49,14 +48,12 @@ TEST(Numerics, TiesGroupExactlyAndFastPathsAgreeAtExtremeMagnitudes) {
       EXPECT_EQ(game.find_slot(inst.vehicles[static_cast<std::size_t>(i)].preferred), game.preferred_slot(i));
     }
     Options plain;
-    plain.incremental = false;
+    plain.values.set("incremental", false);
     const Result a = find_solver("best-response")->solve(game, Options{}, Hooks{});
     const Result b = find_solver("best-response")->solve(game, plain, Hooks{});
     EXPECT_EQ(a.profile, b.profile) << "game " << g;
     EXPECT_TRUE(improvements(game, a.profile).empty()) << "game " << g;
-    agreeing += a.profile == b.profile;
   }
-  EXPECT_EQ(agreeing, 300);
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ TEST(BestResponse, IncrementalAndFromScratchTakeTheSameMoves) {
       Options fast;
       fast.trace = true;
       Options plain = fast;
-      plain.incremental = false;
+      plain.values.set("incremental", false);
       const Result a = find_solver(name)->solve(game, fast, Hooks{});
       const Result b = find_solver(name)->solve(game, plain, Hooks{});
       ASSERT_EQ(a.profile, b.profile) << name << " game " << g;

@@ -62,7 +62,7 @@ TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
 
     const Result en = solve(game, "enumerate");
     ASSERT_EQ(en.status, Status::optimal);
-    const EquilibriumSummary& sum = *en.equilibria;
+    const EquilibriumSummary& sum = *en.report_as<EquilibriumSummary>();
     std::set<Profile> found;
     for (const Equilibrium& e : sum.equilibria) {
       found.insert(e.profile);
@@ -87,9 +87,9 @@ TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
 
     // The same maximisers with the priced (Lagrangian) bounds on, which only larger games
     // switch on by default.
-    const StopWatch watch(Limits{}, nullptr);
-    const Maximum priced_w = maximise(game, ExactObjective::welfare, Limits{}, watch, nullptr, 0);
-    const Maximum priced_phi = maximise(game, ExactObjective::potential, Limits{}, watch, nullptr, 0);
+    StopWatch watch(Limits{}, nullptr);
+    const Maximum priced_w = maximise(game, ExactObjective::welfare, watch, nullptr, 0);
+    const Maximum priced_phi = maximise(game, ExactObjective::potential, watch, nullptr, 0);
     ASSERT_TRUE(priced_w.proven && priced_phi.proven);
     EXPECT_NEAR(priced_w.value, truth.optimum, 1e-9) << "game " << g;
     EXPECT_NEAR(priced_phi.value, truth.max_potential, 1e-9) << "game " << g;
@@ -119,7 +119,7 @@ TEST(Exact, MilpAndDynamicProgramAgree) {
     const Game game = small_game(rng);
     for (const char* name : {"optimum", "potential-max"}) {
       Options milp;
-      milp.engine = "milp";
+      milp.values.set("engine", std::string("milp"));
       const Result a = solve(game, name);
       const Result b = solve(game, name, milp);
       ASSERT_EQ(b.status, Status::optimal) << name << " game " << g;
@@ -144,9 +144,9 @@ TEST(Exact, PaperSetUpAgreesWithBruteForceAtEightVehicles) {
     const BruteForce truth = brute_force(game);
     const Result en = solve(game, "enumerate");
     std::set<Profile> found;
-    for (const Equilibrium& e : en.equilibria->equilibria) found.insert(e.profile);
+    for (const Equilibrium& e : en.report_as<EquilibriumSummary>()->equilibria) found.insert(e.profile);
     EXPECT_EQ(found, truth.equilibria) << "seed " << seed;
-    EXPECT_NEAR(en.equilibria->social_optimum, truth.optimum, 1e-9);
+    EXPECT_NEAR(en.report_as<EquilibriumSummary>()->social_optimum, truth.optimum, 1e-9);
   }
 }
 
@@ -162,13 +162,13 @@ TEST(Exact, CrowdedPaperWindowsAgreeWithBruteForce) {
       const Result en = solve(game, "enumerate");
       ASSERT_EQ(en.status, Status::optimal);
       std::set<Profile> found;
-      for (const Equilibrium& e : en.equilibria->equilibria) found.insert(e.profile);
+      for (const Equilibrium& e : en.report_as<EquilibriumSummary>()->equilibria) found.insert(e.profile);
       EXPECT_EQ(found, truth.equilibria) << "alpha " << alpha << " seed " << seed;
-      EXPECT_NEAR(en.equilibria->social_optimum, truth.optimum, 1e-9);
+      EXPECT_NEAR(en.report_as<EquilibriumSummary>()->social_optimum, truth.optimum, 1e-9);
       EXPECT_NEAR(evaluate(game, solve(game, "potential-max").profile).potential, truth.max_potential, 1e-9);
-      const StopWatch watch(Limits{}, nullptr);
-      EXPECT_NEAR(maximise(game, ExactObjective::welfare, Limits{}, watch, nullptr, 0).value, truth.optimum, 1e-9);
-      EXPECT_NEAR(maximise(game, ExactObjective::potential, Limits{}, watch, nullptr, 0).value, truth.max_potential, 1e-9);
+      StopWatch watch(Limits{}, nullptr);
+      EXPECT_NEAR(maximise(game, ExactObjective::welfare, watch, nullptr, 0).value, truth.optimum, 1e-9);
+      EXPECT_NEAR(maximise(game, ExactObjective::potential, watch, nullptr, 0).value, truth.max_potential, 1e-9);
     }
   }
 }
@@ -186,7 +186,7 @@ TEST(Exact, SlotRelaxationBoundsTheOptimumAtEveryStep) {
     ++checked;
     const BruteForce truth = brute_force(game);
     const Subgame sub = make_subgame(game, groups.front());
-    const StopWatch watch(Limits{}, nullptr);
+    StopWatch watch(Limits{}, nullptr);
     for (Objective objective : {Objective::welfare, Objective::utility}) {
       std::vector<double> term(1, 0.0);
       for (double h : game.marginals(objective)) term.push_back(term.back() + h);
@@ -213,11 +213,11 @@ TEST(Exact, PricedAndPlainProgramsAgreeBeyondBruteForce) {
     if (game.vehicle_count() >= 12) games.push_back(std::move(game));
   }
   for (std::uint64_t seed = 1; seed <= 10; ++seed) games.push_back(testing::paper_game(14, 300.0 * static_cast<double>(seed), seed));
-  const StopWatch watch(Limits{}, nullptr);
+  StopWatch watch(Limits{}, nullptr);
   for (std::size_t g = 0; g < games.size(); ++g) {
     for (ExactObjective objective : {ExactObjective::welfare, ExactObjective::potential}) {
-      const Maximum priced = maximise(games[g], objective, Limits{}, watch, nullptr, 0);
-      const Maximum plain = maximise(games[g], objective, Limits{}, watch, nullptr, 1e300);
+      const Maximum priced = maximise(games[g], objective, watch, nullptr, 0);
+      const Maximum plain = maximise(games[g], objective, watch, nullptr, 1e300);
       ASSERT_TRUE(priced.proven && plain.proven) << "game " << g;
       EXPECT_NEAR(priced.value, plain.value, 1e-9 * std::max(1.0, std::abs(plain.value))) << "game " << g;
       const Evaluation ev = evaluate(games[g], priced.profile);
@@ -276,7 +276,7 @@ TEST(Exact, CancelStopsEveryExactEngineWithItsBestSoFar) {
   hooks.cancel = &cancel;
   for (const char* engine : {"dp", "milp"}) {
     Options options;
-    options.engine = engine;
+    options.values.set("engine", std::string(engine));
     for (const char* name : {"optimum", "potential-max"}) {
       const Result r = find_solver(name)->solve(game, options, hooks);
       EXPECT_EQ(r.status, Status::limit_reached) << name << " " << engine;
@@ -298,23 +298,26 @@ TEST(Exact, PriceRatiosFollowTheSpecForNonPositiveDenominators) {
 }
 
 TEST(Exact, EveryShippedInstanceSatisfiesTheInvariants) {
+  int checked = 0;
   for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(PLATOON_SOURCE_DIR) / "instances")) {
     if (entry.path().extension() != ".json") continue;
     const Game game(load_instance(entry.path().string()));
     const Result en = solve(game, "enumerate");
     ASSERT_EQ(en.status, Status::optimal) << entry.path();
     std::set<Profile> ne;
-    for (const Equilibrium& e : en.equilibria->equilibria) {
+    for (const Equilibrium& e : en.report_as<EquilibriumSummary>()->equilibria) {
       ne.insert(e.profile);
       EXPECT_TRUE(improvements(game, e.profile).empty());
-      EXPECT_GE(en.equilibria->social_optimum + 1e-9, e.welfare);
+      EXPECT_GE(en.report_as<EquilibriumSummary>()->social_optimum + 1e-9, e.welfare);
     }
     EXPECT_TRUE(ne.count(solve(game, "potential-max").profile)) << entry.path();
     EXPECT_TRUE(ne.count(solve(game, "best-response").profile)) << entry.path();
     const double w_star = evaluate(game, solve(game, "optimum").profile).welfare;
-    EXPECT_NEAR(w_star, en.equilibria->social_optimum, 1e-9);
+    EXPECT_NEAR(w_star, en.report_as<EquilibriumSummary>()->social_optimum, 1e-9);
     EXPECT_GE(w_star + 1e-9, evaluate(game, solve(game, "cooperative-local").profile).welfare);
+    ++checked;
   }
+  EXPECT_GE(checked, 5) << "instances/ lost its files";
 }
 
 }  // namespace

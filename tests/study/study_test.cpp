@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "bench/study/study.hpp"
+#include "study/study.hpp"
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "model/generator.hpp"
@@ -78,8 +78,8 @@ TEST_F(Study, WritesTheHeaderAndOneRowPerInstanceAndSolver) {
   EXPECT_FALSE(o.interrupted);
   const auto rows = rows_of(slurp(base_ / "a" / "runs.csv"));
   ASSERT_EQ(rows.size(), 1 + 2 * 3 * 5u);
-  EXPECT_EQ(rows[0], runs_columns());
-  for (std::size_t k = 1; k < rows.size(); ++k) EXPECT_EQ(rows[k].size(), runs_columns().size()) << k;
+  EXPECT_EQ(rows[0], runs_columns(config_));
+  for (std::size_t k = 1; k < rows.size(); ++k) EXPECT_EQ(rows[k].size(), runs_columns(config_).size()) << k;
   EXPECT_TRUE(fs::exists(base_ / "a" / "summary.csv"));
   EXPECT_TRUE(fs::exists(base_ / "a" / "summary.md"));
   EXPECT_TRUE(fs::exists(base_ / "a" / "evolution.csv"));
@@ -181,6 +181,59 @@ TEST(StudyConfig, RejectsUnknownAndInvalidKeysByName) {
   rejects(R"({"format": "platoon-study/1", "saving": {"model": "follower", "kp": -1}})", "saving.kp");
   const StudyConfig c = parse_study_config(R"({"format": "platoon-study/1", "alphas": {"from": 0, "to": 1500, "step": 500}})");
   EXPECT_EQ(c.alphas, (std::vector<double>{0, 500, 1000, 1500}));
+}
+
+TEST_F(Study, SavedConfigRerunsTheSameStudy) {
+  run("a", 2);
+  const StudyConfig saved = parse_study_config(slurp(base_ / "a" / "config.json"));
+  EXPECT_EQ(study_config_to_json(saved).dump(), study_config_to_json(config_).dump());
+  StudyRun again;
+  again.output_dir = (base_ / "a").string();
+  const StudyOutcome o = run_study(saved, again);  // same study: every row is resumed
+  EXPECT_EQ(o.resumed, o.rows);
+}
+
+TEST_F(Study, SolverOptionsAndLabelsGiveTheirOwnRowsAndLimitsAreCountedByStatus) {
+  config_ = parse_study_config(R"({"format": "platoon-study/1", "alphas": [1500], "seeds": 2, "vehicles": [12],
+    "solvers": ["best-response", {"solver": "enumerate", "label": "enumerate-capped", "options": {"max-listed": 1}},
+                {"solver": "optimum", "label": "optimum-milp", "options": {"engine": "milp"}}],
+    "limits": {"nodes": 3}})");
+  const StudyOutcome o = run("opts", 1);
+  const auto rows = rows_of(slurp(base_ / "opts" / "runs.csv"));
+  ASSERT_EQ(rows.size(), 1 + 2 * 3u);
+  auto col = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
+  };
+  ASSERT_LT(col("equilibrium_count"), rows[0].size());
+  std::size_t limited = 0;
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    limited += rows[k][col("status")] == "limit-reached";
+    if (rows[k][col("status")] == "limit-reached") {
+      EXPECT_FALSE(rows[k][col("stopped_by")].empty()) << k;
+    }
+  }
+  EXPECT_EQ(rows[2][col("solver")], "enumerate-capped");
+  EXPECT_EQ(rows[3][col("solver")], "optimum-milp");
+  EXPECT_GT(limited, 0u);
+  EXPECT_EQ(o.limit_rows, limited);
+}
+
+TEST(StudyConfig, RefusesBadSolverOptionsByName) {
+  auto rejects = [](const std::string& solvers, const std::string& path, const std::string& reason) {
+    try {
+      parse_study_config(R"({"format": "platoon-study/1", "solvers": )" + solvers + "}");
+      ADD_FAILURE() << "accepted " << solvers;
+    } catch (const InvalidInput& e) {
+      EXPECT_EQ(e.path(), path) << e.what();
+      EXPECT_NE(e.reason().find(reason), std::string::npos) << e.what();
+    }
+  };
+  rejects(R"([{"solver": "optimum", "options": {"engin": "dp"}}])", "solvers[0].options.engin", "unknown option of solver optimum");
+  rejects(R"([{"solver": "enumerate", "options": {"max-listed": -3}}])", "solvers[0].options.max-listed", "outside");
+  rejects(R"([{"solver": "optimum", "options": {"engine": "simplex"}}])", "solvers[0].options.engine", "expected one of");
+  rejects(R"([{"solver": "best-response", "options": {"incremental": 1}}])", "solvers[0].options.incremental", "must be a bool");
+  rejects(R"(["optimum", "optimum"])", "solvers[1]", "appears twice");
+  rejects(R"([{"solver": "optimum", "lable": "x"}])", "solvers[0].lable", "unknown key");
 }
 
 TEST(StudyConfig, RefusesAbsurdWorkUnlessForced) {

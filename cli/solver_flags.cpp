@@ -1,0 +1,48 @@
+#include "cli/solver_flags.hpp"
+
+#include "model/errors.hpp"
+
+namespace platoon::cli {
+
+void SolverFlags::add_to(CLI::App& command) {
+  // One flag per name: solvers that share an option name share its flag, and each solver
+  // checks the value against its own table after parsing.
+  std::map<std::string, std::string> owners;
+  for (const SolverEntry& solver : registered_solvers()) {
+    for (const OptionSpec& o : solver.options) owners[o.name] += (owners[o.name].empty() ? "" : ", ") + solver.name;
+  }
+  for (const auto& [name, solvers] : owners) {
+    std::string description;
+    for (const SolverEntry& solver : registered_solvers()) {
+      if (const OptionSpec* o = solver.option(name); o != nullptr && description.empty()) description = o->description;
+    }
+    flags_[name] = command.add_option("--" + name, text_[name], description + " (" + solvers + ")");
+  }
+  command.add_option("--option", pairs_, "a solver option as NAME=VALUE (repeatable; see `platoon solvers`)");
+}
+
+OptionValues SolverFlags::values_for(const SolverEntry& solver) const {
+  OptionValues values;
+  auto take = [&](const std::string& flag, const std::string& name, const std::string& text) {
+    try {
+      values.set(name, solver.parse_value(name, text));
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(flag, e.reason());
+    }
+  };
+  for (const auto& [name, flag] : flags_) {
+    if (flag->count() > 0) take("--" + name, name, text_.at(name));
+  }
+  for (const std::string& pair : pairs_) {
+    const auto eq = pair.find('=');
+    if (eq == std::string::npos || eq == 0) throw InvalidInput("--option", "expected NAME=VALUE, got \"" + pair + "\"");
+    take("--option " + pair.substr(0, eq), pair.substr(0, eq), pair.substr(eq + 1));
+  }
+  try {
+    return solver.resolve(values);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput("--" + e.path(), e.reason());
+  }
+}
+
+}  // namespace platoon::cli

@@ -1,0 +1,122 @@
+#include "solvers/solver.hpp"
+
+#include <malloc.h>
+
+#include <charconv>
+#include <cstdio>
+#include <stdexcept>
+
+#include <unistd.h>
+
+namespace platoon {
+namespace {
+
+/// How often the resident size is read: /proc costs a few microseconds, and memory grows
+/// by well under a megabyte in this time in the searches' inner loops.
+constexpr auto kMemoryPollInterval = std::chrono::milliseconds(2);
+
+}  // namespace
+
+std::string to_string(Status status) {
+  switch (status) {
+    case Status::equilibrium: return "equilibrium";
+    case Status::local_optimum: return "local-optimum";
+    case Status::optimal: return "optimal";
+    case Status::limit_reached: return "limit-reached";
+  }
+  return "unknown";
+}
+
+std::string to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::none: return "";
+    case StopReason::time_limit: return "time-limit";
+    case StopReason::node_limit: return "node-limit";
+    case StopReason::memory_limit: return "memory-limit";
+    case StopReason::cancelled: return "cancelled";
+    case StopReason::size_cap: return "size-cap";
+  }
+  return "unknown";
+}
+
+std::string to_string(const OptionValue& value) {
+  struct Visitor {
+    std::string operator()(bool b) const { return b ? "true" : "false"; }
+    std::string operator()(std::int64_t n) const { return std::to_string(n); }
+    std::string operator()(double x) const {
+      char buffer[32];
+      const auto end = std::to_chars(buffer, buffer + sizeof buffer, x).ptr;
+      return std::string(buffer, end);
+    }
+    std::string operator()(const std::string& s) const { return s; }
+  };
+  return std::visit(Visitor{}, value);
+}
+
+const OptionValue& OptionValues::at(const std::string& name) const {
+  auto it = values_.find(name);
+  // The registry fills every default before a solve: a missing name is a bug.
+  if (it == values_.end()) throw std::logic_error("solver option \"" + name + "\" was not resolved");
+  return it->second;
+}
+
+std::size_t resident_bytes() {
+  std::FILE* file = std::fopen("/proc/self/statm", "r");
+  if (file == nullptr) return 0;
+  unsigned long size = 0, resident = 0;
+  const int read = std::fscanf(file, "%lu %lu", &size, &resident);
+  std::fclose(file);
+  if (read != 2) return 0;
+  return static_cast<std::size_t>(resident) * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+}
+
+StopWatch::StopWatch(const Limits& limits, const std::atomic<bool>* cancel)
+    : start_(std::chrono::steady_clock::now()), limits_(limits), cancel_(cancel), memory_checked_(start_) {}
+
+bool StopWatch::should_stop() {
+  if (reason_ != StopReason::none) return true;
+  if (cancel_ != nullptr && cancel_->load(std::memory_order_relaxed)) return stop(StopReason::cancelled);
+  const auto now = std::chrono::steady_clock::now();
+  if (limits_.time_seconds > 0 && std::chrono::duration<double>(now - start_).count() >= limits_.time_seconds) {
+    return stop(StopReason::time_limit);
+  }
+  if (now - memory_checked_ >= kMemoryPollInterval) {
+    memory_checked_ = now;
+    if (memory_above(0)) return stop(StopReason::memory_limit);
+  }
+  return false;
+}
+
+bool StopWatch::would_exceed_memory(std::size_t bytes) {
+  if (memory_above(bytes)) return stop(StopReason::memory_limit);
+  return false;
+}
+
+bool StopWatch::memory_above(std::size_t extra) {
+  if (limits_.memory_bytes == 0) return false;
+  if (resident_bytes() + extra <= limits_.memory_bytes) return false;
+  // Memory freed by an earlier solve may still be held by the allocator: hand it back to
+  // the system before concluding that this solve is over its limit.
+  ::malloc_trim(0);
+  return resident_bytes() + extra > limits_.memory_bytes;
+}
+
+std::string StopWatch::message() const {
+  switch (reason_) {
+    case StopReason::none: return "";
+    case StopReason::time_limit: return "time limit reached";
+    case StopReason::node_limit: return "node limit reached";
+    case StopReason::memory_limit: return "memory limit reached";
+    case StopReason::cancelled: return "interrupted";
+    case StopReason::size_cap: return "size cap reached";
+  }
+  return "stopped";
+}
+
+void mark_stopped(Result& result, const StopWatch& watch, const std::string& where) {
+  result.status = Status::limit_reached;
+  result.stop = watch.reason();
+  result.message = watch.message() + where;
+}
+
+}  // namespace platoon

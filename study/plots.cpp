@@ -1,0 +1,59 @@
+// The study's plots: study/plot_study.py, found relative to the running program.
+#include <climits>
+#include <cstdlib>
+#include <filesystem>
+#include <system_error>
+
+#include <unistd.h>
+
+#include "study/study.hpp"
+
+namespace platoon {
+namespace fs = std::filesystem;
+namespace {
+
+/// Where this program's binary is, or empty when the system does not say.
+fs::path program_directory() {
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  return error ? fs::path() : self.parent_path();
+}
+
+/// The plot script beside the program: installed (<bin>/../share/platoon) or in the build
+/// tree (<bin>/share/platoon). Empty when neither holds it.
+fs::path plot_script() {
+  const fs::path bin = program_directory();
+  if (bin.empty()) return {};
+  for (const fs::path& candidate :
+       {bin / ".." / "share" / "platoon" / "plot_study.py", bin / "share" / "platoon" / "plot_study.py"}) {
+    if (fs::is_regular_file(candidate)) return fs::weakly_canonical(candidate);
+  }
+  return {};
+}
+
+/// The path quoted for the shell.
+std::string quoted(const std::string& text) {
+  std::string out = "'";
+  for (char c : text) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+bool draw_plots(const std::string& dir, std::ostream& err) {
+  const fs::path script = plot_script();
+  if (script.empty()) {
+    err << "platoon study: the plots were not drawn: plot_study.py is not installed beside the program ("
+        << program_directory().string() << "/../share/platoon/)\n";
+    return false;
+  }
+  const std::string command = std::string(PLATOON_PYTHON) + " " + quoted(script.string()) + " " + quoted(dir);
+  if (std::system(command.c_str()) != 0) {
+    err << "platoon study: the plots were not drawn (" << PLATOON_PYTHON << " " << script.string()
+        << " failed; see the message above)\n";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace platoon

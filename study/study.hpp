@@ -1,0 +1,96 @@
+#pragma once
+/// The study library: many instances x many solvers, tidy CSV out, resumable, parallel.
+/// Experiments that run solvers over many instances live here, not in the command.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "model/deviation_cost.hpp"
+#include "model/saving_model.hpp"
+#include "solvers/registry.hpp"
+
+namespace platoon {
+
+/// One solver as a study runs it: the label of its rows, the plug-in and its options
+/// (by the names of the plug-in's option table, checked when the config is read).
+struct StudySolver {
+  std::string label;
+  const SolverEntry* solver = nullptr;
+  OptionValues values;
+};
+
+/// A study as its config file describes it (`platoon-study/1`). Defaults: the paper's study.
+struct StudyConfig {
+  std::string name = "paper";
+  std::string network = "paper";  ///< "paper" or "random"
+  int nodes = 13;                 ///< random trees
+  std::vector<int> vehicles = {10};
+  std::vector<double> alphas;     ///< default 0, 100, ..., 1500
+  std::uint64_t first_seed = 1;
+  int seeds = 100;
+  double window = 500;
+  std::shared_ptr<const SavingModel> saving;       ///< default follower kp = 5e-5
+  std::shared_ptr<const DeviationCost> deviation;  ///< default linear kt = 0.015
+  std::vector<StudySolver> solvers;                ///< default the five of the paper's study
+  Limits limits;                                   ///< per solve; default 60 s
+  bool force = false;                              ///< accept an estimated workload above the cap
+  std::string instances_dir;                       ///< non-empty: solve these files instead of generating
+  /// The paper's convergence example for the evolution figure (0 vehicles: none).
+  int example_vehicles = 5;
+  double example_alpha = 15000;
+  std::uint64_t example_seed = 1854;
+
+  StudyConfig();
+};
+
+/// Parses a config; unknown or invalid keys (solver options included) are rejected by name
+/// (InvalidInput).
+StudyConfig parse_study_config(const std::string& text);
+/// The config as `platoon-study/1` JSON: parse_study_config reads it back to the same
+/// study. Saved as the output directory's config.json.
+nlohmann::ordered_json study_config_to_json(const StudyConfig& config);
+
+struct StudyRun {
+  std::string output_dir = "study-out";
+  int threads = 0;                            ///< 0: every core
+  const std::atomic<bool>* cancel = nullptr;  ///< Ctrl-C
+  std::ostream* progress = nullptr;           ///< a terminal to draw a progress bar on, or null
+};
+
+struct StudyOutcome {
+  std::size_t rows = 0;        ///< rows in runs.csv now
+  std::size_t resumed = 0;     ///< rows found from an earlier run
+  std::size_t limit_rows = 0;  ///< rows of this run whose solver hit a limit
+  bool interrupted = false;
+  double seconds = 0;
+};
+
+/// Runs the study into run.output_dir: runs.csv (one row per instance x solver, appended
+/// and flushed as each finishes, in a fixed order whatever the thread count), then
+/// summary.csv, summary.md and evolution.csv. A rerun into the same directory resumes.
+/// A bad instance file is InvalidInput; a worker's bug or bad_alloc reaches the caller as
+/// it was thrown.
+StudyOutcome run_study(const StudyConfig& config, const StudyRun& run);
+
+/// The header of runs.csv: the shared columns, with the columns of the study's solvers'
+/// reports (each once, in the order of the solvers) before the timing columns.
+std::vector<std::string> runs_columns(const StudyConfig& config);
+
+/// summary.csv and summary.md from `dir`/runs.csv: per N x alpha x solver, the rows, those
+/// stopped by a limit, and the mean and 95% Student-t half-width of each figure.
+void write_summaries(const std::string& dir);
+
+/// Draws the plots of `dir` with study/plot_study.py, found beside the program
+/// (<bin>/../share/platoon or <bin>/share/platoon). False, with the reason on `err`,
+/// when they could not be drawn.
+bool draw_plots(const std::string& dir, std::ostream& err);
+
+/// Writes `text` to `path` through a temporary file, so a reader never sees half of it.
+void write_atomically(const std::string& path, const std::string& text);
+
+}  // namespace platoon

@@ -1,0 +1,189 @@
+// The study config (`platoon-study/1`): reading it strictly and writing it back.
+#include <cmath>
+#include <set>
+
+#include "model/errors.hpp"
+#include "model/instance.hpp"
+#include "model/json_reader.hpp"
+#include "study/study.hpp"
+
+namespace platoon {
+namespace {
+
+/// A JSON value as the option's type: booleans, whole numbers, numbers and strings.
+OptionValue option_from_json(const SolverEntry& solver, const std::string& key, const nlohmann::json& value,
+                             const std::string& path) {
+  const OptionSpec* spec = solver.option(key);
+  if (spec == nullptr) {
+    try {
+      (void)solver.parse_value(key, "");  // names the solver's options in its message
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(path, e.reason());
+    }
+  }
+  if (value.is_boolean()) return value.get<bool>();
+  if (value.is_number_integer()) return static_cast<std::int64_t>(value.get<long long>());
+  if (value.is_number()) return json_number(value, path);
+  if (value.is_string()) return value.get<std::string>();
+  throw InvalidInput(path, "must be a boolean, a number or a string");
+}
+
+/// One entry of `solvers`: a name, or {"solver": name, "label": ..., "options": {...}}.
+StudySolver read_study_solver(const nlohmann::json& item, const std::string& path) {
+  StudySolver out;
+  if (item.is_string()) {
+    out.solver = &require_solver(item.get<std::string>(), path);
+    out.label = out.solver->name;
+    return out;
+  }
+  ObjectReader entry(item, path);
+  out.solver = &require_solver(entry.required_string("solver"), entry.path_of("solver"));
+  out.label = entry.optional_string("label", out.solver->name);
+  if (out.label.empty() || out.label.find_first_of(",\n\"") != std::string::npos) {
+    throw InvalidInput(entry.path_of("label"), "must be non-empty, without commas, quotes or line breaks");
+  }
+  if (const auto* options = entry.optional("options")) {
+    ObjectReader table(*options, entry.path_of("options"));
+    for (auto it = options->begin(); it != options->end(); ++it) {
+      const std::string at = table.path_of(it.key());
+      out.values.set(it.key(), option_from_json(*out.solver, it.key(), it.value(), at));
+      (void)table.required(it.key());
+    }
+    table.finish();
+  }
+  // Checked now, so that a bad option stops the study before anything is solved.
+  try {
+    (void)out.solver->resolve(out.values);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(entry.path_of("options") + "." + e.path(), e.reason());
+  }
+  entry.finish();
+  return out;
+}
+
+std::vector<double> read_alphas(const nlohmann::json& v) {
+  std::vector<double> alphas;
+  if (v.is_object()) {
+    ObjectReader range(v, "alphas");
+    const double from = range.required_number("from", 0);
+    const double to = range.required_number("to", from);
+    const double step = range.required_number("step", 1e-9);
+    range.finish();
+    if ((to - from) / step > 1e6) throw InvalidInput("alphas", "more than a million values");
+    for (double a = from; a <= to + 1e-9 * step; a += step) alphas.push_back(a);
+  } else {
+    for (std::size_t k = 0; k < json_array(v, "alphas").size(); ++k) alphas.push_back(json_number(v[k], json_path("alphas", k), 0));
+  }
+  if (alphas.empty()) throw InvalidInput("alphas", "needs at least one value");
+  return alphas;
+}
+
+std::vector<int> read_vehicle_counts(const nlohmann::json& v) {
+  std::vector<int> counts;
+  for (std::size_t k = 0; k < json_array(v, "vehicles").size(); ++k) {
+    const double n = json_number(v[k], json_path("vehicles", k), 1);
+    if (n != std::floor(n) || n > 5'000'000) throw InvalidInput(json_path("vehicles", k), "must be a whole number in [1, 5000000]");
+    counts.push_back(static_cast<int>(n));
+  }
+  if (counts.empty()) throw InvalidInput("vehicles", "needs at least one count");
+  return counts;
+}
+
+std::vector<StudySolver> read_study_solvers(const nlohmann::json& v) {
+  std::vector<StudySolver> solvers;
+  std::set<std::string> labels;
+  for (std::size_t k = 0; k < json_array(v, "solvers").size(); ++k) {
+    solvers.push_back(read_study_solver(v[k], json_path("solvers", k)));
+    if (!labels.insert(solvers.back().label).second) {
+      throw InvalidInput(json_path("solvers", k), "label \"" + solvers.back().label +
+                                                      "\" appears twice (give each run of one solver its own \"label\")");
+    }
+  }
+  if (solvers.empty()) throw InvalidInput("solvers", "needs at least one solver");
+  return solvers;
+}
+
+void read_limits(const nlohmann::json& v, Limits& limits) {
+  ObjectReader reader(v, "limits");
+  limits.time_seconds = reader.optional_number("time_seconds", limits.time_seconds, 0);
+  limits.nodes = reader.optional_integer("nodes", 0, 0, std::int64_t{1} << 62);
+  limits.memory_bytes = static_cast<std::size_t>(reader.optional_number("memory_mib", 4096, 1) * 1024 * 1024);
+  reader.finish();
+}
+
+}  // namespace
+
+StudyConfig::StudyConfig()
+    : saving(std::make_shared<FollowerSaving>(5e-5)), deviation(std::make_shared<LinearDeviation>(1.5e-2)) {
+  for (int a = 0; a <= 1500; a += 100) alphas.push_back(a);
+  for (const char* name : {"best-response", "cooperative-local", "enumerate", "potential-max", "optimum"}) {
+    solvers.push_back({name, &require_solver(name, "solvers"), {}});
+  }
+  limits.time_seconds = 60;
+}
+
+StudyConfig parse_study_config(const std::string& text) {
+  const nlohmann::json doc = parse_strict_json(text);
+  ObjectReader top(doc, "");
+  StudyConfig c;
+  const std::string format = top.required_string("format");
+  if (format != "platoon-study/1") throw InvalidInput("format", "expected \"platoon-study/1\", got \"" + format + "\"");
+  c.name = top.optional_string("name", c.name);
+  c.network = top.optional_string("network", c.network);
+  if (c.network != "paper" && c.network != "random") throw InvalidInput("network", "expected \"paper\" or \"random\"");
+  c.nodes = static_cast<int>(top.optional_integer("nodes", c.nodes, 2, 10'000'000));
+  if (const auto* v = top.optional("vehicles")) c.vehicles = read_vehicle_counts(*v);
+  if (const auto* v = top.optional("alphas")) c.alphas = read_alphas(*v);
+  c.first_seed = static_cast<std::uint64_t>(top.optional_integer("first_seed", 1, 0, std::int64_t{1} << 53));
+  c.seeds = static_cast<int>(top.optional_integer("seeds", c.seeds, 1, 10'000'000));
+  c.window = top.optional_number("window", c.window, 0);
+  // The same readers as the instance files', so the models mean the same in both.
+  if (const auto* v = top.optional("saving")) c.saving = parse_saving_model(*v, "saving");
+  if (const auto* v = top.optional("deviation")) c.deviation = parse_deviation_cost(*v, "deviation");
+  if (const auto* v = top.optional("solvers")) c.solvers = read_study_solvers(*v);
+  if (const auto* v = top.optional("limits")) read_limits(*v, c.limits);
+  if (const auto* v = top.optional("example")) {
+    ObjectReader ex(*v, "example");
+    c.example_vehicles = static_cast<int>(ex.optional_integer("vehicles", c.example_vehicles, 0, 1000));
+    c.example_alpha = ex.optional_number("alpha", c.example_alpha, 0);
+    c.example_seed = static_cast<std::uint64_t>(ex.optional_integer("seed", 1854, 0, std::int64_t{1} << 53));
+    ex.finish();
+  }
+  c.instances_dir = top.optional_string("instances", "");
+  c.force = top.optional_bool("force", false);
+  top.finish();
+  return c;
+}
+
+nlohmann::ordered_json study_config_to_json(const StudyConfig& c) {
+  nlohmann::ordered_json j;
+  j["format"] = "platoon-study/1";
+  j["name"] = c.name;
+  j["network"] = c.network;
+  j["nodes"] = c.nodes;
+  j["vehicles"] = c.vehicles;
+  j["alphas"] = c.alphas;
+  j["first_seed"] = c.first_seed;
+  j["seeds"] = c.seeds;
+  j["window"] = c.window;
+  j["saving"] = c.saving->to_json();
+  j["deviation"] = c.deviation->to_json();
+  nlohmann::ordered_json solvers = nlohmann::ordered_json::array();
+  for (const StudySolver& s : c.solvers) {
+    nlohmann::ordered_json options = nlohmann::ordered_json::object();
+    for (const auto& [key, value] : s.values.all()) {
+      std::visit([&](const auto& v) { options[key] = v; }, value);
+    }
+    solvers.push_back({{"solver", s.solver->name}, {"label", s.label}, {"options", std::move(options)}});
+  }
+  j["solvers"] = std::move(solvers);
+  j["limits"] = {{"time_seconds", c.limits.time_seconds},
+                 {"nodes", c.limits.nodes},
+                 {"memory_mib", static_cast<double>(c.limits.memory_bytes) / (1024.0 * 1024.0)}};
+  j["example"] = {{"vehicles", c.example_vehicles}, {"alpha", c.example_alpha}, {"seed", c.example_seed}};
+  if (!c.instances_dir.empty()) j["instances"] = c.instances_dir;
+  j["force"] = c.force;
+  return j;
+}
+
+}  // namespace platoon

@@ -1,0 +1,214 @@
+// The registry's conformance suite: every registered solver, on every shipped instance and
+// on random small games, against what `evaluate` recomputes and a brute force. A new
+// solver is covered by registering it; nothing here names a solver.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "model/errors.hpp"
+#include "model/evaluation.hpp"
+#include "model/game_state.hpp"
+#include "solvers/registry.hpp"
+#include "solvers/solution_json.hpp"
+#include "tests/support.hpp"
+
+namespace platoon {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::pair<std::string, Game>> shipped_instances() {
+  std::vector<std::pair<std::string, Game>> out;
+  for (const auto& entry : fs::directory_iterator(fs::path(PLATOON_SOURCE_DIR) / "instances")) {
+    if (entry.path().extension() == ".json") out.emplace_back(entry.path().filename().string(), load_instance(entry.path().string()));
+  }
+  return out;
+}
+
+struct Truth {
+  double optimum = -1e308;
+  double max_potential = -1e308;
+};
+
+Truth brute_force(const Game& game) {
+  Truth t;
+  for (long long code = 0; code < testing::profile_count(game); ++code) {
+    const Evaluation ev = evaluate(game, testing::decode_profile(game, code));
+    t.optimum = std::max(t.optimum, ev.welfare);
+    t.max_potential = std::max(t.max_potential, ev.potential);
+  }
+  return t;
+}
+
+/// What every solver's result must satisfy, whatever the solver.
+void check_result(const SolverEntry& solver, const Game& game, const Result& r, const std::string& where) {
+  SCOPED_TRACE(solver.name + " on " + where);
+  game.check_profile(r.profile);
+  EXPECT_EQ(r.status == Status::limit_reached, r.stop != StopReason::none) << to_string(r.stop) << " " << r.message;
+  if (r.status == Status::limit_reached) {
+    EXPECT_FALSE(r.message.empty());
+  }
+  if (r.status == Status::optimal) {
+    EXPECT_TRUE(solver.exact);
+  }
+  if (r.status == Status::equilibrium || (solver.profile_is_equilibrium && r.status != Status::limit_reached)) {
+    EXPECT_TRUE(improvements(game, r.profile).empty()) << "the returned profile is not an NE";
+  }
+  if (r.report) {
+    for (const Profile& s : r.report->claimed_equilibria()) EXPECT_TRUE(improvements(game, s).empty());
+    EXPECT_EQ(r.report->csv_cells(game).size(), solver.csv_columns.size());
+  }
+  const Evaluation ev = evaluate(game, r.profile);
+  if (r.bound) {
+    ASSERT_NE(solver.maximises, Maximises::nothing) << "a bound on nothing";
+    const double value = solver.maximises == Maximises::welfare ? ev.welfare : ev.potential;
+    EXPECT_GE(*r.bound + 1e-9, value);
+    if (r.status == Status::optimal) {
+      EXPECT_NEAR(*r.bound, value, 1e-7 * std::max(1.0, std::abs(value)));
+    }
+  }
+  // The solution file reads back to the same profile, and its figures are evaluate()'s.
+  const auto json = solution_to_json(game, solver.name, r, true);
+  EXPECT_EQ(parse_solution_profile(game, json.dump()), r.profile);
+  EXPECT_EQ(json["welfare"].get<double>(), ev.welfare);
+  EXPECT_EQ(json["potential"].get<double>(), ev.potential);
+  EXPECT_EQ(json["status"], to_string(r.status));
+}
+
+TEST(Conformance, EverySolverOnEveryShippedInstance) {
+  const auto instances = shipped_instances();
+  ASSERT_GE(instances.size(), 5u) << "instances/ lost its files";
+  for (const SolverEntry& solver : registered_solvers()) {
+    for (const auto& [name, game] : instances) {
+      const Result r = solver.solve(game, Options{});
+      EXPECT_NE(r.status, Status::limit_reached) << solver.name << " on " << name << ": " << r.message;
+      check_result(solver, game, r, name);
+    }
+  }
+}
+
+TEST(Conformance, EverySolverOnRandomSmallGamesAgainstBruteForce) {
+  Rng rng(777);
+  for (int g = 0; g < 60; ++g) {
+    const Game game(testing::random_small_instance(rng, 6, 7));
+    if (testing::profile_count(game) > 20000) continue;
+    const Truth truth = brute_force(game);
+    for (const SolverEntry& solver : registered_solvers()) {
+      const Result r = solver.solve(game, Options{});
+      check_result(solver, game, r, "random game " + std::to_string(g));
+      if (r.status != Status::optimal || solver.maximises == Maximises::nothing) continue;
+      const Evaluation ev = evaluate(game, r.profile);
+      if (solver.maximises == Maximises::welfare) {
+        EXPECT_NEAR(ev.welfare, truth.optimum, 1e-9) << solver.name << " game " << g;
+      }
+      if (solver.maximises == Maximises::potential) {
+        EXPECT_NEAR(ev.potential, truth.max_potential, 1e-9) << solver.name << " game " << g;
+      }
+    }
+  }
+}
+
+TEST(Conformance, NodeLimitsHold) {
+  // Large enough that every solver needs more than two nodes (sweeps for the dynamics).
+  const Game game = testing::paper_game(40, 3000, 3);
+  for (const SolverEntry& solver : registered_solvers()) {
+    Options options;
+    options.limits.nodes = 2;
+    const Result r = solver.solve(game, options);
+    check_result(solver, game, r, "a node limit of 2");
+    EXPECT_LE(r.stats.nodes, 2) << solver.name;
+    EXPECT_EQ(r.status, Status::limit_reached) << solver.name;
+    EXPECT_EQ(r.stop, StopReason::node_limit) << solver.name;
+  }
+}
+
+TEST(Conformance, ExpiredTimeAndCancelStopEverySolver) {
+  const Game game = testing::paper_game(40, 3000, 3);
+  for (const SolverEntry& solver : registered_solvers()) {
+    Options expired;
+    expired.limits.time_seconds = 1e-9;
+    const Result late = solver.solve(game, expired);
+    check_result(solver, game, late, "an expired time limit");
+    EXPECT_EQ(late.stop, StopReason::time_limit) << solver.name;
+    std::atomic<bool> cancel{true};
+    Hooks hooks;
+    hooks.cancel = &cancel;
+    const Result cut = solver.solve(game, Options{}, hooks);
+    check_result(solver, game, cut, "a set cancel flag");
+    EXPECT_EQ(cut.stop, StopReason::cancelled) << solver.name;
+  }
+}
+
+TEST(Conformance, MemoryLimitHolds) {
+  // Far below what the process already holds: every solver must stop, not run on. Memory
+  // is polled every 2 ms, so the game is one that takes every solver longer than that.
+  const Game game = testing::paper_game(20000, 100 * 86400, 1);
+  for (const SolverEntry& solver : registered_solvers()) {
+    Options tiny;
+    tiny.limits.memory_bytes = 4096;
+    const Result r = solver.solve(game, tiny);
+    check_result(solver, game, r, "a 4 KiB memory limit");
+    EXPECT_EQ(r.stop, StopReason::memory_limit) << solver.name;
+  }
+}
+
+/// Values that each option's table forbids: another type, and just outside its range.
+std::vector<OptionValue> forbidden_values(const OptionSpec& o) {
+  using Type = OptionSpec::Type;
+  switch (o.type) {
+    case Type::boolean: return {std::string("yes"), std::int64_t{1}};
+    case Type::integer: return {std::string("7"), true, std::int64_t(o.min) - 1, 1.5};
+    case Type::real: return {std::string("7"), true, o.min - 1, std::nextafter(o.max, 1e308) * 2};
+    case Type::choice: return {std::string("no-such-choice"), true};
+    case Type::text: return {true, std::int64_t{3}};
+  }
+  return {};
+}
+
+TEST(Conformance, BadOptionsAreRefusedByName) {
+  const Game game = testing::paper_game(5, 300, 1);
+  for (const SolverEntry& solver : registered_solvers()) {
+    OptionValues unknown;
+    unknown.set("no-such-option", true);
+    try {
+      solver.solve(game, Options{{}, false, unknown});
+      ADD_FAILURE() << solver.name << " accepted an unknown option";
+    } catch (const InvalidInput& e) {
+      EXPECT_EQ(e.path(), "no-such-option") << solver.name;
+    }
+    for (const OptionSpec& o : solver.options) {
+      // Every default is itself valid.
+      OptionValues defaults;
+      defaults.set(o.name, o.default_value);
+      EXPECT_NO_THROW(solver.resolve(defaults)) << solver.name << " " << o.name;
+      for (const OptionValue& bad : forbidden_values(o)) {
+        if (o.type == OptionSpec::Type::real && std::holds_alternative<double>(bad) && !std::isfinite(std::get<double>(bad))) {
+          continue;
+        }
+        OptionValues given;
+        given.set(o.name, bad);
+        try {
+          solver.resolve(given);
+          ADD_FAILURE() << solver.name << " accepted " << o.name << " = " << to_string(bad);
+        } catch (const InvalidInput& e) {
+          EXPECT_EQ(e.path(), o.name) << solver.name;
+        }
+      }
+    }
+  }
+}
+
+TEST(Conformance, RegistryNamesAndOptionTablesAreWellFormed) {
+  for (const SolverEntry& e : registered_solvers()) {
+    EXPECT_EQ(find_solver(e.name), &e);
+    EXPECT_FALSE(e.description.empty()) << e.name;
+    for (const OptionSpec& o : e.options) {
+      EXPECT_FALSE(o.description.empty()) << e.name << " " << o.name;
+      EXPECT_EQ(e.option(o.name), &o) << "option names are unique within " << e.name;
+    }
+  }
+  EXPECT_EQ(find_solver("no-such-solver"), nullptr);
+}
+
+}  // namespace
+}  // namespace platoon
