@@ -6,14 +6,15 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace platoon {
 namespace {
 
-/// How often the resident size is read: /proc costs a few microseconds, and memory grows
-/// by well under a megabyte in this time in the searches' inner loops.
-constexpr auto kMemoryPollInterval = std::chrono::milliseconds(2);
+/// How often the resident size is read: /proc costs a few microseconds, and the searches
+/// add a few megabytes at most in this time (they ask before their large allocations).
+constexpr auto kMemoryPollInterval = std::chrono::milliseconds(5);
 
 }  // namespace
 
@@ -61,13 +62,17 @@ const OptionValue& OptionValues::at(const std::string& name) const {
 }
 
 std::size_t resident_bytes() {
-  std::FILE* file = std::fopen("/proc/self/statm", "r");
-  if (file == nullptr) return 0;
+  // Opened once and read with pread: opening /proc for every poll cost more than reading.
+  static const int fd = ::open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+  static const std::size_t page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+  if (fd < 0) return 0;
+  char text[128];
+  const ssize_t got = ::pread(fd, text, sizeof text - 1, 0);
+  if (got <= 0) return 0;
+  text[got] = '\0';
   unsigned long size = 0, resident = 0;
-  const int read = std::fscanf(file, "%lu %lu", &size, &resident);
-  std::fclose(file);
-  if (read != 2) return 0;
-  return static_cast<std::size_t>(resident) * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+  if (std::sscanf(text, "%lu %lu", &size, &resident) != 2) return 0;
+  return static_cast<std::size_t>(resident) * page;
 }
 
 StopWatch::StopWatch(const Limits& limits, const std::atomic<bool>* cancel)

@@ -2,13 +2,13 @@
 #include <bit>
 #include <cmath>
 #include <optional>
-#include <unordered_map>
 
 #include "model/evaluation.hpp"
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
+#include "solvers/exact/state_table.hpp"
 #include "model/errors.hpp"
 
 namespace platoon {
@@ -25,6 +25,9 @@ struct Reached {
 constexpr std::size_t kExactCutFrom = 6;
 /// Subgradient steps for the relaxation's prices, once per sub-game.
 constexpr int kPriceIterations = 300;
+
+/// The reachable waiting sets after one slot.
+using Layer = StateTable<Reached>;
 
 /// What the members not in a slot's group cost a completion at least, kept as the choice
 /// goes: least deviation costs (plain bound) and prices (relaxation bound). Pending
@@ -84,8 +87,9 @@ class SubgameProgram {
     }
     // Every window has closed by the last slot, so the only final state is "nobody waits";
     // if bounding dropped every path to it, the incumbent was optimal.
-    if (!layers_.back().count(0) || layers_.back().at(0).value < floor) return true;
-    value = layers_.back().at(0).value;
+    const Reached* final = layers_.back().find(0);
+    if (final == nullptr || final->value < floor) return true;
+    value = final->value;
     trace_back(best);
     return true;
   }
@@ -129,9 +133,9 @@ class SubgameProgram {
   /// Fills layer k from layer k - 1: every state that may still reach `floor` tries every
   /// choice of who leaves at slot k. False when a limit stopped it.
   bool expand_slot(int k, double floor) {
-    static const std::unordered_map<std::uint64_t, Reached> start{{0, {0.0, 0, 0}}};
+    if (k == 0) start_.try_emplace(0, Reached{0.0, 0, 0});
     auto& layer = layers_[static_cast<std::size_t>(k)];
-    const auto& before = k == 0 ? start : layers_[static_cast<std::size_t>(k) - 1];
+    const Layer& before = k == 0 ? start_ : layers_[static_cast<std::size_t>(k) - 1];
     started_ |= sub_.starts[static_cast<std::size_t>(k)];
     slot_index_ = k;
     later_ = sub_.all & ~started_;
@@ -143,15 +147,14 @@ class SubgameProgram {
     floor_ = floor;
     layer_ = &layer;
     std::uint64_t visited = 0;
-    for (const auto& [waiting, reached] : before) {
+    return before.for_each([&](std::uint64_t waiting, const Reached& reached) {
       // Bounding many states in a row takes time too: limits are looked at here as well.
       if ((++visited & 255) == 0 && watch_.should_stop()) return false;
       // Branch and bound on the program's states: drop one that cannot reach the incumbent.
       const std::uint64_t remaining = waiting | later_ | sub_.starts[static_cast<std::size_t>(k)];
-      if (reached.value + std::min(ceiling(k, remaining), relaxation_->bound(k, remaining)) < floor) continue;
-      if (!expand_state(k, waiting, reached.value, Rest{later_cost, later_price, later_price})) return false;
-    }
-    return true;
+      if (reached.value + std::min(ceiling(k, remaining), relaxation_->bound(k, remaining)) < floor) return true;
+      return expand_state(k, waiting, reached.value, Rest{later_cost, later_price, later_price});
+    });
   }
 
   /// Every choice of who leaves at slot k from the state `waiting` reached with `value`.
@@ -180,7 +183,7 @@ class SubgameProgram {
   void trace_back(std::vector<int>& best) const {
     std::uint64_t waiting = 0;
     for (int k = sub_.slot_span() - 1; k >= 0; --k) {
-      const Reached& r = layers_[static_cast<std::size_t>(k)].at(waiting);
+      const Reached& r = *layers_[static_cast<std::size_t>(k)].find(waiting);
       for (std::uint64_t c = r.chosen; c != 0; c &= c - 1) best[static_cast<std::size_t>(std::countr_zero(c))] = sub_.first_slot + k;
       waiting = r.previous;
     }
@@ -215,7 +218,7 @@ class SubgameProgram {
   }
 
   /// Adds member k to the group leaving at slot_index_, returning what that adds.
-  double join(int k) {
+  [[gnu::always_inline]] double join(int k) {
     const auto& path = sub_.paths[static_cast<std::size_t>(k)];
     const auto& lengths = sub_.lengths[static_cast<std::size_t>(k)];
     double gain = -sub_.deviation(k, slot_index_);
@@ -238,14 +241,11 @@ class SubgameProgram {
     if (next == free_.size()) {
       if (watch_.count_node()) return false;
       const double value = base_ + group;
-      // A rehash briefly holds two bucket arrays: ask before the table grows.
-      if (layer_->size() + 1 > layer_->bucket_count() * layer_->max_load_factor() &&
-          watch_.would_exceed_memory(2 * layer_->bucket_count() * sizeof(void*) + (std::size_t{1} << 20))) {
-        return false;
-      }
-      auto [it, fresh] = layer_->try_emplace(waiting, Reached{value, origin_, chosen});
-      // Ties keep the first transition found, so the result does not depend on hashing.
-      if (!fresh && value > it->second.value) it->second = Reached{value, origin_, chosen};
+      // Growing briefly holds the old table and the new one: ask before it grows.
+      if (layer_->full() && watch_.would_exceed_memory(layer_->bytes_after_growth())) return false;
+      auto [reached, fresh] = layer_->try_emplace(waiting, Reached{value, origin_, chosen});
+      // Ties keep the first transition found, so the result does not depend on the table.
+      if (!fresh && value > reached->value) *reached = Reached{value, origin_, chosen};
       return true;
     }
     // Cuts can run long without reaching a leaf: limits are looked at here too.
@@ -292,7 +292,7 @@ class SubgameProgram {
   /// those not started, form later platoons worth at most edge_ceiling_; the worst split is
   /// taken. Priced: members that leave later are worth their price plus the later slots'
   /// M_t, and the group gains at most what all pending users joining could add per edge.
-  double partial_ceiling(std::size_t next, std::uint64_t waiting, double group, const Rest& rest) const {
+  [[gnu::always_inline]] double partial_ceiling(std::size_t next, std::uint64_t waiting, double group, const Rest& rest) const {
     const std::uint64_t pending = pending_[next];
     const std::uint64_t after = (waiting & ~pending) | later_;
     const bool nondecreasing = game_.saving_nondecreasing();
@@ -349,7 +349,8 @@ class SubgameProgram {
   std::optional<SlotRelaxation> relaxation_;
   std::vector<double> edge_ceiling_;  // per number of users, see prepare_edge_ceiling
   std::vector<double> platoon_term_;  // the objective's edge term of one platoon of n
-  std::vector<std::unordered_map<std::uint64_t, Reached>> layers_;
+  Layer start_;
+  std::vector<Layer> layers_;
   std::vector<int> free_;
   std::vector<std::uint64_t> pending_;  // pending_[j]: free_[j..] as a mask
   std::uint64_t started_ = 0;           // members whose window opened by the current slot
@@ -358,7 +359,7 @@ class SubgameProgram {
   double floor_ = 0;                    // what a completion must reach to be kept
   std::uint64_t origin_ = 0;
   double base_ = 0;
-  std::unordered_map<std::uint64_t, Reached>* layer_ = nullptr;
+  Layer* layer_ = nullptr;
 };
 
 /// An upper bound on any sub-game's share of W or Phi: nobody saves more than max f per

@@ -1,0 +1,81 @@
+#pragma once
+/// The states of one layer of the exact dynamic program: a flat open-addressing table from
+/// waiting sets to how they were best reached. Millions of states are stored and dropped
+/// per solve, so they live in one array (a node-based map spent over a second freeing
+/// them when a limit stopped the search).
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+namespace platoon {
+
+template <class Value>
+class StateTable {
+ public:
+  struct Entry {
+    std::uint64_t key;
+    Value value;
+    bool used;
+  };
+
+  std::size_t size() const { return size_; }
+  /// True when the next insertion of a new key grows the table.
+  bool full() const { return (size_ + 1) * 4 > entries_.size() * 3; }
+  /// Bytes the table holds after its next growth.
+  std::size_t bytes_after_growth() const { return std::max<std::size_t>(16, 2 * entries_.size()) * sizeof(Entry); }
+
+  /// The value of `key`, inserted as `value` when new; `second` tells whether it was new.
+  std::pair<Value*, bool> try_emplace(std::uint64_t key, const Value& value) {
+    if (full()) grow();
+    Entry& e = find_slot(key);
+    if (e.used) return {&e.value, false};
+    e = Entry{key, value, true};
+    ++size_;
+    return {&e.value, true};
+  }
+  const Value* find(std::uint64_t key) const {
+    if (entries_.empty()) return nullptr;
+    const Entry& e = const_cast<StateTable*>(this)->find_slot(key);
+    return e.used ? &e.value : nullptr;
+  }
+
+  /// Visits every (key, value), in table order (fixed by the hash, so runs repeat).
+  template <class Visit>
+  bool for_each(Visit visit) const {
+    for (const Entry& e : entries_) {
+      if (e.used && !visit(e.key, e.value)) return false;
+    }
+    return true;
+  }
+
+ private:
+  static std::uint64_t mix(std::uint64_t x) {
+    // splitmix64's finaliser: waiting sets differ in few bits, the slots must not.
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  }
+  Entry& find_slot(std::uint64_t key) {
+    const std::size_t mask = entries_.size() - 1;
+    for (std::size_t at = static_cast<std::size_t>(mix(key)) & mask;; at = (at + 1) & mask) {
+      Entry& e = entries_[at];
+      if (!e.used || e.key == key) return e;
+    }
+  }
+  void grow() {
+    std::vector<Entry> old = std::move(entries_);
+    entries_.assign(std::max<std::size_t>(16, 2 * old.size()), Entry{0, Value{}, false});
+    for (const Entry& e : old) {
+      if (e.used) find_slot(e.key) = e;
+    }
+  }
+
+  std::vector<Entry> entries_;
+  std::size_t size_ = 0;
+};
+
+}  // namespace platoon
