@@ -67,7 +67,11 @@ void run_solver(benchmark::State& state, const Game& game, const std::string& na
 void BM_BestResponseLarge(benchmark::State& state) {
   run_solver(state, large_game(static_cast<int>(state.range(0))), "best-response", Options{});
 }
-BENCHMARK(BM_BestResponseLarge)->Arg(100000)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+BENCHMARK(BM_BestResponseLarge)
+    ->Arg(100000)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
 /// Both best responses on the same game in one run: counters give each one's seconds and
@@ -93,7 +97,11 @@ void BM_IncrementalSpeedup(benchmark::State& state) {
   state.counters["incremental_s"] = fast_seconds / static_cast<double>(state.iterations());
   state.counters["speedup"] = plain_seconds / fast_seconds;
 }
-BENCHMARK(BM_IncrementalSpeedup)->Arg(2000)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+BENCHMARK(BM_IncrementalSpeedup)
+    ->Arg(2000)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
 /// The exact work of the paper's study: all pure NE (with W*) and max Phi for N = 10,
@@ -175,7 +183,8 @@ void register_solver_families() {
     for (const std::string& choice : engine->choices) {
       OptionValues values;
       values.set("engine", choice);
-      variants.push_back({entry.name + (choice == to_string(engine->default_value) ? "" : "[" + choice + "]"), &entry, values});
+      variants.push_back(
+          {entry.name + (choice == to_string(engine->default_value) ? "" : "[" + choice + "]"), &entry, values});
     }
   }
   for (const Variant& v : variants) {

@@ -6,13 +6,13 @@
 
 #include <unistd.h>
 
-#include "study/study.hpp"
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "model/json_reader.hpp"
 #include "model/nfg_export.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solution_json.hpp"
+#include "study/study.hpp"
 
 namespace platoon::cli {
 namespace {
@@ -22,10 +22,10 @@ std::string text_report(const Game& game, const std::string& solver, const Resul
   const Evaluation ev = evaluate(game, result.profile);
   std::ostringstream out;
   out << std::fixed;
-  out << "instance " << game.instance().name << ": " << game.vehicle_count() << " vehicles, "
-      << game.slot_count() << " slots\n";
-  out << "solver   " << solver << " -> " << to_string(result.status) << " in " << result.stats.rounds
-      << " rounds, " << result.stats.moves << " moves\n\n";
+  out << "instance " << game.instance().name << ": " << game.vehicle_count() << " vehicles, " << game.slot_count()
+      << " slots\n";
+  out << "solver   " << solver << " -> " << to_string(result.status) << " in " << result.stats.rounds << " rounds, "
+      << result.stats.moves << " moves\n\n";
   out << "vehicle  destination  preferred   departure   utility\n";
   for (int i = 0; i < game.vehicle_count(); ++i) {
     const Vehicle& v = game.vehicle(i);
@@ -42,13 +42,14 @@ std::string text_report(const Game& game, const std::string& solver, const Resul
     out << "\n";
   }
   out << std::setprecision(4) << "\nwelfare " << ev.welfare << " = fuel saving " << ev.fuel_saving
-      << " - deviation cost " << ev.deviation_cost << "\npotential " << ev.potential
-      << "\nnon-platooning share " << ev.non_platooning_share << "\n";
+      << " - deviation cost " << ev.deviation_cost << "\npotential " << ev.potential << "\nnon-platooning share "
+      << ev.non_platooning_share << "\n";
   if (!result.trace.empty()) {
     out << "\nmoves (round: vehicle from -> to, potential after)\n";
     for (const Move& m : result.trace) {
-      out << "  " << m.round << ": " << game.vehicle(m.vehicle).id << " " << std::setprecision(1) << game.slot_time(m.from)
-          << " -> " << game.slot_time(m.to) << std::setprecision(4) << ", " << m.potential << "\n";
+      out << "  " << m.round << ": " << game.vehicle(m.vehicle).id << " " << std::setprecision(1)
+          << game.slot_time(m.from) << " -> " << game.slot_time(m.to) << std::setprecision(4) << ", " << m.potential
+          << "\n";
     }
   }
   return out.str();
@@ -70,8 +71,9 @@ int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>*
   Hooks hooks;
   hooks.cancel = cancel;
   const Result result = solver.solve(game, options, hooks);
-  const std::string text = args.format == "text" ? text_report(game, solver.name, result)
-                                                 : solution_to_json(game, solver.name, result, args.options.trace).dump(2) + "\n";
+  const std::string text = args.format == "text"
+                               ? text_report(game, solver.name, result)
+                               : solution_to_json(game, solver.name, result, args.options.trace).dump(2) + "\n";
   out << text;
   return result.status == Status::limit_reached ? 3 : 0;
 }

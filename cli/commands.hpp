@@ -20,8 +20,8 @@ int run_generate(const GenerateArgs& args, std::ostream& out);
 struct SolveArgs {
   std::string file;
   std::string solver = "best-response";
-  Options options;     ///< the shared limits and --trace
-  SolverFlags flags;   ///< the solver's own options
+  Options options;    ///< the shared limits and --trace
+  SolverFlags flags;  ///< the solver's own options
   std::string format = "json";
   double memory_mib = 4096;
 };
@@ -39,8 +39,8 @@ int run_list_solvers(std::ostream& out);
 void print_solver_options(const std::string& name, std::ostream& out);
 
 struct StudyArgs {
-  std::string config;         ///< empty: the paper's study
-  std::string instances;      ///< solve these files instead
+  std::string config;     ///< empty: the paper's study
+  std::string instances;  ///< solve these files instead
   std::string output = "study-out";
   int threads = 0;
   bool plots = true;

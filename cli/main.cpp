@@ -32,24 +32,39 @@ int run_command(int argc, char** argv) {
 
   GenerateArgs gen;
   auto* generate = app.add_subcommand("generate", "print a random instance (the paper's set-up or a random tree)");
-  generate->add_option("--network", gen.options.network, "paper or random")->check(CLI::IsMember({"paper", "random"}))->capture_default_str();
-  generate->add_option("--nodes", gen.options.nodes, "random tree: number of nodes, origin included")->check(CLI::Range(2, 10'000'000))->capture_default_str();
-  generate->add_option("--vehicles", gen.options.vehicles, "number of vehicles")->required()->check(CLI::Range(1, 5'000'000));
-  generate->add_option("--alpha", gen.options.alpha, "preferred times are U(0, alpha) seconds")->required()->check(CLI::Range(0.0, 1e9));
-  generate->add_option("--window", gen.options.window, "window half-width, seconds")->check(CLI::Range(0.0, 1e9))->capture_default_str();
+  generate->add_option("--network", gen.options.network, "paper or random")
+      ->check(CLI::IsMember({"paper", "random"}))
+      ->capture_default_str();
+  generate->add_option("--nodes", gen.options.nodes, "random tree: number of nodes, origin included")
+      ->check(CLI::Range(2, 10'000'000))
+      ->capture_default_str();
+  generate->add_option("--vehicles", gen.options.vehicles, "number of vehicles")
+      ->required()
+      ->check(CLI::Range(1, 5'000'000));
+  generate->add_option("--alpha", gen.options.alpha, "preferred times are U(0, alpha) seconds")
+      ->required()
+      ->check(CLI::Range(0.0, 1e9));
+  generate->add_option("--window", gen.options.window, "window half-width, seconds")
+      ->check(CLI::Range(0.0, 1e9))
+      ->capture_default_str();
   generate->add_option("--seed", gen.options.seed, "random seed")->capture_default_str();
 
   SolveArgs sol;
   auto* solve = app.add_subcommand("solve", "solve an instance and print the solution (JSON)");
   solve->add_option("file", sol.file, "instance file")->required();
   solve->add_option("--solver", sol.solver, "solver name (see `platoon solvers`)")->capture_default_str();
-  solve->add_option("--time-limit", sol.options.limits.time_seconds, "seconds; 0 for none")->check(CLI::Range(0.0, 1e9));
-  solve->add_option("--node-limit", sol.options.limits.nodes, "search nodes (sweeps for the dynamics); 0 for none")->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
+  solve->add_option("--time-limit", sol.options.limits.time_seconds, "seconds; 0 for none")
+      ->check(CLI::Range(0.0, 1e9));
+  solve->add_option("--node-limit", sol.options.limits.nodes, "search nodes (sweeps for the dynamics); 0 for none")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
   solve->add_flag("--trace", sol.options.trace, "record every move of the dynamics");
   sol.flags.add_to(*solve);
   solve->add_option("--memory-limit", sol.memory_mib, "exact solvers: MiB of search state before giving up")
-      ->check(CLI::Range(1.0, 1e7))->capture_default_str();
-  solve->add_option("--format", sol.format, "json or text")->check(CLI::IsMember({"json", "text"}))->capture_default_str();
+      ->check(CLI::Range(1.0, 1e7))
+      ->capture_default_str();
+  solve->add_option("--format", sol.format, "json or text")
+      ->check(CLI::IsMember({"json", "text"}))
+      ->capture_default_str();
 
   EvaluateArgs ev;
   auto* evaluate = app.add_subcommand("evaluate", "recompute every figure of a solution and list improvements");
@@ -61,7 +76,9 @@ int run_command(int argc, char** argv) {
   study->add_option("config", st.config, "study config (platoon-study/1); default: the paper's study");
   study->add_option("--instances", st.instances, "solve every .json instance file in this directory instead");
   study->add_option("--output", st.output, "output directory")->capture_default_str();
-  study->add_option("--threads", st.threads, "worker threads; 0 for every core")->check(CLI::Range(0, 256))->capture_default_str();
+  study->add_option("--threads", st.threads, "worker threads; 0 for every core")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
   study->add_flag("!--no-plots", st.plots, "skip the matplotlib plots");
 
   std::string nfg_file;

@@ -16,7 +16,9 @@ void SolverFlags::add_to(CLI::App& command) {
     for (const SolverEntry& solver : registered_solvers()) {
       if (const OptionSpec* o = solver.option(name); o != nullptr && description.empty()) description = o->description;
     }
-    flags_[name] = command.add_option("--" + name, text_[name], description + " (" + solvers + ")");
+    std::string help = description;
+    help += " (" + solvers + ")";
+    flags_[name] = command.add_option("--" + name, text_[name], help);
   }
   command.add_option("--option", pairs_, "a solver option as NAME=VALUE (repeatable; see `platoon solvers`)");
 }

@@ -5,13 +5,13 @@
 #include <cstdint>
 #include <string>
 
-#include "study/study.hpp"
 #include "model/errors.hpp"
 #include "model/evaluation.hpp"
 #include "model/game_state.hpp"
 #include "model/instance.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solution_json.hpp"
+#include "study/study.hpp"
 
 namespace {
 
@@ -22,7 +22,8 @@ const Game& fixed_game() {
     "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":1000},{"from":"v2","to":"v3","length":500}]},
     "saving":{"model":"follower","kp":0.01},"deviation":{"model":"linear","kt":0.1},
     "vehicles":[{"id":"A","destination":"v2","preferred":0,"window":[0,100]},
-                {"id":"B","destination":"v3","preferred":10,"window":[0,100]}]})", "fixed"));
+                {"id":"B","destination":"v3","preferred":10,"window":[0,100]}]})",
+                                        "fixed"));
   return game;
 }
 
@@ -50,9 +51,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data) + 1, size - 1);
   try {
     switch (data[0] % 3) {
-      case 0: exercise_instance(text); break;
-      case 1: (void)parse_study_config(text); break;
-      case 2: (void)evaluate(fixed_game(), parse_solution_profile(fixed_game(), text)); break;
+      case 0:
+        exercise_instance(text);
+        break;
+      case 1:
+        (void)parse_study_config(text);
+        break;
+      case 2:
+        (void)evaluate(fixed_game(), parse_solution_profile(fixed_game(), text));
+        break;
     }
   } catch (const InvalidInput&) {
     // Rejected input is the expected outcome for most of the corpus.

@@ -42,9 +42,7 @@ class AsymmetricDeviation final : public DeviationCost {
     return slot < preferred ? early_ * (preferred - slot) : late_ * (slot - preferred);
   }
   std::string name() const override { return "asymmetric"; }
-  nlohmann::ordered_json to_json() const override {
-    return {{"model", name()}, {"early", early_}, {"late", late_}};
-  }
+  nlohmann::ordered_json to_json() const override { return {{"model", name()}, {"early", early_}, {"late", late_}}; }
   double early() const { return early_; }
   double late() const { return late_; }
 

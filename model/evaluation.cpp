@@ -71,7 +71,8 @@ double plain_value(const Game& game, const Profile& profile, int i, int slot, Ob
   for (int e : path) {
     int others = 0;
     for (int j = 0; j < game.vehicle_count(); ++j) {
-      if (j != i && profile[static_cast<std::size_t>(j)] == slot && game.network().on_path(e, game.vehicle(j).destination)) {
+      if (j != i && profile[static_cast<std::size_t>(j)] == slot &&
+          game.network().on_path(e, game.vehicle(j).destination)) {
         ++others;
       }
     }

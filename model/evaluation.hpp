@@ -39,8 +39,8 @@ Evaluation evaluate(const Game& game, const Profile& profile);
 /// A vehicle's best unilateral change: `gain` > kTolerance means it improves.
 struct Improvement {
   int vehicle = -1;
-  int slot = -1;       ///< the slot the plain best response picks
-  double gain = 0;     ///< value at `slot` minus the value now
+  int slot = -1;    ///< the slot the plain best response picks
+  double gain = 0;  ///< value at `slot` minus the value now
 };
 
 /// Value of `slot` for vehicle `i` with the others fixed at `profile`, computed from

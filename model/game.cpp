@@ -88,7 +88,8 @@ void Game::check_profile(const Profile& profile) const {
   for (int i = 0; i < vehicle_count(); ++i) {
     const int s = profile[static_cast<std::size_t>(i)];
     if (!allows(i, s)) {
-      throw InvalidInput("departures." + vehicle(i).id, "slot " + std::to_string(s) + " is not an action of this vehicle");
+      throw InvalidInput("departures." + vehicle(i).id,
+                         "slot " + std::to_string(s) + " is not an action of this vehicle");
     }
   }
 }

@@ -53,9 +53,7 @@ class Game {
   double edge_length(int edge) const { return network().length(edge); }
 
   /// beta_i(slot).
-  double deviation(int i, int slot) const {
-    return instance_.deviation->cost(slot_time(slot), vehicle(i).preferred);
-  }
+  double deviation(int i, int slot) const { return instance_.deviation->cost(slot_time(slot), vehicle(i).preferred); }
   /// f(n) for 0 <= n <= N (f(0) = 0).
   double saving(int n) const { return saving_[static_cast<std::size_t>(n)]; }
   /// r(n) = f(1) + ... + f(n), the potential's edge term (SPEC §1 (fix)).

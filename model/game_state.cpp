@@ -83,9 +83,12 @@ std::vector<int> edge_traffic(const Game& game) {
 
 std::uint64_t dense_budget(Storage storage) {
   switch (storage) {
-    case Storage::dense: return ~std::uint64_t{0};
-    case Storage::sparse: return 0;
-    case Storage::automatic: break;
+    case Storage::dense:
+      return ~std::uint64_t{0};
+    case Storage::sparse:
+      return 0;
+    case Storage::automatic:
+      break;
   }
   return kDenseCells;
 }
@@ -107,7 +110,8 @@ GameState::GameState(const Game& game, Profile start, Storage storage)
     for (int e : game_.path(i)) counts_.add(slot, e, 1);
     ++occupancy_[static_cast<std::size_t>(slot)];
     if (branch_bits_) {
-      const std::size_t w = static_cast<std::size_t>(game_.root_branch(i)) * words_per_branch_ + static_cast<std::size_t>(slot) / 64;
+      const std::size_t w =
+          static_cast<std::size_t>(game_.root_branch(i)) * words_per_branch_ + static_cast<std::size_t>(slot) / 64;
       branch_occupied_[w] |= std::uint64_t{1} << (slot % 64);
     }
   }
@@ -146,7 +150,8 @@ void GameState::for_each_shared(int i, int lo, int hi, Fn&& fn) const {
     }
     return;
   }
-  const std::uint64_t* bits = branch_occupied_.data() + static_cast<std::size_t>(game_.root_branch(i)) * words_per_branch_;
+  const std::uint64_t* bits =
+      branch_occupied_.data() + static_cast<std::size_t>(game_.root_branch(i)) * words_per_branch_;
   const int own = slot_of(i);
   for (int w = lo / 64; w <= hi / 64; ++w) {
     std::uint64_t word = bits[w];
@@ -224,7 +229,7 @@ BestResponse GameState::best_response(int i, Objective objective) const {
   std::ptrdiff_t left = (split - shared_slots.begin()) - 1;
   std::size_t right = static_cast<std::size_t>(split - shared_slots.begin());
   std::size_t evaluated_left = static_cast<std::size_t>(left + 1);  // first evaluated index on the left
-  std::size_t evaluated_right = right;                               // one past the last on the right
+  std::size_t evaluated_right = right;                              // one past the last on the right
   bool left_open = left >= 0;
   bool right_open = right < shared_slots.size();
   while (left_open || right_open) {

@@ -50,9 +50,9 @@ class PlatoonCounts {
 
 /// What a vehicle's best response (SPEC §2) is, and what it is worth.
 struct BestResponse {
-  int slot = -1;        ///< the slot the rule picks (the current one if nothing gains)
-  double value = 0;     ///< value of `slot`
-  double current = 0;   ///< value of the current slot
+  int slot = -1;       ///< the slot the rule picks (the current one if nothing gains)
+  double value = 0;    ///< value of `slot`
+  double current = 0;  ///< value of the current slot
 };
 
 /// How GameState stores its counts: dense rows within a 64 MB budget, or forced all
@@ -88,10 +88,10 @@ class GameState {
   /// What a best response reads of vehicle i, gathered once.
   struct Mover {
     int vehicle;
-    int slot;                      // current slot
-    std::span<const int> edges;    // P(i)
+    int slot;                    // current slot
+    std::span<const int> edges;  // P(i)
     std::span<const double> lengths;
-    double length;                 // sum of lengths
+    double length;  // sum of lengths
   };
   Mover mover(int i) const;
   double value(const Mover& m, int slot, const std::vector<double>& h) const;

@@ -19,8 +19,8 @@ std::uint64_t Rng::below(std::uint64_t n) {
 }
 
 std::vector<RoadSegment> paper_road_segments() {
-  return {{"v1", "v2", 80000},  {"v2", "v3", 80000},  {"v3", "v4", 120000}, {"v3", "v5", 160000},
-          {"v2", "v6", 80000},  {"v6", "v7", 80000},  {"v6", "v8", 80000},  {"v8", "v9", 20000},
+  return {{"v1", "v2", 80000},  {"v2", "v3", 80000},  {"v3", "v4", 120000},  {"v3", "v5", 160000},
+          {"v2", "v6", 80000},  {"v6", "v7", 80000},  {"v6", "v8", 80000},   {"v8", "v9", 20000},
           {"v8", "v10", 20000}, {"v8", "v11", 24000}, {"v10", "v12", 24000}, {"v10", "v13", 24000}};
 }
 
@@ -48,8 +48,8 @@ Instance generate_instance(const GeneratorOptions& o) {
     segments.reserve(static_cast<std::size_t>(o.nodes) - 1);
     for (int k = 1; k < o.nodes; ++k) {
       const auto parent = rng.below(static_cast<std::uint64_t>(k));
-      segments.push_back({"v" + std::to_string(parent + 1), "v" + std::to_string(k + 1),
-                          rng.uniform(o.min_length, o.max_length)});
+      segments.push_back(
+          {"v" + std::to_string(parent + 1), "v" + std::to_string(k + 1), rng.uniform(o.min_length, o.max_length)});
     }
   } else {
     throw InvalidInput("--network", "unknown network \"" + o.network + "\" (expected paper or random)");

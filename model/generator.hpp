@@ -31,12 +31,12 @@ struct GeneratorOptions {
   std::string network = "paper";  ///< "paper" or "random"
   int nodes = 13;                 ///< random trees: nodes including the origin (>= 2)
   int vehicles = 10;
-  double alpha = 1500;            ///< t_i ~ U(0, alpha)
-  double window = 500;            ///< window [t_i - window, t_i + window]
+  double alpha = 1500;  ///< t_i ~ U(0, alpha)
+  double window = 500;  ///< window [t_i - window, t_i + window]
   std::uint64_t seed = 1;
   double kp = 5e-5;
   double kt = 1.5e-2;
-  double min_length = 5000;       ///< random trees: edge lengths U(min, max) metres
+  double min_length = 5000;  ///< random trees: edge lengths U(min, max) metres
   double max_length = 50000;
 };
 

@@ -51,7 +51,8 @@ std::shared_ptr<const SavingModel> parse_saving_model(const nlohmann::json& valu
     const json& values = json_array(s.required("values"), s.path_of("values"));
     if (values.empty()) throw InvalidInput(s.path_of("values"), "needs at least one value");
     std::vector<double> f;
-    for (std::size_t k = 0; k < values.size(); ++k) f.push_back(json_number(values[k], json_path(s.path_of("values"), k), 0.0));
+    for (std::size_t k = 0; k < values.size(); ++k)
+      f.push_back(json_number(values[k], json_path(s.path_of("values"), k), 0.0));
     out = std::make_shared<TableSaving>(std::move(f));
   } else {
     throw InvalidInput(s.path_of("model"), "unknown model \"" + model + "\" (expected follower or table)");
@@ -96,7 +97,8 @@ std::vector<Vehicle> read_vehicles(ObjectReader& top, const RoadTree& network) {
     out.id = v.required_string("id");
     if (out.id.empty()) throw InvalidInput(v.path_of("id"), "must be a non-empty string");
     if (auto [it, fresh] = seen.emplace(out.id, k); !fresh) {
-      throw InvalidInput(v.path_of("id"), "duplicate id \"" + out.id + "\" (also vehicles[" + std::to_string(it->second) + "])");
+      throw InvalidInput(v.path_of("id"),
+                         "duplicate id \"" + out.id + "\" (also vehicles[" + std::to_string(it->second) + "])");
     }
     const std::string destination = v.required_string("destination");
     out.destination = network.find_node(destination);
@@ -110,8 +112,8 @@ std::vector<Vehicle> read_vehicles(ObjectReader& top, const RoadTree& network) {
     out.earliest = json_number(window[0], json_path(v.path_of("window"), 0));
     out.latest = json_number(window[1], json_path(v.path_of("window"), 1));
     if (out.earliest > out.latest) {
-      throw InvalidInput(v.path_of("window"), "earliest " + number_text(out.earliest) + " is after latest " +
-                                                  number_text(out.latest));
+      throw InvalidInput(v.path_of("window"),
+                         "earliest " + number_text(out.earliest) + " is after latest " + number_text(out.latest));
     }
     if (out.preferred < out.earliest || out.preferred > out.latest) {
       throw InvalidInput(v.path_of("window"), "preferred " + number_text(out.preferred) + " lies outside [" +

@@ -14,11 +14,11 @@ namespace platoon {
 
 struct Vehicle {
   std::string id;
-  int destination = -1;   ///< node of the road tree, never the root
-  double preferred = 0;   ///< t_i, seconds
-  double earliest = 0;    ///< lo_i
-  double latest = 0;      ///< hi_i
-  std::string fleet;      ///< owner; empty: a fleet of its own
+  int destination = -1;  ///< node of the road tree, never the root
+  double preferred = 0;  ///< t_i, seconds
+  double earliest = 0;   ///< lo_i
+  double latest = 0;     ///< hi_i
+  std::string fleet;     ///< owner; empty: a fleet of its own
 };
 
 struct Instance {

@@ -70,7 +70,8 @@ class StrictChecker {
     if (at != std::string::npos) {
       what = what.substr(at + marker.size());
       const auto colon = what.find(": ");
-      if (colon != std::string::npos) throw InvalidInput(what.substr(0, colon), "invalid JSON: " + what.substr(colon + 2));
+      if (colon != std::string::npos)
+        throw InvalidInput(what.substr(0, colon), "invalid JSON: " + what.substr(colon + 2));
     }
     throw InvalidInput("", "invalid JSON: " + what);
   }
@@ -107,12 +108,8 @@ class StrictChecker {
 
 }  // namespace
 
-std::string json_path(const std::string& base, const std::string& key) {
-  return base.empty() ? key : base + "." + key;
-}
-std::string json_path(const std::string& base, std::size_t index) {
-  return base + "[" + std::to_string(index) + "]";
-}
+std::string json_path(const std::string& base, const std::string& key) { return base.empty() ? key : base + "." + key; }
+std::string json_path(const std::string& base, std::size_t index) { return base + "[" + std::to_string(index) + "]"; }
 
 nlohmann::json parse_strict_json(const std::string& text) {
   StrictChecker checker;
@@ -154,8 +151,7 @@ const nlohmann::json& json_array(const nlohmann::json& value, const std::string&
   return value;
 }
 
-ObjectReader::ObjectReader(const nlohmann::json& value, std::string path)
-    : value_(value), path_(std::move(path)) {
+ObjectReader::ObjectReader(const nlohmann::json& value, std::string path) : value_(value), path_(std::move(path)) {
   if (!value_.is_object()) {
     throw InvalidInput(path_.empty() ? "(top)" : path_, std::string("must be an object, got ") + type_name(value_));
   }
@@ -175,9 +171,7 @@ const nlohmann::json* ObjectReader::optional(const std::string& key) {
   return &*it;
 }
 
-std::string ObjectReader::required_string(const std::string& key) {
-  return json_string(required(key), path_of(key));
-}
+std::string ObjectReader::required_string(const std::string& key) { return json_string(required(key), path_of(key)); }
 
 double ObjectReader::required_number(const std::string& key, double min) {
   return json_number(required(key), path_of(key), min);
@@ -193,8 +187,8 @@ long long ObjectReader::required_integer(const std::string& key, long long min, 
   const double x = json_number(v, path_of(key));
   if (!v.is_number_integer() && std::floor(x) != x) throw InvalidInput(path_of(key), "must be a whole number");
   if (x < static_cast<double>(min) || x > static_cast<double>(max)) {
-    throw InvalidInput(path_of(key), "must lie in [" + std::to_string(min) + ", " + std::to_string(max) +
-                                         "], got " + describe_number(x));
+    throw InvalidInput(path_of(key), "must lie in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
+                                         describe_number(x));
   }
   return static_cast<long long>(x);
 }

@@ -33,10 +33,11 @@ std::uint64_t nfg_payoff_count(const Game& game) {
 void write_nfg(const Game& game, std::ostream& out, std::uint64_t limit) {
   const std::uint64_t count = nfg_payoff_count(game);
   if (count > limit) {
-    throw InvalidInput("export-nfg", "the strategic form would have " +
-                                         (count == std::numeric_limits<std::uint64_t>::max() ? std::string("more than 1.8e19")
-                                                                                            : std::to_string(count)) +
-                                         " payoffs, more than the limit of " + std::to_string(limit));
+    throw InvalidInput("export-nfg",
+                       "the strategic form would have " +
+                           (count == std::numeric_limits<std::uint64_t>::max() ? std::string("more than 1.8e19")
+                                                                               : std::to_string(count)) +
+                           " payoffs, more than the limit of " + std::to_string(limit));
   }
   const int n = game.vehicle_count();
   out.precision(17);

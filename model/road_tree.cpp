@@ -10,12 +10,10 @@
 namespace platoon {
 namespace {
 
-using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::bidirectionalS,
-                                    boost::no_property, boost::property<boost::edge_index_t, int>>;
+using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::bidirectionalS, boost::no_property,
+                                    boost::property<boost::edge_index_t, int>>;
 
-std::string edge_path(const std::string& where, std::size_t k) {
-  return where + ".edges[" + std::to_string(k) + "]";
-}
+std::string edge_path(const std::string& where, std::size_t k) { return where + ".edges[" + std::to_string(k) + "]"; }
 
 /// Records discovery order and subtree intervals, which answer "is this edge on the way
 /// to that node" in O(1) for every solver.
@@ -34,8 +32,7 @@ class IntervalVisitor : public boost::default_dfs_visitor {
 
 }  // namespace
 
-RoadTree RoadTree::build(const std::string& origin, const std::vector<RoadSegment>& edges,
-                         const std::string& where) {
+RoadTree RoadTree::build(const std::string& origin, const std::vector<RoadSegment>& edges, const std::string& where) {
   RoadTree tree;
   auto intern = [&tree](const std::string& name) {
     auto [it, inserted] = tree.index_.try_emplace(name, static_cast<int>(tree.names_.size()));
@@ -73,9 +70,8 @@ RoadTree RoadTree::build(const std::string& origin, const std::vector<RoadSegmen
       throw InvalidInput(edge_path(where, k), "an edge into the origin " + origin + " (the tree is rooted there)");
     }
     if (tree.parent_edge_[to] >= 0) {
-      throw InvalidInput(edge_path(where, k),
-                         "node " + edges[k].to + " has a second parent (the first is edges[" +
-                             std::to_string(tree.parent_edge_[to]) + "])");
+      throw InvalidInput(edge_path(where, k), "node " + edges[k].to + " has a second parent (the first is edges[" +
+                                                  std::to_string(tree.parent_edge_[to]) + "])");
     }
     tree.parent_edge_[to] = static_cast<int>(k);
     boost::add_edge(tail[k], to, static_cast<int>(k), graph);
@@ -90,9 +86,9 @@ RoadTree RoadTree::build(const std::string& origin, const std::vector<RoadSegmen
   for (int v = 0; v < n; ++v) {
     if (tree.enter_[v] < 0) {
       // Every node has one parent, so an unreachable node lies on a cycle.
-      throw InvalidInput(edge_path(where, static_cast<std::size_t>(tree.parent_edge_[v])),
-                         "node " + tree.names_[v] + " is not reachable from the origin " + origin +
-                             " (its edges form a cycle)");
+      throw InvalidInput(
+          edge_path(where, static_cast<std::size_t>(tree.parent_edge_[v])),
+          "node " + tree.names_[v] + " is not reachable from the origin " + origin + " (its edges form a cycle)");
     }
   }
 

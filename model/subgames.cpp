@@ -85,7 +85,8 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members) {
     const int lo = game.first_slot(members[k]) - sub.first_slot;
     for (int t = game.last_slot(members[k]) - sub.first_slot; t >= 0; --t) {
       const double here = t >= lo ? sub.deviation(static_cast<int>(k), t) : 1e308;
-      sub.least_costs[k * span + static_cast<std::size_t>(t)] = std::min(here, sub.least_costs[k * span + static_cast<std::size_t>(t) + 1]);
+      sub.least_costs[k * span + static_cast<std::size_t>(t)] =
+          std::min(here, sub.least_costs[k * span + static_cast<std::size_t>(t) + 1]);
     }
   }
   sub.edge_lengths.assign(static_cast<std::size_t>(sub.edge_count), 0.0);

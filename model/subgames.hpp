@@ -25,17 +25,17 @@ namespace platoon {
 /// One independent sub-game, prepared for exact search: member k is bit k of a mask,
 /// its path is renumbered onto the edges the members use.
 struct Subgame {
-  std::vector<int> vehicles;                ///< global indices; bit k stands for vehicles[k]
-  int first_slot = 0;                       ///< earliest slot any member may take
-  int last_slot = -1;                       ///< latest
-  int edge_count = 0;                       ///< edges some member uses
-  std::vector<std::vector<int>> paths;      ///< per member, local edge ids, origin first
-  std::vector<std::vector<double>> lengths; ///< d(e) along each path
-  std::vector<std::uint64_t> starts;        ///< per slot from first_slot: members whose window opens there
-  std::vector<std::uint64_t> ends;          ///< members whose window closes there
-  std::vector<std::uint64_t> users;         ///< per local edge: members that traverse it
-  std::uint64_t all = 0;                    ///< every member's bit
-  std::vector<std::uint64_t> in_window;     ///< per slot from first_slot: members whose window holds it
+  std::vector<int> vehicles;                 ///< global indices; bit k stands for vehicles[k]
+  int first_slot = 0;                        ///< earliest slot any member may take
+  int last_slot = -1;                        ///< latest
+  int edge_count = 0;                        ///< edges some member uses
+  std::vector<std::vector<int>> paths;       ///< per member, local edge ids, origin first
+  std::vector<std::vector<double>> lengths;  ///< d(e) along each path
+  std::vector<std::uint64_t> starts;         ///< per slot from first_slot: members whose window opens there
+  std::vector<std::uint64_t> ends;           ///< members whose window closes there
+  std::vector<std::uint64_t> users;          ///< per local edge: members that traverse it
+  std::uint64_t all = 0;                     ///< every member's bit
+  std::vector<std::uint64_t> in_window;      ///< per slot from first_slot: members whose window holds it
 
   int size() const { return static_cast<int>(vehicles.size()); }
   int slot_span() const { return last_slot - first_slot + 1; }

@@ -3,7 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
-files=$(git ls-files 'model/*.cpp' 'solvers/*.cpp' 'cli/*.cpp' 'bench/study/*.cpp')
+files=$(git ls-files 'model/*.cpp' 'solvers/*.cpp' 'cli/*.cpp' 'study/*.cpp')
 out=$(clang-tidy -p "$build" --quiet $files 2>/dev/null || true)
 warnings=$(printf '%s\n' "$out" | grep -E "^/.*(warning|error):" || true)
 if [ -n "$warnings" ]; then

@@ -28,8 +28,8 @@ struct Maximum {
 /// values (the engine's own among them); every limit is read from `watch`, which the
 /// engine shares with whatever it runs inside.
 struct MaximiserEngine {
-  std::string name;         ///< the value of the solvers' `engine` option
-  std::string description;  ///< one line
+  std::string name;                 ///< the value of the solvers' `engine` option
+  std::string description;          ///< one line
   std::vector<OptionSpec> options;  ///< options only this engine reads
   std::function<Maximum(const Game&, ExactObjective, const OptionValues&, StopWatch&)> maximise;
 };

@@ -18,11 +18,16 @@ namespace {
 
 std::string type_name(OptionSpec::Type type) {
   switch (type) {
-    case OptionSpec::Type::boolean: return "bool";
-    case OptionSpec::Type::integer: return "integer";
-    case OptionSpec::Type::real: return "number";
-    case OptionSpec::Type::choice: return "choice";
-    case OptionSpec::Type::text: return "text";
+    case OptionSpec::Type::boolean:
+      return "bool";
+    case OptionSpec::Type::integer:
+      return "integer";
+    case OptionSpec::Type::real:
+      return "number";
+    case OptionSpec::Type::choice:
+      return "choice";
+    case OptionSpec::Type::text:
+      return "text";
   }
   return "value";
 }
@@ -46,13 +51,15 @@ OptionValue checked(const OptionSpec& spec, OptionValue value, const std::string
   if (spec.type == Type::real && std::holds_alternative<std::int64_t>(value)) {
     value = static_cast<double>(std::get<std::int64_t>(value));
   }
-  const bool fits = (spec.type == Type::boolean && std::holds_alternative<bool>(value)) ||
-                    (spec.type == Type::integer && std::holds_alternative<std::int64_t>(value)) ||
-                    (spec.type == Type::real && std::holds_alternative<double>(value)) ||
-                    ((spec.type == Type::choice || spec.type == Type::text) && std::holds_alternative<std::string>(value));
+  const bool fits =
+      (spec.type == Type::boolean && std::holds_alternative<bool>(value)) ||
+      (spec.type == Type::integer && std::holds_alternative<std::int64_t>(value)) ||
+      (spec.type == Type::real && std::holds_alternative<double>(value)) ||
+      ((spec.type == Type::choice || spec.type == Type::text) && std::holds_alternative<std::string>(value));
   if (!fits) throw InvalidInput(path, "must be a " + type_name(spec.type) + ", got " + to_string(value));
   if (spec.type == Type::integer || spec.type == Type::real) {
-    const double x = spec.type == Type::integer ? static_cast<double>(std::get<std::int64_t>(value)) : std::get<double>(value);
+    const double x =
+        spec.type == Type::integer ? static_cast<double>(std::get<std::int64_t>(value)) : std::get<double>(value);
     if (!(x >= spec.min && x <= spec.max)) {
       throw InvalidInput(path, to_string(value) + " is outside [" + to_string(OptionValue(spec.min)) + ", " +
                                    to_string(OptionValue(spec.max)) + "]");
@@ -116,7 +123,8 @@ OptionValue SolverEntry::parse_value(const std::string& key, const std::string& 
       errno = 0;
       char* end = nullptr;
       const long long n = std::strtoll(text.c_str(), &end, 10);
-      if (text.empty() || *end != '\0' || errno != 0) throw InvalidInput(key, "must be a whole number, got \"" + text + "\"");
+      if (text.empty() || *end != '\0' || errno != 0)
+        throw InvalidInput(key, "must be a whole number, got \"" + text + "\"");
       return static_cast<std::int64_t>(n);
     }
     case OptionSpec::Type::real: {
@@ -129,7 +137,8 @@ OptionValue SolverEntry::parse_value(const std::string& key, const std::string& 
       return x;
     }
     case OptionSpec::Type::choice:
-    case OptionSpec::Type::text: return text;
+    case OptionSpec::Type::text:
+      return text;
   }
   return text;
 }
@@ -154,7 +163,8 @@ const SolverEntry* find_solver(std::string_view name) {
 
 const SolverEntry& require_solver(std::string_view name, const std::string& path) {
   const SolverEntry* s = find_solver(name);
-  if (s == nullptr) throw InvalidInput(path, "unknown solver \"" + std::string(name) + "\" (known: " + solver_names() + ")");
+  if (s == nullptr)
+    throw InvalidInput(path, "unknown solver \"" + std::string(name) + "\" (known: " + solver_names() + ")");
   return *s;
 }
 
@@ -168,7 +178,8 @@ std::string describe_options(const SolverEntry& solver) {
   std::ostringstream out;
   if (solver.options.empty()) out << "  (no options of its own)\n";
   for (const OptionSpec& o : solver.options) {
-    out << "  --" << o.name << " <" << type_name(o.type) << ">  default " << (to_string(o.default_value).empty() ? "(none)" : to_string(o.default_value));
+    out << "  --" << o.name << " <" << type_name(o.type) << ">  default "
+        << (to_string(o.default_value).empty() ? "(none)" : to_string(o.default_value));
     if (o.type == OptionSpec::Type::integer || o.type == OptionSpec::Type::real) {
       out << ", range [" << to_string(OptionValue(o.min)) << ", " << to_string(OptionValue(o.max)) << "]";
     }

@@ -16,7 +16,8 @@ using Json = nlohmann::ordered_json;
 template <class ValueOf>
 Json per_vehicle(const Game& game, ValueOf value_of) {
   Json out = Json::object();
-  for (int i = 0; i < game.vehicle_count(); ++i) append_member(out, game.vehicle(i).id, value_of(static_cast<std::size_t>(i)));
+  for (int i = 0; i < game.vehicle_count(); ++i)
+    append_member(out, game.vehicle(i).id, value_of(static_cast<std::size_t>(i)));
   return out;
 }
 

@@ -20,22 +20,32 @@ constexpr auto kMemoryPollInterval = std::chrono::milliseconds(5);
 
 std::string to_string(Status status) {
   switch (status) {
-    case Status::equilibrium: return "equilibrium";
-    case Status::local_optimum: return "local-optimum";
-    case Status::optimal: return "optimal";
-    case Status::limit_reached: return "limit-reached";
+    case Status::equilibrium:
+      return "equilibrium";
+    case Status::local_optimum:
+      return "local-optimum";
+    case Status::optimal:
+      return "optimal";
+    case Status::limit_reached:
+      return "limit-reached";
   }
   return "unknown";
 }
 
 std::string to_string(StopReason reason) {
   switch (reason) {
-    case StopReason::none: return "";
-    case StopReason::time_limit: return "time-limit";
-    case StopReason::node_limit: return "node-limit";
-    case StopReason::memory_limit: return "memory-limit";
-    case StopReason::cancelled: return "cancelled";
-    case StopReason::size_cap: return "size-cap";
+    case StopReason::none:
+      return "";
+    case StopReason::time_limit:
+      return "time-limit";
+    case StopReason::node_limit:
+      return "node-limit";
+    case StopReason::memory_limit:
+      return "memory-limit";
+    case StopReason::cancelled:
+      return "cancelled";
+    case StopReason::size_cap:
+      return "size-cap";
   }
   return "unknown";
 }
@@ -108,12 +118,18 @@ bool StopWatch::memory_above(std::size_t extra) {
 
 std::string StopWatch::message() const {
   switch (reason_) {
-    case StopReason::none: return "";
-    case StopReason::time_limit: return "time limit reached";
-    case StopReason::node_limit: return "node limit reached";
-    case StopReason::memory_limit: return "memory limit reached";
-    case StopReason::cancelled: return "interrupted";
-    case StopReason::size_cap: return "size cap reached";
+    case StopReason::none:
+      return "";
+    case StopReason::time_limit:
+      return "time limit reached";
+    case StopReason::node_limit:
+      return "node limit reached";
+    case StopReason::memory_limit:
+      return "memory limit reached";
+    case StopReason::cancelled:
+      return "interrupted";
+    case StopReason::size_cap:
+      return "size cap reached";
   }
   return "stopped";
 }

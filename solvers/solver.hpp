@@ -45,9 +45,7 @@ class StopWatch {
  public:
   StopWatch(const Limits& limits, const std::atomic<bool>* cancel);
 
-  double seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  }
+  double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
   const Limits& limits() const { return limits_; }
   std::int64_t nodes() const { return nodes_; }
 

@@ -28,9 +28,10 @@ constexpr double kMaxEstimatedRows = 5e6;
 std::string number(double x) { return format_number(x); }
 
 /// The columns every row has, before the solvers' own and after them.
-const std::vector<std::string> kFrontColumns = {"instance", "N", "alpha", "seed", "solver", "status", "stopped_by",
-                                                "welfare", "fuel_saving", "deviation_cost", "potential",
-                                                "non_platooning_share", "platoons", "bound"};
+const std::vector<std::string> kFrontColumns = {
+    "instance",   "N",       "alpha",       "seed",           "solver",    "status",
+    "stopped_by", "welfare", "fuel_saving", "deviation_cost", "potential", "non_platooning_share",
+    "platoons",   "bound"};
 const std::vector<std::string> kBackColumns = {"seconds", "rounds", "moves", "nodes", "departures"};
 
 /// One instance of the study: generated from (N, alpha, seed) or read from a file.
@@ -61,7 +62,8 @@ std::vector<InstanceSpec> study_instances(const StudyConfig& c) {
   if (!c.instances_dir.empty()) {
     if (!fs::is_directory(c.instances_dir)) throw InvalidInput("--instances", c.instances_dir + " is not a directory");
     for (const auto& entry : fs::directory_iterator(c.instances_dir)) {
-      if (entry.is_regular_file() && entry.path().extension() == ".json") out.push_back({0, 0, 0, entry.path().string()});
+      if (entry.is_regular_file() && entry.path().extension() == ".json")
+        out.push_back({0, 0, 0, entry.path().string()});
     }
     std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.file < b.file; });
     if (out.empty()) throw InvalidInput("--instances", "no .json files in " + c.instances_dir);
@@ -148,7 +150,8 @@ void write_evolution(const StudyConfig& c, const fs::path& dir) {
   Profile s = game.preferred_profile();
   auto dump = [&](std::size_t step, int round) {
     for (int i = 0; i < game.vehicle_count(); ++i) {
-      out << step << "," << round << "," << game.vehicle(i).id << "," << number(game.slot_time(s[static_cast<std::size_t>(i)])) << "\n";
+      out << step << "," << round << "," << game.vehicle(i).id << ","
+          << number(game.slot_time(s[static_cast<std::size_t>(i)])) << "\n";
     }
   };
   dump(0, 0);
@@ -199,7 +202,8 @@ std::size_t open_runs(const fs::path& dir, const std::string& fingerprint, const
   std::stringstream buffer;
   buffer << old_config.rdbuf();
   if (buffer.str() != fingerprint) {
-    throw InvalidInput(dir.string(), "holds results of a different study (config.json differs); choose another --output");
+    throw InvalidInput(dir.string(),
+                       "holds results of a different study (config.json differs); choose another --output");
   }
   std::ifstream in(runs, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -219,13 +223,19 @@ class RowPool {
  public:
   RowPool(const StudyConfig& c, const std::vector<std::string>& columns, const std::vector<InstanceSpec>& instances,
           const StudyRun& run)
-      : c_(c), columns_(columns), instances_(instances), run_(run),
-        total_(instances.size() * c.solvers.size()), rows_(total_), ready_(total_, 0) {}
+      : c_(c),
+        columns_(columns),
+        instances_(instances),
+        run_(run),
+        total_(instances.size() * c.solvers.size()),
+        rows_(total_),
+        ready_(total_, 0) {}
 
   /// Runs items from `first` on; returns how many rows the file holds at the end.
   std::size_t run(std::size_t first, std::ofstream& out, StudyOutcome& outcome) {
     next_ = first;
-    const int threads = run_.threads > 0 ? run_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    const int threads =
+        run_.threads > 0 ? run_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
     std::vector<std::thread> pool;
     pool.reserve(static_cast<std::size_t>(threads));
     for (int t = 0; t < threads; ++t) pool.emplace_back([this] { work(); });

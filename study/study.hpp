@@ -30,7 +30,7 @@ struct StudyConfig {
   std::string network = "paper";  ///< "paper" or "random"
   int nodes = 13;                 ///< random trees
   std::vector<int> vehicles = {10};
-  std::vector<double> alphas;     ///< default 0, 100, ..., 1500
+  std::vector<double> alphas;  ///< default 0, 100, ..., 1500
   std::uint64_t first_seed = 1;
   int seeds = 100;
   double window = 500;

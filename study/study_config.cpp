@@ -72,7 +72,8 @@ std::vector<double> read_alphas(const nlohmann::json& v) {
     if ((to - from) / step > 1e6) throw InvalidInput("alphas", "more than a million values");
     for (double a = from; a <= to + 1e-9 * step; a += step) alphas.push_back(a);
   } else {
-    for (std::size_t k = 0; k < json_array(v, "alphas").size(); ++k) alphas.push_back(json_number(v[k], json_path("alphas", k), 0));
+    for (std::size_t k = 0; k < json_array(v, "alphas").size(); ++k)
+      alphas.push_back(json_number(v[k], json_path("alphas", k), 0));
   }
   if (alphas.empty()) throw InvalidInput("alphas", "needs at least one value");
   return alphas;
@@ -82,7 +83,8 @@ std::vector<int> read_vehicle_counts(const nlohmann::json& v) {
   std::vector<int> counts;
   for (std::size_t k = 0; k < json_array(v, "vehicles").size(); ++k) {
     const double n = json_number(v[k], json_path("vehicles", k), 1);
-    if (n != std::floor(n) || n > 5'000'000) throw InvalidInput(json_path("vehicles", k), "must be a whole number in [1, 5000000]");
+    if (n != std::floor(n) || n > 5'000'000)
+      throw InvalidInput(json_path("vehicles", k), "must be a whole number in [1, 5000000]");
     counts.push_back(static_cast<int>(n));
   }
   if (counts.empty()) throw InvalidInput("vehicles", "needs at least one count");
@@ -95,8 +97,9 @@ std::vector<StudySolver> read_study_solvers(const nlohmann::json& v) {
   for (std::size_t k = 0; k < json_array(v, "solvers").size(); ++k) {
     solvers.push_back(read_study_solver(v[k], json_path("solvers", k)));
     if (!labels.insert(solvers.back().label).second) {
-      throw InvalidInput(json_path("solvers", k), "label \"" + solvers.back().label +
-                                                      "\" appears twice (give each run of one solver its own \"label\")");
+      throw InvalidInput(
+          json_path("solvers", k),
+          "label \"" + solvers.back().label + "\" appears twice (give each run of one solver its own \"label\")");
     }
   }
   if (solvers.empty()) throw InvalidInput("solvers", "needs at least one solver");
@@ -171,8 +174,8 @@ nlohmann::ordered_json study_config_to_json(const StudyConfig& c) {
   nlohmann::ordered_json solvers = nlohmann::ordered_json::array();
   for (const StudySolver& s : c.solvers) {
     nlohmann::ordered_json options = nlohmann::ordered_json::object();
-    for (const auto& [key, value] : s.values.all()) {
-      std::visit([&](const auto& v) { options[key] = v; }, value);
+    for (const auto& entry : s.values.all()) {
+      std::visit([&](const auto& v) { options[entry.first] = v; }, entry.second);
     }
     solvers.push_back({{"solver", s.solver->name}, {"label", s.label}, {"options", std::move(options)}});
   }

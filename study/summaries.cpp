@@ -25,9 +25,9 @@ std::vector<std::string> split(const std::string& line) {
 
 /// Two-sided 95% Student t quantile for `df` degrees of freedom.
 double t95(std::size_t df) {
-  static const double table[] = {0, 12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
-                                 2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
-                                 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+  static const double table[] = {0,     12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                                 2.201, 2.179,  2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080,
+                                 2.074, 2.069,  2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
   if (df == 0) return 0;
   if (df <= 30) return table[df];
   if (df <= 60) return 2.000;
@@ -52,9 +52,17 @@ void write_summaries(const std::string& directory) {
     const std::size_t k = column(name);
     return k < cells.size() ? cells[k] : none;
   };
-  const std::vector<const char*> figures = {"welfare", "fuel_saving", "deviation_cost", "potential",
-                                            "non_platooning_share", "equilibrium_count", "poa", "pos",
-                                            "worst_welfare", "worst_fuel_saving", "worst_non_platooning_share",
+  const std::vector<const char*> figures = {"welfare",
+                                            "fuel_saving",
+                                            "deviation_cost",
+                                            "potential",
+                                            "non_platooning_share",
+                                            "equilibrium_count",
+                                            "poa",
+                                            "pos",
+                                            "worst_welfare",
+                                            "worst_fuel_saving",
+                                            "worst_non_platooning_share",
                                             "seconds"};
   struct Group {
     std::size_t rows = 0, limit_rows = 0;
@@ -66,7 +74,8 @@ void write_summaries(const std::string& directory) {
     const auto cells = split(line);
     if (cells.size() != columns.size()) continue;
     const double alpha = cell_of(cells, "alpha").empty() ? std::nan("") : std::stod(cell_of(cells, "alpha"));
-    auto key = std::make_tuple(std::stoi(cells[column("N")]), std::isnan(alpha) ? -1.0 : alpha, cells[column("solver")]);
+    auto key =
+        std::make_tuple(std::stoi(cells[column("N")]), std::isnan(alpha) ? -1.0 : alpha, cells[column("solver")]);
     auto [it, fresh] = groups.try_emplace(key);
     if (fresh) {
       order.push_back(key);
@@ -124,8 +133,8 @@ void write_summaries(const std::string& directory) {
        << " | " << cell(7, 3) << " | " << cell(11, 5) << " |\n";
   }
   write_atomically(dir / "summary.csv", csv.str());
-  write_atomically(dir / "summary.md", "# Study summary\n\nMean ± 95% confidence half-width (Student t) per group.\n\n" + md.str());
+  write_atomically(dir / "summary.md",
+                   "# Study summary\n\nMean ± 95% confidence half-width (Student t) per group.\n\n" + md.str());
 }
-
 
 }  // namespace platoon

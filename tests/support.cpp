@@ -27,8 +27,8 @@ Instance random_small_instance(Rng& rng, int max_vehicles, int max_nodes) {
   if (rng.below(2) == 0) {
     inst.deviation = std::make_shared<LinearDeviation>(rng.uniform(0.0, 0.2));
   } else {
-    inst.deviation = std::make_shared<AsymmetricDeviation>(rng.below(4) == 0 ? 0.0 : rng.uniform(0.0, 0.2),
-                                                           rng.uniform(0.0, 0.3));
+    inst.deviation =
+        std::make_shared<AsymmetricDeviation>(rng.below(4) == 0 ? 0.0 : rng.uniform(0.0, 0.2), rng.uniform(0.0, 0.3));
   }
   const int vehicles = 1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(max_vehicles)));
   for (int i = 0; i < vehicles; ++i) {

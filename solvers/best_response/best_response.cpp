@@ -19,15 +19,15 @@ class SlotChanges {
     tree_.assign(2 * static_cast<std::size_t>(size_), -1);
   }
   void mark(int slot, std::int64_t stamp) {
-    for (std::size_t k = static_cast<std::size_t>(slot) + static_cast<std::size_t>(size_); k >= 1; k /= 2) tree_[k] = stamp;
+    for (std::size_t k = static_cast<std::size_t>(slot) + static_cast<std::size_t>(size_); k >= 1; k /= 2)
+      tree_[k] = stamp;
   }
   /// Latest stamp in [lo, hi].
   std::int64_t latest(int lo, int hi) const {
     std::int64_t out = -1;
     for (std::size_t l = static_cast<std::size_t>(lo) + static_cast<std::size_t>(size_),
                      r = static_cast<std::size_t>(hi) + static_cast<std::size_t>(size_) + 1;
-         l < r;
-         l /= 2, r /= 2) {
+         l < r; l /= 2, r /= 2) {
       if (l & 1) out = std::max(out, tree_[l++]);
       if (r & 1) out = std::max(out, tree_[--r]);
     }
@@ -114,8 +114,13 @@ SolverEntry sweep_solver(std::string name, std::string description, Objective ob
   entry.name = std::move(name);
   entry.description = std::move(description);
   entry.profile_is_equilibrium = objective == Objective::utility;
-  entry.options = {{"incremental", "false: the from-scratch reference best response (for checking; slower)",
-                    OptionSpec::Type::boolean, true, 0, 0, {}}};
+  entry.options = {{"incremental",
+                    "false: the from-scratch reference best response (for checking; slower)",
+                    OptionSpec::Type::boolean,
+                    true,
+                    0,
+                    0,
+                    {}}};
   entry.entry = [objective, converged](const Game& game, const Options& options, const Hooks& hooks) {
     StopWatch watch(options.limits, hooks.cancel);
     const SweepSettings settings{options.values.get_bool("incremental"), options.trace};

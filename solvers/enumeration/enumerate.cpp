@@ -29,7 +29,10 @@ struct LocalSet {
 class SubgameSearch {
  public:
   SubgameSearch(const Game& game, const Subgame& sub, StopWatch& watch, std::size_t max_listed)
-      : game_(game), sub_(sub), watch_(watch), max_listed_(max_listed),
+      : game_(game),
+        sub_(sub),
+        watch_(watch),
+        max_listed_(max_listed),
         f_(game.marginals(Objective::utility)),
         counts_(static_cast<std::size_t>(sub.slot_span()) * static_cast<std::size_t>(sub.edge_count), 0),
         slot_(static_cast<std::size_t>(sub.size()), -1),
@@ -46,7 +49,9 @@ class SubgameSearch {
   }
 
  private:
-  int* counts_at(int k) { return counts_.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(sub_.edge_count); }
+  int* counts_at(int k) {
+    return counts_.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(sub_.edge_count);
+  }
 
   /// u of member m if it were at slot index k, given the counts there (`inside`: m is counted).
   double value(int m, int k, bool inside) {
@@ -58,7 +63,9 @@ class SubgameSearch {
     for (std::size_t j = 0; j < path.size(); ++j) v += f_[static_cast<std::size_t>(c[path[j]] - self)] * lengths[j];
     return v;
   }
-  int window_start(int m) const { return game_.first_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot; }
+  int window_start(int m) const {
+    return game_.first_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot;
+  }
   int window_end(int m) const { return game_.last_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot; }
 
   void place(int m, int k, int delta) {
@@ -117,15 +124,19 @@ class SubgameSearch {
       const std::uint64_t rivals = undecided & ~(std::uint64_t{1} << r) & sub_.in_window[static_cast<std::size_t>(t)];
       suffix_[path.size()] = 0;
       for (std::size_t j = path.size(); j-- > 0;) {
-        suffix_[j] = suffix_[j + 1] +
-                     game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
+        suffix_[j] =
+            suffix_[j + 1] +
+            game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
       }
       double cap = suffix_[0];
       if (nondecreasing_) {
-        for (std::uint64_t d = decided & sub_.in_window[static_cast<std::size_t>(t)]; d != 0 && cap > -1e300; d &= d - 1) {
+        for (std::uint64_t d = decided & sub_.in_window[static_cast<std::size_t>(t)]; d != 0 && cap > -1e300;
+             d &= d - 1) {
           const int m = std::countr_zero(d);
-          const std::size_t pair = static_cast<std::size_t>(m) * static_cast<std::size_t>(sub_.size()) + static_cast<std::size_t>(r);
-          const double allowed = stay_[static_cast<std::size_t>(m)] + kTolerance + sub_.deviation(m, t) - off_path_[pair];
+          const std::size_t pair =
+              static_cast<std::size_t>(m) * static_cast<std::size_t>(sub_.size()) + static_cast<std::size_t>(r);
+          const double allowed =
+              stay_[static_cast<std::size_t>(m)] + kTolerance + sub_.deviation(m, t) - off_path_[pair];
           cap = std::min(cap, allowed + suffix_[static_cast<std::size_t>(shared_[pair])]);
         }
       }
@@ -165,7 +176,8 @@ class SubgameSearch {
     const auto& path = sub_.paths[static_cast<std::size_t>(m)];
     const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
     for (std::size_t j = 0; j < path.size(); ++j) {
-      ceiling += game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
+      ceiling +=
+          game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
     }
     return ceiling - least_cost_after(m, k);
   }
@@ -249,11 +261,13 @@ class SubgameSearch {
   void record() {
     LocalEquilibrium e;
     e.slots.resize(static_cast<std::size_t>(sub_.size()));
-    for (int m = 0; m < sub_.size(); ++m) e.slots[static_cast<std::size_t>(m)] = sub_.first_slot + slot_[static_cast<std::size_t>(m)];
+    for (int m = 0; m < sub_.size(); ++m)
+      e.slots[static_cast<std::size_t>(m)] = sub_.first_slot + slot_[static_cast<std::size_t>(m)];
     // W and Phi of the sub-game from its final counts.
     double fuel = 0, deviation = 0, edge_potential = 0;
     for (int m = 0; m < sub_.size(); ++m) {
-      const double beta = game_.deviation(sub_.vehicles[static_cast<std::size_t>(m)], e.slots[static_cast<std::size_t>(m)]);
+      const double beta =
+          game_.deviation(sub_.vehicles[static_cast<std::size_t>(m)], e.slots[static_cast<std::size_t>(m)]);
       fuel += stay_[static_cast<std::size_t>(m)] + beta;
       deviation += beta;
     }
@@ -279,19 +293,19 @@ class SubgameSearch {
   std::vector<int> counts_;       // per slot index and local edge
   std::vector<int> slot_;         // per member: slot index, -1 undecided
   std::vector<double> stay_;      // per decided member: its utility
-  std::uint64_t undecided_ = 0;        // members without a slot yet
+  std::uint64_t undecided_ = 0;   // members without a slot yet
   // best_before_[k][m]: m's best value at a decided slot before slot index k (m undecided).
   std::vector<std::vector<double>> best_before_;
   const bool nondecreasing_ = game_.saving_nondecreasing();
-  std::vector<int> shared_;            // per pair, see prepare_pairs
+  std::vector<int> shared_;  // per pair, see prepare_pairs
   std::vector<double> off_path_;
   std::vector<double> suffix_;
   LocalSet* out_ = nullptr;
 };
 
 /// Every sub-game searched as far as the limits allow; `stopped` tells whether one was cut.
-std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups,
-                                      StopWatch& watch, std::size_t max_listed, Result& result) {
+std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups, StopWatch& watch,
+                                      std::size_t max_listed, Result& result) {
   std::vector<LocalSet> sets(groups.size());
   for (std::size_t g = 0; g < groups.size() && result.stop == StopReason::none; ++g) {
     if (static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
@@ -315,7 +329,8 @@ void list_products(const Game& game, const std::vector<std::vector<int>>& groups
     e.profile = game.preferred_profile();
     for (std::size_t g = 0; g < groups.size(); ++g) {
       const LocalEquilibrium& local = sets[g].listed[pick[g]];
-      for (std::size_t k = 0; k < groups[g].size(); ++k) e.profile[static_cast<std::size_t>(groups[g][k])] = local.slots[k];
+      for (std::size_t k = 0; k < groups[g].size(); ++k)
+        e.profile[static_cast<std::size_t>(groups[g][k])] = local.slots[k];
       e.welfare += local.welfare;
       e.potential += local.potential;
     }
@@ -399,7 +414,8 @@ void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& ou
   using Json = nlohmann::ordered_json;
   Json list = Json::array();
   for (const Equilibrium& e : equilibria) {
-    list.push_back({{"departures", departures_json(game, e.profile)}, {"welfare", e.welfare}, {"potential", e.potential}});
+    list.push_back(
+        {{"departures", departures_json(game, e.profile)}, {"welfare", e.welfare}, {"potential", e.potential}});
   }
   out["equilibria"] = std::move(list);
   out["equilibria_listed"] = listed_all;
@@ -412,8 +428,8 @@ void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& ou
 }
 
 std::vector<std::string> EquilibriumSummary::csv_columns() {
-  return {"equilibrium_count", "equilibrium_count_exact", "poa", "pos", "worst_welfare", "worst_fuel_saving",
-          "worst_non_platooning_share"};
+  return {"equilibrium_count", "equilibrium_count_exact",   "poa", "pos", "worst_welfare",
+          "worst_fuel_saving", "worst_non_platooning_share"};
 }
 
 std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
@@ -444,8 +460,13 @@ SolverEntry enumerate_solver() {
   entry.description = "every pure NE, with W*, the price of anarchy and of stability";
   entry.exact = true;
   entry.profile_is_equilibrium = true;
-  entry.options = {{"max-listed", "most equilibria listed in the solution (all are counted)", OptionSpec::Type::integer,
-                    static_cast<std::int64_t>(kMaxListedEquilibria), 0, 1e7, {}}};
+  entry.options = {{"max-listed",
+                    "most equilibria listed in the solution (all are counted)",
+                    OptionSpec::Type::integer,
+                    static_cast<std::int64_t>(kMaxListedEquilibria),
+                    0,
+                    1e7,
+                    {}}};
   entry.csv_columns = EquilibriumSummary::csv_columns();
   entry.entry = solve_enumerate;
   return entry;

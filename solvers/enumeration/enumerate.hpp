@@ -19,12 +19,12 @@ class EquilibriumSummary : public SolverReport {
   /// How many pure NE there are when `complete`; otherwise a lower bound (every sub-game
   /// of a potential game has at least one).
   double count = 0;
-  bool complete = true;      ///< every sub-game was searched to the end
-  bool listed_all = true;    ///< `equilibria` holds all `count` of them
-  double best_welfare = 0;   ///< of the NE found
+  bool complete = true;     ///< every sub-game was searched to the end
+  bool listed_all = true;   ///< `equilibria` holds all `count` of them
+  double best_welfare = 0;  ///< of the NE found
   double worst_welfare = 0;
-  Profile worst;             ///< empty when no NE was found
-  double social_optimum = 0; ///< W* (the best known when not proven)
+  Profile worst;              ///< empty when no NE was found
+  double social_optimum = 0;  ///< W* (the best known when not proven)
   bool optimum_proven = true;
   /// Exact only when complete and W* proven; absent otherwise (never a partial ratio).
   std::optional<double> price_of_anarchy;

@@ -3,13 +3,13 @@
 #include <cmath>
 #include <optional>
 
+#include "model/errors.hpp"
 #include "model/evaluation.hpp"
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
 #include "solvers/exact/state_table.hpp"
-#include "model/errors.hpp"
 
 namespace platoon {
 namespace {
@@ -42,7 +42,12 @@ class SubgameProgram {
  public:
   SubgameProgram(const Game& game, const Subgame& sub, const std::vector<double>& marginal, StopWatch& watch,
                  std::size_t& stored, double pricing_from)
-      : game_(game), sub_(sub), h_(marginal), watch_(watch), stored_(stored), pricing_from_(pricing_from),
+      : game_(game),
+        sub_(sub),
+        h_(marginal),
+        watch_(watch),
+        stored_(stored),
+        pricing_from_(pricing_from),
         counts_(static_cast<std::size_t>(sub.edge_count), 0) {
     prepare_edge_ceiling();
   }
@@ -52,9 +57,8 @@ class SubgameProgram {
     // Members in slot order, one group at a time: the local search calls this often.
     std::vector<int> order(slots.size());
     for (std::size_t m = 0; m < order.size(); ++m) order[m] = static_cast<int>(m);
-    std::sort(order.begin(), order.end(), [&](int a, int b) {
-      return slots[static_cast<std::size_t>(a)] < slots[static_cast<std::size_t>(b)];
-    });
+    std::sort(order.begin(), order.end(),
+              [&](int a, int b) { return slots[static_cast<std::size_t>(a)] < slots[static_cast<std::size_t>(b)]; });
     double total = 0;
     for (std::size_t begin = 0; begin < order.size();) {
       std::size_t end = begin;
@@ -115,18 +119,19 @@ class SubgameProgram {
     // Where the program is small, pricing would cost more than it saves (the bound of
     // unpriced members is left infinite, so the plain bounds decide).
     priced_ = transitions_estimate() > pricing_from_;
-    if (priced_) relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
-      std::vector<int> repaired(slot_of.size());
-      for (std::size_t m = 0; m < slot_of.size(); ++m) {
-        repaired[m] = slot_of[m] >= 0 ? sub_.first_slot + slot_of[m] : game_.preferred_slot(sub_.vehicles[m]);
-      }
-      const double v = value_of(repaired);
-      if (v > floor) {
-        floor = v;
-        best = std::move(repaired);
-      }
-      return v;
-    });
+    if (priced_)
+      relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
+        std::vector<int> repaired(slot_of.size());
+        for (std::size_t m = 0; m < slot_of.size(); ++m) {
+          repaired[m] = slot_of[m] >= 0 ? sub_.first_slot + slot_of[m] : game_.preferred_slot(sub_.vehicles[m]);
+        }
+        const double v = value_of(repaired);
+        if (v > floor) {
+          floor = v;
+          best = std::move(repaired);
+        }
+        return v;
+      });
     return improve(best);
   }
 
@@ -184,7 +189,8 @@ class SubgameProgram {
     std::uint64_t waiting = 0;
     for (int k = sub_.slot_span() - 1; k >= 0; --k) {
       const Reached& r = *layers_[static_cast<std::size_t>(k)].find(waiting);
-      for (std::uint64_t c = r.chosen; c != 0; c &= c - 1) best[static_cast<std::size_t>(std::countr_zero(c))] = sub_.first_slot + k;
+      for (std::uint64_t c = r.chosen; c != 0; c &= c - 1)
+        best[static_cast<std::size_t>(std::countr_zero(c))] = sub_.first_slot + k;
       waiting = r.previous;
     }
   }
@@ -279,8 +285,9 @@ class SubgameProgram {
   double ceiling(int k, std::uint64_t remaining) const {
     double total = 0;
     for (int e = 0; e < sub_.edge_count; ++e) {
-      total += edge_ceiling_[static_cast<std::size_t>(std::popcount(sub_.users[static_cast<std::size_t>(e)] & remaining))] *
-               sub_.edge_lengths[static_cast<std::size_t>(e)];
+      total +=
+          edge_ceiling_[static_cast<std::size_t>(std::popcount(sub_.users[static_cast<std::size_t>(e)] & remaining))] *
+          sub_.edge_lengths[static_cast<std::size_t>(e)];
     }
     for (std::uint64_t r = remaining; r != 0; r &= r - 1) total -= sub_.least_cost(std::countr_zero(r), k);
     return total;
@@ -292,7 +299,8 @@ class SubgameProgram {
   /// those not started, form later platoons worth at most edge_ceiling_; the worst split is
   /// taken. Priced: members that leave later are worth their price plus the later slots'
   /// M_t, and the group gains at most what all pending users joining could add per edge.
-  [[gnu::always_inline]] double partial_ceiling(std::size_t next, std::uint64_t waiting, double group, const Rest& rest) const {
+  [[gnu::always_inline]] double partial_ceiling(std::size_t next, std::uint64_t waiting, double group,
+                                                const Rest& rest) const {
     const std::uint64_t pending = pending_[next];
     const std::uint64_t after = (waiting & ~pending) | later_;
     const bool nondecreasing = game_.saving_nondecreasing();
@@ -305,7 +313,8 @@ class SubgameProgram {
       const int w = std::popcount(users & after);
       const double length = sub_.edge_lengths[static_cast<std::size_t>(e)];
       const auto added = [&](int a) {
-        return platoon_term_[static_cast<std::size_t>(c) + static_cast<std::size_t>(a)] - platoon_term_[static_cast<std::size_t>(c)];
+        return platoon_term_[static_cast<std::size_t>(c) + static_cast<std::size_t>(a)] -
+               platoon_term_[static_cast<std::size_t>(c)];
       };
       double split = -1e308;
       double gain = 0;
@@ -333,7 +342,8 @@ class SubgameProgram {
     for (int k = 1; k <= n; ++k) {
       const std::size_t at = static_cast<std::size_t>(k);
       platoon_term_[at] = platoon_term_[at - 1] + h_[at - 1];
-      edge_ceiling_[at] = game_.saving_nondecreasing() ? platoon_term_[at] : static_cast<double>(k) * game_.best_share(k);
+      edge_ceiling_[at] =
+          game_.saving_nondecreasing() ? platoon_term_[at] : static_cast<double>(k) * game_.best_share(k);
     }
   }
 
@@ -521,7 +531,11 @@ MaximiserEngine dynamic_program_engine() {
   engine.description = "the bounded dynamic program";
   engine.options = {{"pricing-from",
                      "bound sub-games with more unbounded transitions than this by the Lagrangian relaxation too",
-                     OptionSpec::Type::real, kPricingFrom, 0, 1e300, {}}};
+                     OptionSpec::Type::real,
+                     kPricingFrom,
+                     0,
+                     1e300,
+                     {}}};
   engine.maximise = [](const Game& game, ExactObjective objective, const OptionValues& values, StopWatch& watch) {
     return maximise(game, objective, watch, nullptr, values.get_real("pricing-from"));
   };

@@ -155,7 +155,8 @@ double SlotRelaxation::forced_increment(int t, std::uint64_t optional, const std
 
 double SlotRelaxation::bound(int k, std::uint64_t remaining) const {
   double total = slots_from(k);
-  for (std::uint64_t r = remaining; r != 0; r &= r - 1) total += best_prices_[static_cast<std::size_t>(std::countr_zero(r))];
+  for (std::uint64_t r = remaining; r != 0; r &= r - 1)
+    total += best_prices_[static_cast<std::size_t>(std::countr_zero(r))];
   return total;
 }
 

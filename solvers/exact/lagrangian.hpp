@@ -55,8 +55,8 @@ class SlotRelaxation {
   std::vector<int> parent_;                 // per local edge, -1 at the origin
   std::vector<std::vector<int>> children_;  // per local edge
   std::vector<int> roots_;
-  std::vector<std::vector<int>> owners_;    // per local edge: members whose path ends there
-  std::vector<double> lengths_;             // per local edge
+  std::vector<std::vector<int>> owners_;  // per local edge: members whose path ends there
+  std::vector<double> lengths_;           // per local edge
 
   const std::vector<int>* offsets_ = nullptr;  // counts already at each edge (forced_increment)
   std::vector<double> prices_;

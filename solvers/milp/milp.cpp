@@ -49,7 +49,9 @@ struct MilpModel {
 };
 
 MilpModel build_model(const Game& game, ExactObjective objective) {
-  auto term = [&](int n) { return objective == ExactObjective::welfare ? game.welfare_term(n) : game.potential_term(n); };
+  auto term = [&](int n) {
+    return objective == ExactObjective::welfare ? game.welfare_term(n) : game.potential_term(n);
+  };
   MilpModel m;
   // x columns, and for each (edge, slot) the vehicles that could be there.
   std::map<std::pair<int, int>, std::vector<int>> users;  // (edge, slot) -> x columns
@@ -180,7 +182,8 @@ MaximiserEngine milp_engine() {
   MaximiserEngine engine;
   engine.name = "milp";
   engine.description = "CBC on the incremental-indicator MILP";
-  engine.options = {{"write-mps", "also write the MILP to this MPS file", OptionSpec::Type::text, std::string(), 0, 0, {}}};
+  engine.options = {
+      {"write-mps", "also write the MILP to this MPS file", OptionSpec::Type::text, std::string(), 0, 0, {}}};
   engine.maximise = [](const Game& game, ExactObjective objective, const OptionValues& values, StopWatch& watch) {
     return maximise_milp(game, objective, values.get_string("write-mps"), watch);
   };

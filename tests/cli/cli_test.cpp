@@ -112,7 +112,9 @@ TEST_F(Cli, TraceListsMovesWithRoundTripTimes) {
 }
 
 TEST_F(Cli, BadInputExitsTwoWithOneMessageAndNothingOnStdout) {
-  const fs::path bad = write("bad.json", R"({"format":"platoon-instance/1","network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":5}]},
+  const fs::path bad =
+      write("bad.json",
+            R"({"format":"platoon-instance/1","network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":5}]},
     "saving":{"model":"follower","kp":5e-5},"deviation":{"model":"linear","kt":0.015},
     "vehicles":[{"id":"1","destination":"v2","preferred":812.5,"window":[900,1900]}]})");
   CommandRun r = run("solve " + bad.string());
@@ -158,7 +160,8 @@ TEST_F(Cli, LimitReachedExitsThreeAndStillPrintsAProfile) {
     EXPECT_EQ(solution["status"], "limit-reached");
     EXPECT_EQ(solution["departures"].size(), 12u);
   }
-  CommandRun milp = run("solve " + inst.string() + " --solver optimum --engine milp --write-mps " + (dir_ / "m.mps").string());
+  CommandRun milp =
+      run("solve " + inst.string() + " --solver optimum --engine milp --write-mps " + (dir_ / "m.mps").string());
   EXPECT_EQ(milp.status, 0) << milp.err;
   EXPECT_TRUE(fs::exists(dir_ / "m.mps"));
 }
@@ -242,7 +245,8 @@ TEST_F(Cli, SolverOptionsComeFromTheRegistryAndAreCheckedByName) {
   CommandRun list = run("solvers");
   for (const platoon::SolverEntry& e : platoon::registered_solvers()) {
     EXPECT_NE(list.out.find(e.name + ": "), std::string::npos) << e.name;
-    for (const platoon::OptionSpec& o : e.options) EXPECT_NE(list.out.find("--" + o.name + " <"), std::string::npos) << o.name;
+    for (const platoon::OptionSpec& o : e.options)
+      EXPECT_NE(list.out.find("--" + o.name + " <"), std::string::npos) << o.name;
   }
   CommandRun help = run("solve --solver enumerate --help");
   EXPECT_EQ(help.status, 0);

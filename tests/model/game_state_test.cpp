@@ -15,7 +15,8 @@ TEST_P(GameStateStorage, ValuesAndBestResponsesMatchThePlainReference) {
   int moved = 0;
   for (int g = 0; g < 400; ++g) {
     const Game game(testing::random_small_instance(rng, 8, 8));
-    Profile s = testing::decode_profile(game, static_cast<long long>(rng.below(static_cast<std::uint64_t>(testing::profile_count(game)))));
+    Profile s = testing::decode_profile(
+        game, static_cast<long long>(rng.below(static_cast<std::uint64_t>(testing::profile_count(game)))));
     GameState state(game, s, GetParam());
     for (int step = 0; step < 20; ++step) {
       const Evaluation ev = evaluate(game, state.profile());
@@ -77,7 +78,8 @@ TEST(GameState, ImprovementsAreEmptyExactlyAtEquilibria) {
       bool is_ne = true;
       for (int i = 0; i < game.vehicle_count() && is_ne; ++i) {
         for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
-          if (plain_value(game, s, i, t, Objective::utility) > ev.utilities[static_cast<std::size_t>(i)] + kTolerance) is_ne = false;
+          if (plain_value(game, s, i, t, Objective::utility) > ev.utilities[static_cast<std::size_t>(i)] + kTolerance)
+            is_ne = false;
         }
       }
       EXPECT_EQ(improvements(game, s).empty(), is_ne);

@@ -8,9 +8,7 @@
 namespace platoon {
 namespace {
 
-Result run(const Game& game, const char* solver) {
-  return find_solver(solver)->solve(game, Options{}, Hooks{});
-}
+Result run(const Game& game, const char* solver) { return find_solver(solver)->solve(game, Options{}, Hooks{}); }
 
 // One edge of 1000 m, f(n) = 0.01 (n-1)/n, beta = 0.1 |s - t|.
 // A: t=0, B: t=10, both windows [0, 100]; slots {0, 10}.
@@ -98,7 +96,8 @@ TEST(HandWorked, TiesGoToTheEarliestSlotAndZeroGainsDoNotMove) {
   auto instance = [](const char* kt) {
     return testing::game_from_json(std::string(R"({"format":"platoon-instance/1",
     "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":1000}]},
-    "saving":{"model":"follower","kp":0.01},"deviation":{"model":"linear","kt":)") + kt + R"(},
+    "saving":{"model":"follower","kp":0.01},"deviation":{"model":"linear","kt":)") +
+                                   kt + R"(},
     "vehicles":[{"id":"A","destination":"v2","preferred":10,"window":[0,20]},
                 {"id":"B","destination":"v2","preferred":0,"window":[0,0]},
                 {"id":"C","destination":"v2","preferred":20,"window":[20,20]}]})");

@@ -33,7 +33,8 @@ TEST(Potential, ChangesExactlyAsTheMoversUtilityOnAThousandRandomGames) {
   int checked = 0;
   for (int g = 0; g < 1000; ++g) {
     const Game game(testing::random_small_instance(rng));
-    Profile s = testing::decode_profile(game, static_cast<long long>(rng.below(static_cast<std::uint64_t>(testing::profile_count(game)))));
+    Profile s = testing::decode_profile(
+        game, static_cast<long long>(rng.below(static_cast<std::uint64_t>(testing::profile_count(game)))));
     const Evaluation base = evaluate(game, s);
     EXPECT_NEAR(base.potential, potential_with(game, s, fixed_r), 1e-9);
     for (int i = 0; i < game.vehicle_count(); ++i) {
@@ -62,7 +63,8 @@ TEST(Potential, ThePapersPrintedTermBreaksThePotentialProperty) {
       for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
         Profile moved = s;
         moved[static_cast<std::size_t>(i)] = t;
-        const double du = evaluate(game, moved).utilities[static_cast<std::size_t>(i)] - base.utilities[static_cast<std::size_t>(i)];
+        const double du =
+            evaluate(game, moved).utilities[static_cast<std::size_t>(i)] - base.utilities[static_cast<std::size_t>(i)];
         if (std::abs(potential_with(game, moved, printed_r) - phi - du) > 1e-9) ++violations;
       }
     }

@@ -20,7 +20,8 @@ namespace fs = std::filesystem;
 std::vector<std::pair<std::string, Game>> shipped_instances() {
   std::vector<std::pair<std::string, Game>> out;
   for (const auto& entry : fs::directory_iterator(fs::path(PLATOON_SOURCE_DIR) / "instances")) {
-    if (entry.path().extension() == ".json") out.emplace_back(entry.path().filename().string(), load_instance(entry.path().string()));
+    if (entry.path().extension() == ".json")
+      out.emplace_back(entry.path().filename().string(), load_instance(entry.path().string()));
   }
   return out;
 }
@@ -156,11 +157,16 @@ TEST(Conformance, MemoryLimitHolds) {
 std::vector<OptionValue> forbidden_values(const OptionSpec& o) {
   using Type = OptionSpec::Type;
   switch (o.type) {
-    case Type::boolean: return {std::string("yes"), std::int64_t{1}};
-    case Type::integer: return {std::string("7"), true, std::int64_t(o.min) - 1, 1.5};
-    case Type::real: return {std::string("7"), true, o.min - 1, std::nextafter(o.max, 1e308) * 2};
-    case Type::choice: return {std::string("no-such-choice"), true};
-    case Type::text: return {true, std::int64_t{3}};
+    case Type::boolean:
+      return {std::string("yes"), std::int64_t{1}};
+    case Type::integer:
+      return {std::string("7"), true, std::int64_t(o.min) - 1, 1.5};
+    case Type::real:
+      return {std::string("7"), true, o.min - 1, std::nextafter(o.max, 1e308) * 2};
+    case Type::choice:
+      return {std::string("no-such-choice"), true};
+    case Type::text:
+      return {true, std::int64_t{3}};
   }
   return {};
 }
@@ -182,7 +188,8 @@ TEST(Conformance, BadOptionsAreRefusedByName) {
       defaults.set(o.name, o.default_value);
       EXPECT_NO_THROW(solver.resolve(defaults)) << solver.name << " " << o.name;
       for (const OptionValue& bad : forbidden_values(o)) {
-        if (o.type == OptionSpec::Type::real && std::holds_alternative<double>(bad) && !std::isfinite(std::get<double>(bad))) {
+        if (o.type == OptionSpec::Type::real && std::holds_alternative<double>(bad) &&
+            !std::isfinite(std::get<double>(bad))) {
           continue;
         }
         OptionValues given;

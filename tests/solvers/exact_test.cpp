@@ -34,7 +34,8 @@ BruteForce brute_force(const Game& game) {
     bool ne = true;
     for (int i = 0; i < game.vehicle_count() && ne; ++i) {
       for (int t = game.first_slot(i); t <= game.last_slot(i) && ne; ++t) {
-        if (plain_value(game, s, i, t, Objective::utility) > ev.utilities[static_cast<std::size_t>(i)] + kTolerance) ne = false;
+        if (plain_value(game, s, i, t, Objective::utility) > ev.utilities[static_cast<std::size_t>(i)] + kTolerance)
+          ne = false;
       }
     }
     if (ne) out.equilibria.insert(s);
@@ -126,7 +127,8 @@ TEST(Exact, MilpAndDynamicProgramAgree) {
       const Evaluation ea = evaluate(game, a.profile);
       const Evaluation eb = evaluate(game, b.profile);
       const bool welfare = std::string(name) == "optimum";
-      EXPECT_NEAR(welfare ? ea.welfare : ea.potential, welfare ? eb.welfare : eb.potential, 1e-7) << name << " game " << g;
+      EXPECT_NEAR(welfare ? ea.welfare : ea.potential, welfare ? eb.welfare : eb.potential, 1e-7)
+          << name << " game " << g;
     }
   }
 }
@@ -212,7 +214,8 @@ TEST(Exact, PricedAndPlainProgramsAgreeBeyondBruteForce) {
     Game game(testing::random_small_instance(rng, 16, 9));
     if (game.vehicle_count() >= 12) games.push_back(std::move(game));
   }
-  for (std::uint64_t seed = 1; seed <= 10; ++seed) games.push_back(testing::paper_game(14, 300.0 * static_cast<double>(seed), seed));
+  for (std::uint64_t seed = 1; seed <= 10; ++seed)
+    games.push_back(testing::paper_game(14, 300.0 * static_cast<double>(seed), seed));
   StopWatch watch(Limits{}, nullptr);
   for (std::size_t g = 0; g < games.size(); ++g) {
     for (ExactObjective objective : {ExactObjective::welfare, ExactObjective::potential}) {
@@ -299,7 +302,8 @@ TEST(Exact, PriceRatiosFollowTheSpecForNonPositiveDenominators) {
 
 TEST(Exact, EveryShippedInstanceSatisfiesTheInvariants) {
   int checked = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(PLATOON_SOURCE_DIR) / "instances")) {
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::filesystem::path(PLATOON_SOURCE_DIR) / "instances")) {
     if (entry.path().extension() != ".json") continue;
     const Game game(load_instance(entry.path().string()));
     const Result en = solve(game, "enumerate");

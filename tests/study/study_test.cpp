@@ -5,10 +5,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "study/study.hpp"
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "model/generator.hpp"
+#include "study/study.hpp"
 #include "tests/support.hpp"
 
 namespace platoon {
@@ -41,8 +41,8 @@ std::vector<std::vector<std::string>> rows_of(const std::string& text) {
 /// runs.csv without the timing column, for byte comparisons.
 std::string without_timing(const std::string& text) {
   const auto rows = rows_of(text);
-  const std::size_t seconds = static_cast<std::size_t>(
-      std::find(rows[0].begin(), rows[0].end(), "seconds") - rows[0].begin());
+  const std::size_t seconds =
+      static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), "seconds") - rows[0].begin());
   std::string out;
   for (const auto& r : rows) {
     for (std::size_t k = 0; k < r.size(); ++k) {
@@ -99,7 +99,8 @@ TEST_F(Study, EveryEquilibriumRowIsAnEquilibrium) {
     const auto& r = rows[k];
     const std::string solver = r[col("solver")];
     if (solver != "best-response" && solver != "enumerate" && solver != "potential-max") continue;
-    const Game game = testing::paper_game(std::stoi(r[col("N")]), std::stod(r[col("alpha")]), std::stoull(r[col("seed")]));
+    const Game game =
+        testing::paper_game(std::stoi(r[col("N")]), std::stod(r[col("alpha")]), std::stoull(r[col("seed")]));
     std::istringstream times(r[col("departures")]);
     Profile s;
     double t = 0;
@@ -179,7 +180,8 @@ TEST(StudyConfig, RejectsUnknownAndInvalidKeysByName) {
   rejects(R"({"format": "platoon-study/1", "window": -1})", "window");
   rejects(R"({"format": "platoon-study/2"})", "format");
   rejects(R"({"format": "platoon-study/1", "saving": {"model": "follower", "kp": -1}})", "saving.kp");
-  const StudyConfig c = parse_study_config(R"({"format": "platoon-study/1", "alphas": {"from": 0, "to": 1500, "step": 500}})");
+  const StudyConfig c =
+      parse_study_config(R"({"format": "platoon-study/1", "alphas": {"from": 0, "to": 1500, "step": 500}})");
   EXPECT_EQ(c.alphas, (std::vector<double>{0, 500, 1000, 1500}));
 }
 
@@ -228,10 +230,13 @@ TEST(StudyConfig, RefusesBadSolverOptionsByName) {
       EXPECT_NE(e.reason().find(reason), std::string::npos) << e.what();
     }
   };
-  rejects(R"([{"solver": "optimum", "options": {"engin": "dp"}}])", "solvers[0].options.engin", "unknown option of solver optimum");
+  rejects(R"([{"solver": "optimum", "options": {"engin": "dp"}}])", "solvers[0].options.engin",
+          "unknown option of solver optimum");
   rejects(R"([{"solver": "enumerate", "options": {"max-listed": -3}}])", "solvers[0].options.max-listed", "outside");
-  rejects(R"([{"solver": "optimum", "options": {"engine": "simplex"}}])", "solvers[0].options.engine", "expected one of");
-  rejects(R"([{"solver": "best-response", "options": {"incremental": 1}}])", "solvers[0].options.incremental", "must be a bool");
+  rejects(R"([{"solver": "optimum", "options": {"engine": "simplex"}}])", "solvers[0].options.engine",
+          "expected one of");
+  rejects(R"([{"solver": "best-response", "options": {"incremental": 1}}])", "solvers[0].options.incremental",
+          "must be a bool");
   rejects(R"(["optimum", "optimum"])", "solvers[1]", "appears twice");
   rejects(R"([{"solver": "optimum", "lable": "x"}])", "solvers[0].lable", "unknown key");
 }
