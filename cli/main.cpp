@@ -8,29 +8,22 @@
 #include "model/errors.hpp"
 
 namespace {
+
+using namespace platoon::cli;
+
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
-int run_command(int argc, char** argv);
-}  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return run_command(argc, argv);
-  } catch (...) {
-    std::cerr << "platoon: internal error\n";
-    return 70;
-  }
-}
+/// Every subcommand's arguments, filled by parsing.
+struct Arguments {
+  GenerateArgs generate;
+  SolveArgs solve;
+  EvaluateArgs evaluate;
+  StudyArgs study;
+  std::string nfg_file;
+};
 
-namespace {
-
-int run_command(int argc, char** argv) {
-  using namespace platoon::cli;
-  CLI::App app{"platoon: exact optimisation and benchmarking of the multi-fleet platoon matching game"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("platoon 0.1"));
-
-  GenerateArgs gen;
+CLI::App* add_generate(CLI::App& app, GenerateArgs& gen) {
   auto* generate = app.add_subcommand("generate", "print a random instance (the paper's set-up or a random tree)");
   generate->add_option("--network", gen.options.network, "paper or random")
       ->check(CLI::IsMember({"paper", "random"}))
@@ -48,30 +41,36 @@ int run_command(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e9))
       ->capture_default_str();
   generate->add_option("--seed", gen.options.seed, "random seed")->capture_default_str();
+  return generate;
+}
 
-  SolveArgs sol;
+CLI::App* add_solve(CLI::App& app, SolveArgs& sol) {
   auto* solve = app.add_subcommand("solve", "solve an instance and print the solution (JSON)");
   solve->add_option("file", sol.file, "instance file")->required();
   solve->add_option("--solver", sol.solver, "solver name (see `platoon solvers`)")->capture_default_str();
-  solve->add_option("--time-limit", sol.options.limits.time_seconds, "seconds; 0 for none")
+  solve->add_option("--time-limit", sol.options.limits.time_seconds, "wall-clock seconds; 0 for none")
       ->check(CLI::Range(0.0, 1e9));
   solve->add_option("--node-limit", sol.options.limits.nodes, "search nodes (sweeps for the dynamics); 0 for none")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
-  solve->add_flag("--trace", sol.options.trace, "record every move of the dynamics");
-  sol.flags.add_to(*solve);
-  solve->add_option("--memory-limit", sol.memory_mib, "exact solvers: MiB of search state before giving up")
+  solve->add_option("--memory-limit", sol.memory_mib, "MiB of resident memory before a solver stops")
       ->check(CLI::Range(1.0, 1e7))
       ->capture_default_str();
+  solve->add_flag("--trace", sol.options.trace, "record every move of the dynamics");
   solve->add_option("--format", sol.format, "json or text")
       ->check(CLI::IsMember({"json", "text"}))
       ->capture_default_str();
+  sol.flags.add_to(*solve);
+  return solve;
+}
 
-  EvaluateArgs ev;
+CLI::App* add_evaluate(CLI::App& app, EvaluateArgs& ev) {
   auto* evaluate = app.add_subcommand("evaluate", "recompute every figure of a solution and list improvements");
   evaluate->add_option("file", ev.instance, "instance file")->required();
   evaluate->add_option("solution", ev.solution, "solution file (platoon-solution/1)")->required();
+  return evaluate;
+}
 
-  StudyArgs st;
+CLI::App* add_study(CLI::App& app, StudyArgs& st) {
   auto* study = app.add_subcommand("study", "run a study (default: the paper's) and write CSV, tables and plots");
   study->add_option("config", st.config, "study config (platoon-study/1); default: the paper's study");
   study->add_option("--instances", st.instances, "solve every .json instance file in this directory instead");
@@ -80,21 +79,20 @@ int run_command(int argc, char** argv) {
       ->check(CLI::Range(0, 256))
       ->capture_default_str();
   study->add_flag("!--no-plots", st.plots, "skip the matplotlib plots");
+  return study;
+}
 
-  std::string nfg_file;
-  auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
-  export_nfg->add_option("file", nfg_file, "instance file")->required();
-
-  auto* solvers = app.add_subcommand("solvers", "list the registered solvers");
-
+/// Help, version and parse errors; nullopt when parsing succeeded and a command should run.
+std::optional<int> parse(CLI::App& app, const CLI::App& solve, const Arguments& args, int argc, char** argv) {
   try {
     app.parse(argc, argv);
+    return std::nullopt;
   } catch (const CLI::CallForHelp& e) {
     const int status = app.exit(e);
     // `solve --solver NAME --help` also lists that solver's own options.
-    if (solve->parsed() && solve->count("--solver") > 0) {
+    if (solve.parsed() && solve.count("--solver") > 0) {
       try {
-        print_solver_options(sol.solver, std::cout);
+        print_solver_options(args.solve.solver, std::cout);
       } catch (const platoon::InvalidInput& bad) {
         std::cerr << "platoon: " << bad.what() << "\n";
         return 2;
@@ -109,15 +107,30 @@ int run_command(int argc, char** argv) {
     std::cerr << "platoon: " << e.what() << "\n(run `platoon --help` for usage)\n";
     return 2;
   }
+}
+
+int run_command(int argc, char** argv) {
+  CLI::App app{"platoon: exact optimisation and benchmarking of the multi-fleet platoon matching game"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("platoon 0.1"));
+  Arguments args;
+  const CLI::App* generate = add_generate(app, args.generate);
+  const CLI::App* solve = add_solve(app, args.solve);
+  const CLI::App* evaluate = add_evaluate(app, args.evaluate);
+  const CLI::App* study = add_study(app, args.study);
+  auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
+  export_nfg->add_option("file", args.nfg_file, "instance file")->required();
+  const CLI::App* solvers = app.add_subcommand("solvers", "list the registered solvers and their options");
+  if (const std::optional<int> status = parse(app, *solve, args, argc, argv)) return *status;
 
   std::signal(SIGINT, on_interrupt);
   try {
-    if (*generate) return run_generate(gen, std::cout);
-    if (*solve) return run_solve(sol, std::cout, &g_interrupted);
-    if (*evaluate) return run_evaluate(ev, std::cout);
+    if (*generate) return run_generate(args.generate, std::cout);
+    if (*solve) return run_solve(args.solve, std::cout, &g_interrupted);
+    if (*evaluate) return run_evaluate(args.evaluate, std::cout);
     if (*solvers) return run_list_solvers(std::cout);
-    if (*export_nfg) return run_export_nfg(nfg_file, std::cout);
-    if (*study) return run_study_command(st, std::cerr, &g_interrupted);
+    if (*export_nfg) return run_export_nfg(args.nfg_file, std::cout);
+    if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);
   } catch (const platoon::InvalidInput& e) {
     std::cerr << "platoon: " << e.what() << "\n";
     return 2;
@@ -133,3 +146,12 @@ int run_command(int argc, char** argv) {
 }
 
 }  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run_command(argc, argv);
+  } catch (...) {
+    std::cerr << "platoon: internal error\n";
+    return 70;
+  }
+}

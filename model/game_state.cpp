@@ -186,88 +186,80 @@ double GameState::value(int i, int slot, Objective objective) const {
   return value(mover(i), slot, game_.marginals(objective));
 }
 
-BestResponse GameState::best_response(int i, Objective objective) const {
-  const int current = slot_of(i);
-  const int lo = game_.first_slot(i);
-  const int hi = game_.last_slot(i);
-  const int p = game_.preferred_slot(i);
-  const Mover m = mover(i);
-  const std::vector<double>& h = game_.marginals(objective);
-  const double now = value(m, current, h);
-  if (lo == hi) return {current, now, now};
-
-  const double alone = h[0] * m.length;
-  const double bound = game_.marginal_max(objective) * game_.path_length(i);
-  auto beta = [&](int t) { return game_.deviation(i, t); };
-  double best = now;
-
-  // Unshared slots are all worth `alone - beta`; beta falls towards t_i and rises after
-  // it, so the best of them is the nearest unshared slot on either side of p.
-  int left_alone = -1;
+[[gnu::always_inline]] inline std::pair<int, int> GameState::nearest_unshared(int i, int p, int lo, int hi) const {
+  std::pair<int, int> out{-1, -1};
   for (int t = p; t >= lo; --t) {
     if (!shared(i, t)) {
-      left_alone = t;
+      out.first = t;
       break;
     }
   }
-  int right_alone = -1;
   for (int t = p; t <= hi; ++t) {
     if (!shared(i, t)) {
-      right_alone = t;
+      out.second = t;
       break;
     }
   }
-  if (left_alone >= 0) best = std::max(best, alone - beta(left_alone));
-  if (right_alone >= 0) best = std::max(best, alone - beta(right_alone));
+  return out;
+}
 
-  // Shared slots, visited outward from p so that beta grows along each side and a side
-  // stops once even the best platoon (bound) cannot come within tolerance of `best`.
-  std::vector<std::pair<int, double>>& shared_slots = scratch_;
-  shared_slots.clear();
-  for_each_shared(i, lo, hi, [&](int t) { shared_slots.emplace_back(t, 0.0); });
-  const auto split = std::lower_bound(shared_slots.begin(), shared_slots.end(), std::pair<int, double>(p, -1e308));
-  std::ptrdiff_t left = (split - shared_slots.begin()) - 1;
-  std::size_t right = static_cast<std::size_t>(split - shared_slots.begin());
-  std::size_t evaluated_left = static_cast<std::size_t>(left + 1);  // first evaluated index on the left
-  std::size_t evaluated_right = right;                              // one past the last on the right
+[[gnu::always_inline]] inline double GameState::scan_shared(const Mover& m, int p, int lo, int hi,
+                                                            const std::vector<double>& h, double bound, double best,
+                                                            std::size_t& first, std::size_t& end) const {
+  // Visited outward from p so that beta grows along each side, and a side stops once even
+  // the best platoon (bound) cannot come within tolerance of `best`.
+  std::vector<std::pair<int, double>>& slots = scratch_;
+  slots.clear();
+  for_each_shared(m.vehicle, lo, hi, [&](int t) { slots.emplace_back(t, 0.0); });
+  const auto split = std::lower_bound(slots.begin(), slots.end(), std::pair<int, double>(p, -1e308));
+  std::ptrdiff_t left = (split - slots.begin()) - 1;
+  std::size_t right = static_cast<std::size_t>(split - slots.begin());
+  first = static_cast<std::size_t>(left + 1);
+  end = right;
   bool left_open = left >= 0;
-  bool right_open = right < shared_slots.size();
+  bool right_open = right < slots.size();
+  auto beta = [&](int t) { return game_.deviation(m.vehicle, t); };
   while (left_open || right_open) {
-    const double beta_left = left_open ? beta(shared_slots[static_cast<std::size_t>(left)].first) : 0;
-    const double beta_right = right_open ? beta(shared_slots[right].first) : 0;
+    const double beta_left = left_open ? beta(slots[static_cast<std::size_t>(left)].first) : 0;
+    const double beta_right = right_open ? beta(slots[right].first) : 0;
     const bool take_left = left_open && (!right_open || beta_left <= beta_right);
-    auto& [t, v] = shared_slots[take_left ? static_cast<std::size_t>(left) : right];
-    const double b = take_left ? beta_left : beta_right;
-    if (bound - b < best - kTolerance) {
+    auto& [t, v] = slots[take_left ? static_cast<std::size_t>(left) : right];
+    if (bound - (take_left ? beta_left : beta_right) < best - kTolerance) {
       (take_left ? left_open : right_open) = false;
       continue;
     }
     v = value(m, t, h);
     best = std::max(best, v);
     if (take_left) {
-      evaluated_left = static_cast<std::size_t>(left);
+      first = static_cast<std::size_t>(left);
       left_open = --left >= 0;
     } else {
-      evaluated_right = ++right;
-      right_open = right < shared_slots.size();
+      end = ++right;
+      right_open = right < slots.size();
     }
   }
-  if (best <= now + kTolerance) return {current, now, now};
+  return best;
+}
 
-  // The earliest slot within tolerance of the best.
+[[gnu::always_inline]] inline BestResponse GameState::earliest_near_best(int i, double best, double alone,
+                                                                         std::pair<int, int> unshared,
+                                                                         std::size_t first, std::size_t end,
+                                                                         double now) const {
   const double threshold = best - kTolerance;
-  int choice = hi + 1;
+  const auto [left_alone, right_alone] = unshared;
+  auto beta = [&](int t) { return game_.deviation(i, t); };
+  int choice = game_.last_slot(i) + 1;
   double choice_value = 0;
-  for (std::size_t k = evaluated_left; k < evaluated_right; ++k) {
-    if (shared_slots[k].second >= threshold) {
-      choice = shared_slots[k].first;
-      choice_value = shared_slots[k].second;
+  for (std::size_t k = first; k < end; ++k) {
+    if (scratch_[k].second >= threshold) {
+      choice = scratch_[k].first;
+      choice_value = scratch_[k].second;
       break;
     }
   }
   // Unshared slots before p qualify on a contiguous run [q, p] (beta non-increasing).
   if (left_alone >= 0 && alone - beta(left_alone) >= threshold) {
-    int q_lo = lo;
+    int q_lo = game_.first_slot(i);
     int q_hi = left_alone;
     while (q_lo < q_hi) {
       const int mid = q_lo + (q_hi - q_lo) / 2;
@@ -290,6 +282,31 @@ BestResponse GameState::best_response(int i, Objective objective) const {
     choice_value = alone - beta(right_alone);
   }
   return {choice, choice_value, now};
+}
+
+BestResponse GameState::best_response(int i, Objective objective) const {
+  const int current = slot_of(i);
+  const int lo = game_.first_slot(i);
+  const int hi = game_.last_slot(i);
+  const int p = game_.preferred_slot(i);
+  const Mover m = mover(i);
+  const std::vector<double>& h = game_.marginals(objective);
+  const double now = value(m, current, h);
+  if (lo == hi) return {current, now, now};
+
+  // Unshared slots are all worth `alone - beta`; beta falls towards t_i and rises after
+  // it, so the best of them is the nearest unshared slot on either side of p.
+  const double alone = h[0] * m.length;
+  const std::pair<int, int> unshared = nearest_unshared(i, p, lo, hi);
+  double best = now;
+  if (unshared.first >= 0) best = std::max(best, alone - game_.deviation(i, unshared.first));
+  if (unshared.second >= 0) best = std::max(best, alone - game_.deviation(i, unshared.second));
+
+  const double bound = game_.marginal_max(objective) * game_.path_length(i);
+  std::size_t first = 0, end = 0;
+  best = scan_shared(m, p, lo, hi, h, bound, best, first, end);
+  if (best <= now + kTolerance) return {current, now, now};
+  return earliest_near_best(i, best, alone, unshared, first, end, now);
 }
 
 std::vector<Improvement> improvements(const Game& game, const Profile& profile) {

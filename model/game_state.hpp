@@ -101,6 +101,19 @@ class GameState {
   template <class Fn>
   void for_each_shared(int i, int lo, int hi, Fn&& fn) const;
 
+  /// The phases of best_response. The nearest slots on each side of p (inclusive) where
+  /// nobody else takes i's first edge, -1 where there is none.
+  std::pair<int, int> nearest_unshared(int i, int p, int lo, int hi) const;
+  /// Values the shared slots of [lo, hi] into scratch_, outward from p, skipping those
+  /// that cannot come within tolerance of `best`; returns the best value and sets
+  /// [first, end) to the evaluated entries of scratch_.
+  double scan_shared(const Mover& m, int p, int lo, int hi, const std::vector<double>& h, double bound, double best,
+                     std::size_t& first, std::size_t& end) const;
+  /// SPEC §2's tie rule: the earliest slot within tolerance of `best`, among the evaluated
+  /// shared slots and the unshared ones (worth `alone - beta`).
+  BestResponse earliest_near_best(int i, double best, double alone, std::pair<int, int> unshared, std::size_t first,
+                                  std::size_t end, double now) const;
+
   const Game& game_;
   Profile profile_;
   PlatoonCounts counts_;

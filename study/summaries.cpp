@@ -35,102 +35,120 @@ double t95(std::size_t df) {
   return 1.960;
 }
 
+const std::vector<const char*> kFigures = {
+    "welfare", "fuel_saving", "deviation_cost", "potential",         "non_platooning_share",       "equilibrium_count",
+    "poa",     "pos",         "worst_welfare",  "worst_fuel_saving", "worst_non_platooning_share", "seconds"};
+
+using GroupKey = std::tuple<int, double, std::string>;  // N, alpha (-1 for none), solver
+
+/// The rows of one group and the values of each figure (kFigures order) among them.
+struct Group {
+  std::size_t rows = 0, limit_rows = 0;
+  std::vector<std::vector<double>> values;
+};
+
+struct Groups {
+  std::map<GroupKey, Group> by_key;
+  std::vector<GroupKey> order;  // by N, then alpha; solvers in the order of the rows
+};
+
+/// runs.csv read into groups. A figure no solver of the study reports has no column: its
+/// cells read as empty.
+Groups read_groups(const fs::path& runs) {
+  std::ifstream in(runs);
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> columns = split(line);
+  const std::string none;
+  auto cell_of = [&](const std::vector<std::string>& cells, const char* name) -> const std::string& {
+    const auto k = static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
+    return k < cells.size() ? cells[k] : none;
+  };
+  Groups out;
+  while (std::getline(in, line)) {
+    const auto cells = split(line);
+    if (cells.size() != columns.size()) continue;
+    const std::string& alpha = cell_of(cells, "alpha");
+    GroupKey key{std::stoi(cell_of(cells, "N")), alpha.empty() ? -1.0 : std::stod(alpha), cell_of(cells, "solver")};
+    auto [it, fresh] = out.by_key.try_emplace(key);
+    if (fresh) {
+      out.order.push_back(key);
+      it->second.values.resize(kFigures.size());
+    }
+    Group& g = it->second;
+    ++g.rows;
+    if (cell_of(cells, "status") == "limit-reached") ++g.limit_rows;
+    for (std::size_t f = 0; f < kFigures.size(); ++f) {
+      const std::string& cell = cell_of(cells, kFigures[f]);
+      if (!cell.empty()) g.values[f].push_back(std::stod(cell));
+    }
+  }
+  std::stable_sort(out.order.begin(), out.order.end(), [](const GroupKey& a, const GroupKey& b) {
+    if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) < std::get<0>(b);
+    return std::get<1>(a) < std::get<1>(b);
+  });
+  return out;
+}
+
+/// Mean and 95% Student-t half-width; NaN for no values.
+std::pair<double, double> mean_ci(const std::vector<double>& v) {
+  if (v.empty()) return {std::nan(""), std::nan("")};
+  double mean = 0;
+  for (double x : v) mean += x;
+  mean /= static_cast<double>(v.size());
+  double var = 0;
+  for (double x : v) var += (x - mean) * (x - mean);
+  const double sd = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
+  return {mean, t95(v.size() - 1) * sd / std::sqrt(static_cast<double>(v.size()))};
+}
+
+/// "12.3 ± 0.4 ms": seconds in the unit that shows their digits.
+std::string duration_cell(std::pair<double, double> s) {
+  if (std::isnan(s.first)) return "–";
+  const double magnitude = std::abs(s.first);
+  const char* unit = magnitude < 1e-3 ? "µs" : magnitude < 1 ? "ms" : "s";
+  const double scale = magnitude < 1e-3 ? 1e6 : magnitude < 1 ? 1e3 : 1;
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.1f ± %.1f %s", s.first * scale, s.second * scale, unit);
+  return buffer;
+}
+
+std::string figure_cell(std::pair<double, double> s, int digits) {
+  if (std::isnan(s.first)) return "–";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f ± %.*f", digits, s.first, digits, s.second);
+  return buffer;
+}
+
 }  // namespace
 
 void write_summaries(const std::string& directory) {
   const fs::path dir(directory);
-  std::ifstream in(dir / "runs.csv");
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> columns = split(line);
-  // A figure no solver of the study reports has no column: its cells read as empty.
-  const std::string none;
-  auto column = [&](const char* name) {
-    return static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
-  };
-  auto cell_of = [&](const std::vector<std::string>& cells, const char* name) -> const std::string& {
-    const std::size_t k = column(name);
-    return k < cells.size() ? cells[k] : none;
-  };
-  const std::vector<const char*> figures = {"welfare",
-                                            "fuel_saving",
-                                            "deviation_cost",
-                                            "potential",
-                                            "non_platooning_share",
-                                            "equilibrium_count",
-                                            "poa",
-                                            "pos",
-                                            "worst_welfare",
-                                            "worst_fuel_saving",
-                                            "worst_non_platooning_share",
-                                            "seconds"};
-  struct Group {
-    std::size_t rows = 0, limit_rows = 0;
-    std::vector<std::vector<double>> values;
-  };
-  std::map<std::tuple<int, double, std::string>, Group> groups;  // keyed by N, alpha, solver
-  std::vector<std::tuple<int, double, std::string>> order;
-  while (std::getline(in, line)) {
-    const auto cells = split(line);
-    if (cells.size() != columns.size()) continue;
-    const double alpha = cell_of(cells, "alpha").empty() ? std::nan("") : std::stod(cell_of(cells, "alpha"));
-    auto key =
-        std::make_tuple(std::stoi(cells[column("N")]), std::isnan(alpha) ? -1.0 : alpha, cells[column("solver")]);
-    auto [it, fresh] = groups.try_emplace(key);
-    if (fresh) {
-      order.push_back(key);
-      it->second.values.resize(figures.size());
-    }
-    Group& g = it->second;
-    ++g.rows;
-    if (cells[column("status")] == "limit-reached") ++g.limit_rows;
-    for (std::size_t f = 0; f < figures.size(); ++f) {
-      const std::string& cell = cell_of(cells, figures[f]);
-      if (!cell.empty()) g.values[f].push_back(std::stod(cell));
-    }
-  }
-  // Stable: within one N and alpha, solvers keep the order of the rows (the config's).
-  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
-    if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) < std::get<0>(b);
-    return std::get<1>(a) < std::get<1>(b);
-  });
+  const Groups groups = read_groups(dir / "runs.csv");
   std::ostringstream csv, md;
   csv << "N,alpha,solver,rows,limit_reached";
-  for (const char* f : figures) csv << "," << f << "_mean," << f << "_ci95";
+  for (const char* f : kFigures) csv << "," << f << "_mean," << f << "_ci95";
   csv << "\n";
-  md << "| N | alpha | solver | rows | limit | fuel saving | non-platooning | welfare | PoA | PoS | seconds |\n"
+  md << "| N | alpha | solver | rows | limit | fuel saving | non-platooning | welfare | PoA | PoS | time per solve |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& key : order) {
-    const Group& g = groups.at(key);
+  for (const GroupKey& key : groups.order) {
+    const Group& g = groups.by_key.at(key);
     const std::string alpha = std::get<1>(key) < 0 ? "" : format_number(std::get<1>(key));
     csv << std::get<0>(key) << "," << alpha << "," << std::get<2>(key) << "," << g.rows << "," << g.limit_rows;
     std::vector<std::pair<double, double>> stats;
     for (const auto& v : g.values) {
+      stats.push_back(mean_ci(v));
       if (v.empty()) {
         csv << ",,";
-        stats.emplace_back(std::nan(""), std::nan(""));
-        continue;
+      } else {
+        csv << "," << format_number(stats.back().first) << "," << format_number(stats.back().second);
       }
-      double mean = 0;
-      for (double x : v) mean += x;
-      mean /= static_cast<double>(v.size());
-      double var = 0;
-      for (double x : v) var += (x - mean) * (x - mean);
-      const double sd = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
-      const double ci = t95(v.size() - 1) * sd / std::sqrt(static_cast<double>(v.size()));
-      csv << "," << format_number(mean) << "," << format_number(ci);
-      stats.emplace_back(mean, ci);
     }
     csv << "\n";
-    auto cell = [&](std::size_t f, int digits) {
-      if (std::isnan(stats[f].first)) return std::string("–");
-      char buffer[64];
-      std::snprintf(buffer, sizeof buffer, "%.*f ± %.*f", digits, stats[f].first, digits, stats[f].second);
-      return std::string(buffer);
-    };
     md << "| " << std::get<0>(key) << " | " << alpha << " | " << std::get<2>(key) << " | " << g.rows << " | "
-       << g.limit_rows << " | " << cell(1, 2) << " | " << cell(4, 3) << " | " << cell(0, 2) << " | " << cell(6, 3)
-       << " | " << cell(7, 3) << " | " << cell(11, 5) << " |\n";
+       << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3) << " | "
+       << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3) << " | " << figure_cell(stats[7], 3) << " | "
+       << duration_cell(stats[11]) << " |\n";
   }
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",
