@@ -1,23 +1,20 @@
 #include "model/instance.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 #include <unordered_map>
 
 #include "model/errors.hpp"
 #include "model/json_reader.hpp"
+#include "model/number_text.hpp"
 
 namespace platoon {
 namespace {
 
 using nlohmann::json;
 
-std::string number_text(double x) {
-  std::ostringstream out;
-  out.precision(17);
-  out << x;
-  return out.str();
-}
+std::string number_text(double x) { return shortest_text(x); }
 
 RoadTree read_network(ObjectReader& top) {
   ObjectReader net(top.required("network"), "network");
@@ -142,7 +139,37 @@ Instance parse_instance(const std::string& text, const std::string& default_name
   instance.deviation = parse_deviation_cost(top.required("deviation"), "deviation");
   instance.vehicles = read_vehicles(top, instance.network);
   top.finish();
+  check_magnitudes(instance);
   return instance;
+}
+
+void check_magnitudes(const Instance& instance) {
+  const std::size_t n = instance.vehicles.size();
+  double max_f = 0;
+  for (std::size_t k = 1; k <= n; ++k) max_f = std::max(max_f, instance.saving->per_metre(static_cast<int>(k)));
+  const std::string saving_key =
+      instance.saving->name() == "follower" ? std::string("saving.kp") : std::string("saving.values");
+  const std::string deviation_key =
+      instance.deviation->name() == "linear" ? std::string("deviation.kt") : std::string("deviation");
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vehicle& v = instance.vehicles[k];
+    const double length = instance.network.path_length(v.destination);
+    const double saving = max_f * length;
+    if (!(saving <= kMaxVehicleDollars)) {
+      throw InvalidInput(saving_key, "vehicle \"" + v.id + "\" could save " + number_text(saving) + " $ over its " +
+                                         number_text(length) + " m, more than the bound of " +
+                                         number_text(kMaxVehicleDollars) +
+                                         " $ per vehicle within which figures are exact to the 1e-9 tolerance");
+    }
+    const double cost =
+        std::max(instance.deviation->cost(v.earliest, v.preferred), instance.deviation->cost(v.latest, v.preferred));
+    if (!(cost <= kMaxVehicleDollars)) {
+      throw InvalidInput(deviation_key, "vehicle \"" + v.id + "\" could pay " + number_text(cost) +
+                                            " $ at an end of its window, more than the bound of " +
+                                            number_text(kMaxVehicleDollars) +
+                                            " $ per vehicle within which figures are exact to the 1e-9 tolerance");
+    }
+  }
 }
 
 Instance load_instance(const std::string& file) {

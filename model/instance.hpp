@@ -42,6 +42,17 @@ Instance parse_instance(const std::string& text, const std::string& default_name
 std::shared_ptr<const SavingModel> parse_saving_model(const nlohmann::json& value, const std::string& path);
 std::shared_ptr<const DeviationCost> parse_deviation_cost(const nlohmann::json& value, const std::string& path);
 
+/// The most a vehicle may save or pay, in dollars. Beyond it, doubles no longer resolve
+/// the 1e-9 tolerance (their spacing near 1e6 is 1.2e-10) and sums can overflow.
+inline constexpr double kMaxVehicleDollars = 1e6;
+
+/// Refuses an instance whose figures could leave the range where they are exact to the
+/// tolerance: the largest saving a vehicle can make (max f times its path length) and the
+/// largest deviation cost it can pay (at an end of its window) must be at most
+/// kMaxVehicleDollars. InvalidInput names the model's key, the vehicle and the figure.
+/// parse_instance calls it; so does whatever builds instances otherwise (the study).
+void check_magnitudes(const Instance& instance);
+
 /// Reads and parses a file; the default name is the file name without `.json`.
 Instance load_instance(const std::string& file);
 

@@ -5,6 +5,7 @@
 
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
+#include "model/number_text.hpp"
 
 namespace platoon {
 namespace {
@@ -40,17 +41,13 @@ void write_nfg(const Game& game, std::ostream& out, std::uint64_t limit) {
                            " payoffs, more than the limit of " + std::to_string(limit));
   }
   const int n = game.vehicle_count();
-  out.precision(17);
   out << "NFG 1 R " << quoted(game.instance().name) << " {";
   for (int i = 0; i < n; ++i) out << " " << quoted(game.vehicle(i).id);
   out << " }\n{";
   for (int i = 0; i < n; ++i) {
     out << " {";
     for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
-      std::ostringstream label;
-      label.precision(17);
-      label << game.slot_time(t);
-      out << " " << quoted(label.str());
+      out << " " << quoted(shortest_text(game.slot_time(t)));
     }
     out << " }";
   }
@@ -60,7 +57,7 @@ void write_nfg(const Game& game, std::ostream& out, std::uint64_t limit) {
   for (int i = 0; i < n; ++i) s[static_cast<std::size_t>(i)] = game.first_slot(i);
   GameState state(game, s);
   for (;;) {
-    for (int i = 0; i < n; ++i) out << state.utility(i) << (i + 1 < n ? " " : "\n");
+    for (int i = 0; i < n; ++i) out << shortest_text(state.utility(i)) << (i + 1 < n ? " " : "\n");
     int i = 0;
     while (i < n && state.slot_of(i) == game.last_slot(i)) {
       state.move(i, game.first_slot(i));

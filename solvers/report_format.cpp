@@ -1,16 +1,14 @@
 #include "solvers/report_format.hpp"
 
+#include "model/number_text.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 
 namespace platoon {
 
-std::string format_number(double x) {
-  char buffer[32];
-  const auto end = std::to_chars(buffer, buffer + sizeof buffer, x).ptr;
-  return std::string(buffer, end);
-}
+std::string format_number(double x) { return shortest_text(x); }
 
 std::string format_count(double count) {
   if (count >= 0 && count < 9007199254740992.0 && count == std::floor(count)) {

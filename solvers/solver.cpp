@@ -1,5 +1,7 @@
 #include "solvers/solver.hpp"
 
+#include "model/number_text.hpp"
+
 #include <malloc.h>
 
 #include <charconv>
@@ -54,11 +56,7 @@ std::string to_string(const OptionValue& value) {
   struct Visitor {
     std::string operator()(bool b) const { return b ? "true" : "false"; }
     std::string operator()(std::int64_t n) const { return std::to_string(n); }
-    std::string operator()(double x) const {
-      char buffer[32];
-      const auto end = std::to_chars(buffer, buffer + sizeof buffer, x).ptr;
-      return std::string(buffer, end);
-    }
+    std::string operator()(double x) const { return shortest_text(x); }
     std::string operator()(const std::string& s) const { return s; }
   };
   return std::visit(Visitor{}, value);

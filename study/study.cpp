@@ -54,6 +54,7 @@ Instance make_instance(const StudyConfig& c, const InstanceSpec& spec) {
   Instance instance = generate_instance(o);
   instance.saving = c.saving;
   instance.deviation = c.deviation;
+  check_magnitudes(instance);
   return instance;
 }
 

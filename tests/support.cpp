@@ -1,5 +1,9 @@
 #include "tests/support.hpp"
 
+#include <algorithm>
+
+#include "solvers/registry.hpp"
+
 #include <memory>
 
 namespace platoon::testing {
@@ -66,6 +70,13 @@ Profile decode_profile(const Game& game, long long code) {
     code /= game.action_count(i);
   }
   return s;
+}
+
+bool has_engine(const std::string& name) {
+  const SolverEntry* optimum = find_solver("optimum");
+  const OptionSpec* engine = optimum ? optimum->option("engine") : nullptr;
+  if (engine == nullptr) return false;
+  return std::find(engine->choices.begin(), engine->choices.end(), name) != engine->choices.end();
 }
 
 }  // namespace platoon::testing

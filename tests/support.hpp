@@ -23,6 +23,10 @@ Game game_from_json(const std::string& text);
 /// The profile whose vehicle i takes the k-th slot of its action set, k = digits of
 /// `code` in the mixed radix of the action counts.
 Profile decode_profile(const Game& game, long long code);
+/// Whether the exact maximisers were built with engine `name` (e.g. "milp", which needs
+/// PLATOON_WITH_CBC).
+bool has_engine(const std::string& name);
+
 /// Number of profiles (product of action counts).
 long long profile_count(const Game& game);
 

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "solvers/registry.hpp"
+#include "tests/support.hpp"
 
 namespace {
 
@@ -160,6 +161,7 @@ TEST_F(Cli, LimitReachedExitsThreeAndStillPrintsAProfile) {
     EXPECT_EQ(solution["status"], "limit-reached");
     EXPECT_EQ(solution["departures"].size(), 12u);
   }
+  if (!platoon::testing::has_engine("milp")) return;  // built without PLATOON_WITH_CBC
   CommandRun milp =
       run("solve " + inst.string() + " --solver optimum --engine milp --write-mps " + (dir_ / "m.mps").string());
   EXPECT_EQ(milp.status, 0) << milp.err;
@@ -230,10 +232,12 @@ TEST_F(Cli, SolverOptionsComeFromTheRegistryAndAreCheckedByName) {
   CommandRun choice = run("solve " + inst + " --solver optimum --engine simplex");
   EXPECT_EQ(choice.status, 2);
   EXPECT_NE(choice.err.find("expected one of: dp"), std::string::npos) << choice.err;
-  CommandRun mismatch = run("solve " + inst + " --solver optimum --write-mps " + (dir_ / "x.mps").string());
-  EXPECT_EQ(mismatch.status, 2);
-  EXPECT_NE(mismatch.err.find("write-mps: is an option of engine milp"), std::string::npos) << mismatch.err;
-  EXPECT_FALSE(fs::exists(dir_ / "x.mps"));
+  if (platoon::testing::has_engine("milp")) {
+    CommandRun mismatch = run("solve " + inst + " --solver optimum --write-mps " + (dir_ / "x.mps").string());
+    EXPECT_EQ(mismatch.status, 2);
+    EXPECT_NE(mismatch.err.find("write-mps: is an option of engine milp"), std::string::npos) << mismatch.err;
+    EXPECT_FALSE(fs::exists(dir_ / "x.mps"));
+  }
   // The same option through --option, and a value that changes the answer's listing.
   CommandRun listed = run("solve " + inst + " --solver enumerate --option max-listed=1");
   ASSERT_EQ(listed.status, 0) << listed.err;

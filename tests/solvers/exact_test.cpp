@@ -115,6 +115,7 @@ TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
 }
 
 TEST(Exact, MilpAndDynamicProgramAgree) {
+  if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
   Rng rng(2718);
   for (int g = 0; g < 60; ++g) {
     const Game game = small_game(rng);
@@ -278,6 +279,7 @@ TEST(Exact, CancelStopsEveryExactEngineWithItsBestSoFar) {
   Hooks hooks;
   hooks.cancel = &cancel;
   for (const char* engine : {"dp", "milp"}) {
+    if (!testing::has_engine(engine)) continue;
     Options options;
     options.values.set("engine", std::string(engine));
     for (const char* name : {"optimum", "potential-max"}) {
