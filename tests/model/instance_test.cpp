@@ -135,7 +135,7 @@ std::vector<BadCase> bad_cases() {
                "[]"),
        "vehicles", "at least one"},
       {"negative rate", replace(g, "0.015", "-0.015"), "deviation.kt", ">= 0"},
-      {"saving beyond exact figures", replace(g, "5e-5", "1e308"), "saving.kp", "more than the bound of 1000000 $"},
+      {"saving beyond exact figures", replace(g, "5e-5", "1e308"), "saving.kp", "more than the bound of 1e+06 $"},
       {"deviation beyond exact figures", replace(g, "0.015", "1e300"), "deviation.kt", "more than the bound"},
       {"unknown saving model", replace(g, R"("model": "follower")", R"("model": "leader")"), "saving.model",
        "unknown model"},
