@@ -1,6 +1,7 @@
 #include "cli/commands.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <iomanip>
 #include <sstream>
 
@@ -15,6 +16,7 @@
 #include "study/study.hpp"
 
 namespace platoon::cli {
+namespace fs = std::filesystem;
 namespace {
 
 /// A readable report of one solution, for people rather than scripts.
@@ -153,14 +155,24 @@ int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomi
   run.progress = ::isatty(STDERR_FILENO) ? &err : nullptr;
   const StudyOutcome outcome = run_study(config, run);
   if (outcome.interrupted) {
-    err << "platoon study: interrupted after " << outcome.rows << " rows; they are kept in " << args.output
-        << "/runs.csv. Run the same command again to resume.\n";
+    err << "platoon study: interrupted after " << outcome.rows << " rows; they are kept in "
+        << (fs::path(args.output) / "runs.csv").string() << ". Run the same command again to resume.\n";
     return 130;
   }
-  err << "platoon study: " << outcome.rows << " rows in " << args.output << "/runs.csv (" << outcome.resumed
-      << " resumed, " << outcome.limit_rows << " stopped by a limit) in " << outcome.seconds << " s\n";
-  if (args.plots) draw_plots(args.output, err);
-  err << "platoon study: results in " << args.output << "/ (runs.csv, summary.csv, summary.md, evolution.csv, plots)\n";
+  if (outcome.changed > 0) {
+    err << "platoon study: recomputed " << outcome.changed
+        << " earlier rows whose instance, solver options or limits changed\n";
+  }
+  if (outcome.reprogrammed > 0) {
+    err << "platoon study: recomputed " << outcome.reprogrammed
+        << " earlier rows written by another build of platoon (program " << program_version() << " now)\n";
+  }
+  err << "platoon study: " << outcome.rows << " rows in " << (fs::path(args.output) / "runs.csv").string() << " ("
+      << outcome.resumed << " resumed, " << outcome.limit_rows << " stopped by a limit) in " << outcome.seconds
+      << " s\n";
+  const bool plotted = args.plots && draw_plots(args.output, err);
+  err << "platoon study: results in " << (fs::path(args.output) / "").string()
+      << " (runs.csv, summary.csv, summary.md, evolution.csv" << (plotted ? ", plots" : "") << ")\n";
   return 0;
 }
 

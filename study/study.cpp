@@ -32,7 +32,28 @@ const std::vector<std::string> kFrontColumns = {
     "instance",   "N",       "alpha",       "seed",           "solver",    "status",
     "stopped_by", "welfare", "fuel_saving", "deviation_cost", "potential", "non_platooning_share",
     "platoons",   "bound"};
-const std::vector<std::string> kBackColumns = {"seconds", "rounds", "moves", "nodes", "departures"};
+const std::vector<std::string> kBackColumns = {"seconds",    "rounds",      "moves",  "nodes",
+                                               "departures", "fingerprint", "program"};
+
+/// FNV-1a, 64 bits, as 16 hex digits: a fingerprint, not a security measure.
+std::string hash_hex(const std::string& text, std::uint64_t h = 14695981039346656037ULL) {
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ULL;
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
+  return buffer;
+}
+
+/// What a row's figures depend on besides the program: the instance's content and the
+/// solver with its resolved options and the limits.
+std::string row_fingerprint(const StudyConfig& c, const Instance& instance, const StudySolver& solver) {
+  std::string spec = instance_to_json(instance);
+  spec += "\n" + solver.label + "\n" + solver.solver->name;
+  const OptionValues resolved = solver.solver->resolve(solver.values);
+  for (const auto& [key, value] : resolved.all()) spec += "\n" + key + "=" + to_string(value);
+  spec += "\nlimits " + format_number(c.limits.time_seconds) + " " + std::to_string(c.limits.nodes) + " " +
+          std::to_string(c.limits.memory_bytes);
+  return hash_hex(spec);
+}
 
 /// One instance of the study: generated from (N, alpha, seed) or read from a file.
 struct InstanceSpec {
@@ -86,6 +107,7 @@ struct Row {
   std::string line;
   Status status = Status::limit_reached;
   StopReason stop = StopReason::none;
+  bool reused = false;  ///< kept from an earlier run, not solved by this one
 };
 
 Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, const InstanceSpec& spec, const Game& game,
@@ -127,6 +149,8 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
     departures += (i ? " " : "") + number(game.slot_time(r.profile[static_cast<std::size_t>(i)]));
   }
   cells["departures"] = departures;
+  cells["fingerprint"] = row_fingerprint(c, game.instance(), solver);
+  cells["program"] = program_version();
   Row row{{}, r.status, r.stop};
   for (std::size_t k = 0; k < columns.size(); ++k) row.line += (k ? "," : "") + cells[columns[k]];
   return row;
@@ -189,32 +213,42 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_;
 };
 
-/// Resume: keeps the complete rows of an earlier run of the same study in `dir`, or
-/// starts runs.csv afresh. Returns how many rows are kept.
-std::size_t open_runs(const fs::path& dir, const std::string& fingerprint, const std::string& header,
-                      std::size_t total) {
+/// The complete rows of an earlier run of the same study in `dir` (by item, in file order;
+/// a half-written last line is dropped), or none when there is no earlier run. Refuses a
+/// directory that holds another study.
+std::vector<std::string> earlier_rows(const fs::path& dir, const std::string& config, const std::string& header,
+                                      std::size_t total) {
   const fs::path runs = dir / "runs.csv";
-  if (!fs::exists(runs)) {
-    write_atomically((dir / "config.json").string(), fingerprint);
-    std::ofstream(runs, std::ios::binary) << header << "\n";
-    return 0;
-  }
+  if (!fs::exists(runs)) return {};
   std::ifstream old_config(dir / "config.json");
   std::stringstream buffer;
   buffer << old_config.rdbuf();
-  if (buffer.str() != fingerprint) {
+  if (buffer.str() != config) {
     throw InvalidInput(dir.string(),
                        "holds results of a different study (config.json differs); choose another --output");
   }
   std::ifstream in(runs, std::ios::binary);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto last_newline = text.rfind('\n');
-  text = last_newline == std::string::npos ? std::string() : text.substr(0, last_newline + 1);
-  if (text.rfind(header + "\n", 0) != 0) throw InvalidInput(runs.string(), "has an unexpected header");
-  const std::size_t kept = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) - 1;
-  if (kept > total) throw InvalidInput(runs.string(), "has more rows than the study");
-  std::ofstream(runs, std::ios::binary | std::ios::trunc) << text;  // drop a half-written last line
-  return kept;
+  std::string line;
+  if (!std::getline(in, line) || line != header) {
+    throw InvalidInput(runs.string(), "has an unexpected header (written by another version of the program?)");
+  }
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) {
+    if (in.eof()) break;  // no line end: cut short while it was written
+    rows.push_back(line);
+  }
+  if (rows.size() > total) throw InvalidInput(runs.string(), "has more rows than the study");
+  return rows;
+}
+
+/// The cells of a runs.csv line (no field holds a comma).
+std::vector<std::string> cells_of(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
 }
 
 /// The rows of items [first, total) solved by `threads` workers and written to `out` in
@@ -232,8 +266,16 @@ class RowPool {
         rows_(total_),
         ready_(total_, 0) {}
 
-  /// Runs items from `first` on; returns how many rows the file holds at the end.
-  std::size_t run(std::size_t first, std::ofstream& out, StudyOutcome& outcome) {
+  /// Keeps an earlier row for `item` instead of solving it again.
+  void reuse(std::size_t item, std::string line) {
+    rows_[item].line = std::move(line);
+    rows_[item].reused = true;
+    ready_[item] = 1;
+  }
+
+  /// Runs every item not reused; returns how many rows the file holds at the end.
+  std::size_t run(std::ofstream& out, StudyOutcome& outcome) {
+    const std::size_t first = 0;
     next_ = first;
     const int threads =
         run_.threads > 0 ? run_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -268,7 +310,7 @@ class RowPool {
     while (written < total_ && ready_[written]) {
       out << rows_[written].line << "\n";
       out.flush();
-      if (rows_[written].status == Status::limit_reached) ++outcome.limit_rows;
+      if (!rows_[written].reused && rows_[written].status == Status::limit_reached) ++outcome.limit_rows;
       std::string().swap(rows_[written].line);
       ++written;
     }
@@ -281,6 +323,7 @@ class RowPool {
     for (;;) {
       const std::size_t item = next_.fetch_add(1);
       if (item >= total_ || stop_.load()) break;
+      if (ready_[item]) continue;  // reused: set before the workers started
       const std::size_t which = item / c_.solvers.size();
       Row row;
       bool keep = true;
@@ -324,6 +367,37 @@ class RowPool {
   std::exception_ptr failure_;
 };
 
+/// Keeps each earlier row whose provenance matches what this run would write: the same
+/// program and the same fingerprint (instance content, solver, options, limits).
+void reuse_earlier_rows(const StudyConfig& c, const std::vector<std::string>& columns,
+                        const std::vector<InstanceSpec>& instances, const std::vector<std::string>& rows, RowPool& pool,
+                        StudyOutcome& outcome) {
+  const auto at = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
+  };
+  const std::size_t fingerprint = at("fingerprint"), program = at("program");
+  std::size_t built = ~std::size_t{0};
+  std::unique_ptr<Instance> instance;
+  for (std::size_t item = 0; item < rows.size(); ++item) {
+    const std::vector<std::string> cells = cells_of(rows[item]);
+    if (cells.size() != columns.size() || cells[program] != program_version()) {
+      ++outcome.reprogrammed;
+      continue;
+    }
+    const std::size_t which = item / c.solvers.size();
+    if (which != built) {
+      instance = std::make_unique<Instance>(make_instance(c, instances[which]));
+      built = which;
+    }
+    if (cells[fingerprint] != row_fingerprint(c, *instance, c.solvers[item % c.solvers.size()])) {
+      ++outcome.changed;
+      continue;
+    }
+    pool.reuse(item, rows[item]);
+    ++outcome.resumed;
+  }
+}
+
 /// Refuses, before anything is built or written, a study whose row count alone is absurd.
 void check_planned_rows(const StudyConfig& c) {
   if (!c.instances_dir.empty() || c.force) return;
@@ -336,6 +410,15 @@ void check_planned_rows(const StudyConfig& c) {
 }
 
 }  // namespace
+
+const std::string& program_version() {
+  static const std::string version = [] {
+    std::ifstream in("/proc/self/exe", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return bytes.empty() ? std::string("unknown") : hash_hex(bytes);
+  }();
+  return version;
+}
 
 std::vector<std::string> runs_columns(const StudyConfig& config) {
   std::vector<std::string> columns = kFrontColumns;
@@ -369,13 +452,18 @@ StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
   fs::create_directories(dir);
   const fs::path marker = dir / "INCOMPLETE";
   StudyOutcome outcome;
-  outcome.resumed = open_runs(dir, config_fingerprint(c), header_line(columns), total);
+  const std::string config = config_fingerprint(c);
+  const std::string header = header_line(columns);
+  RowPool pool(c, columns, instances, run);
+  reuse_earlier_rows(c, columns, instances, earlier_rows(dir, config, header, total), pool, outcome);
+  write_atomically((dir / "config.json").string(), config);
   std::ofstream(marker) << "this study is not finished: rerun the same command to resume\n";
   for (const char* stale : {"summary.csv", "summary.md"}) fs::remove(dir / stale);
 
-  std::ofstream out(dir / "runs.csv", std::ios::binary | std::ios::app);
-  RowPool pool(c, columns, instances, run);
-  outcome.rows = pool.run(outcome.resumed, out, outcome);
+  // Written afresh: kept rows land again in item order as soon as the rows before them.
+  std::ofstream out(dir / "runs.csv", std::ios::binary | std::ios::trunc);
+  out << header << "\n";
+  outcome.rows = pool.run(out, outcome);
   out.close();
   outcome.interrupted = outcome.rows < total;
   if (!outcome.interrupted) {

@@ -63,9 +63,11 @@ struct StudyRun {
 };
 
 struct StudyOutcome {
-  std::size_t rows = 0;        ///< rows in runs.csv now
-  std::size_t resumed = 0;     ///< rows found from an earlier run
-  std::size_t limit_rows = 0;  ///< rows of this run whose solver hit a limit
+  std::size_t rows = 0;          ///< rows in runs.csv now
+  std::size_t resumed = 0;       ///< rows of an earlier run kept (their fingerprints match)
+  std::size_t changed = 0;       ///< earlier rows recomputed: their instance or solver options changed
+  std::size_t reprogrammed = 0;  ///< earlier rows recomputed: another build of the program wrote them
+  std::size_t limit_rows = 0;    ///< rows of this run whose solver hit a limit
   bool interrupted = false;
   double seconds = 0;
 };
@@ -89,6 +91,10 @@ void write_summaries(const std::string& dir);
 /// (<bin>/../share/platoon or <bin>/share/platoon). False, with the reason on `err`,
 /// when they could not be drawn.
 bool draw_plots(const std::string& dir, std::ostream& err);
+
+/// What identifies the running program's build in runs.csv (`program`): a hash of its
+/// executable, so that any change of code gives rows a new provenance.
+const std::string& program_version();
 
 /// Writes `text` to `path` through a temporary file, so a reader never sees half of it.
 void write_atomically(const std::string& path, const std::string& text);

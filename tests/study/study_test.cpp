@@ -8,6 +8,7 @@
 #include "model/errors.hpp"
 #include "model/game_state.hpp"
 #include "model/generator.hpp"
+#include "model/instance.hpp"
 #include "study/study.hpp"
 #include "tests/support.hpp"
 
@@ -155,6 +156,54 @@ TEST_F(Study, InterruptedRunResumesToTheSameRows) {
   EXPECT_EQ(resumed.resumed, 7u);
   EXPECT_EQ(without_timing(slurp(base_ / "resumed" / "runs.csv")), without_timing(full));
   EXPECT_FALSE(fs::exists(base_ / "resumed" / "INCOMPLETE"));
+}
+
+TEST_F(Study, ResumeRecomputesRowsWhoseInstanceOrProgramChanged) {
+  // An instance directory of two files, studied once.
+  const fs::path files = base_ / "files";
+  fs::create_directories(files);
+  GeneratorOptions o;
+  o.vehicles = 6;
+  o.alpha = 600;
+  for (std::uint64_t seed : {1, 2}) {
+    o.seed = seed;
+    std::ofstream(files / ("g" + std::to_string(seed) + ".json")) << instance_to_json(generate_instance(o));
+  }
+  config_ = parse_study_config(R"({"format": "platoon-study/1", "solvers": ["best-response", "optimum"]})");
+  config_.instances_dir = files.string();
+  EXPECT_EQ(run("out", 1).resumed, 0u);
+  const auto before = rows_of(slurp(base_ / "out" / "runs.csv"));
+  const auto col = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(before[0].begin(), before[0].end(), name) - before[0].begin());
+  };
+
+  // The same study again: every row is kept.
+  const StudyOutcome same = run("out", 1);
+  EXPECT_EQ(same.resumed, 4u);
+  EXPECT_EQ(same.changed + same.reprogrammed, 0u);
+
+  // kt 0.015 -> 0.5 in one file: its two rows are recomputed, with the new welfare.
+  std::string text = slurp(files / "g2.json");
+  text.replace(text.find("0.015"), 5, "0.5");
+  std::ofstream(files / "g2.json", std::ios::trunc) << text;
+  const StudyOutcome edited = run("out", 1);
+  EXPECT_EQ(edited.resumed, 2u);
+  EXPECT_EQ(edited.changed, 2u);
+  const auto after = rows_of(slurp(base_ / "out" / "runs.csv"));
+  ASSERT_EQ(after.size(), before.size());
+  EXPECT_EQ(after[1][col("welfare")], before[1][col("welfare")]);  // g1 untouched
+  EXPECT_NE(after[3][col("fingerprint")], before[3][col("fingerprint")]);
+  EXPECT_NE(after[3][col("deviation_cost")], before[3][col("deviation_cost")]);
+
+  // A row written by another build of the program is recomputed too.
+  std::string runs = slurp(base_ / "out" / "runs.csv");
+  const std::string version = program_version();
+  runs.replace(runs.find(version), version.size(), std::string(version.size(), '0'));
+  std::ofstream(base_ / "out" / "runs.csv", std::ios::binary | std::ios::trunc) << runs;
+  const StudyOutcome rebuilt = run("out", 1);
+  EXPECT_EQ(rebuilt.reprogrammed, 1u);
+  EXPECT_EQ(rebuilt.resumed, 3u);
+  EXPECT_EQ(without_timing(slurp(base_ / "out" / "runs.csv")).size(), without_timing(runs).size());
 }
 
 TEST_F(Study, RefusesToResumeADifferentStudy) {
