@@ -60,6 +60,9 @@ std::string text_report(const Game& game, const std::string& solver, const Resul
 }  // namespace
 
 int run_generate(const GenerateArgs& args, std::ostream& out) {
+  if (args.nodes_given && args.options.network == "paper") {
+    throw InvalidInput("--nodes", "applies to --network random only (the paper's network has 13 nodes)");
+  }
   out << instance_to_json(generate_instance(args.options));
   return 0;
 }
@@ -147,7 +150,12 @@ int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomi
       throw InvalidInput(args.config + ": " + e.path(), e.reason());
     }
   }
-  if (!args.instances.empty()) config.instances_dir = args.instances;
+  if (!args.instances.empty()) {
+    config.instances_dir = args.instances;
+    if (args.config.empty()) config.name = fs::path(args.instances).filename().string();
+  }
+  if (args.skip_bad_files) config.skip_bad_files = true;
+  config.warnings = &err;
   StudyRun run;
   run.output_dir = args.output;
   run.threads = args.threads;
@@ -171,8 +179,9 @@ int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomi
       << outcome.resumed << " resumed, " << outcome.limit_rows << " stopped by a limit) in " << outcome.seconds
       << " s\n";
   const bool plotted = args.plots && draw_plots(args.output, err);
-  err << "platoon study: results in " << (fs::path(args.output) / "").string()
-      << " (runs.csv, summary.csv, summary.md, evolution.csv" << (plotted ? ", plots" : "") << ")\n";
+  err << "platoon study: results in " << (fs::path(args.output) / "").string() << " (runs.csv, summary.csv, summary.md"
+      << (config.instances_dir.empty() ? ", evolution.csv" : "")
+      << (plotted ? ", plots; plots.json says what each shows" : "") << ")\n";
   return 0;
 }
 

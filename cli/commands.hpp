@@ -14,6 +14,7 @@ namespace platoon::cli {
 
 struct GenerateArgs {
   GeneratorOptions options;
+  bool nodes_given = false;  ///< --nodes was on the command line
 };
 int run_generate(const GenerateArgs& args, std::ostream& out);
 
@@ -44,6 +45,7 @@ struct StudyArgs {
   std::string output = "study-out";
   int threads = 0;
   bool plots = true;
+  bool skip_bad_files = false;
 };
 /// Exit 0 when finished, 130 when interrupted (the rows so far are kept).
 int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel);

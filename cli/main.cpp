@@ -41,6 +41,7 @@ CLI::App* add_generate(CLI::App& app, GenerateArgs& gen) {
       ->check(CLI::Range(0.0, 1e9))
       ->capture_default_str();
   generate->add_option("--seed", gen.options.seed, "random seed")->capture_default_str();
+  generate->callback([generate, &gen] { gen.nodes_given = generate->count("--nodes") > 0; });
   return generate;
 }
 
@@ -79,6 +80,8 @@ CLI::App* add_study(CLI::App& app, StudyArgs& st) {
       ->check(CLI::Range(0, 256))
       ->capture_default_str();
   study->add_flag("!--no-plots", st.plots, "skip the matplotlib plots");
+  study->add_flag("--skip-bad-files", st.skip_bad_files,
+                  "with --instances: leave out files that are not valid instances (default: refuse them all, named)");
   return study;
 }
 

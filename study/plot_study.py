@@ -2,8 +2,15 @@
 """Draws a study's plots (PNG and SVG) from its CSVs alone: runs.csv, summary.csv, evolution.csv.
 
 usage: plot_study.py OUTPUT_DIR
+
+Every plot separates what the study varies: one panel per number of vehicles N (and, for
+studies of instance files, per group of files), with N and the number of seeds or files
+in each panel's title. Alpha-based plots are drawn only for generated studies. What each
+plot shows is also written to plots.json (titles, panels, series and their points), so
+that the plots can be checked without reading images.
 """
 import csv
+import json
 import math
 import os
 import sys
@@ -13,16 +20,29 @@ try:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 except ImportError:  # the study itself does not need the plots
-    sys.exit("plot_study.py: matplotlib is missing (Debian: python3-matplotlib); no plots drawn")
+    sys.exit(f"plot_study.py: matplotlib is missing for {sys.executable} (Debian: python3-matplotlib); no plots drawn")
 
 LABELS = {
-    "best-response": "NE (best-response dynamics)",
+    "best-response": "NE of Algorithm 1 (best response)",
     "cooperative-local": "cooperative local search",
     "optimum": "social optimum W*",
     "potential-max": "potential maximiser",
     "enumerate": "best NE",
     "enumerate-worst": "worst NE",
 }
+# Distinct markers and line styles: the optimum, the best NE and the potential maximiser
+# coincide over much of the range, and each must stay visible.
+STYLES = {
+    "best-response": dict(marker="o", ls="-"),
+    "cooperative-local": dict(marker="v", ls="-"),
+    "optimum": dict(marker="D", ls=":", mfc="none", ms=6),
+    "enumerate": dict(marker="s", ls="-.", mfc="none", ms=4),
+    "potential-max": dict(marker="x", ls="--", ms=5),
+    "enumerate-worst": dict(marker="^", ls="--"),
+}
+ORDER = ["best-response", "cooperative-local", "optimum", "enumerate", "potential-max"]
+
+DESCRIPTION = {}  # plot name -> what it shows (plots.json)
 
 
 def read(path):
@@ -30,60 +50,96 @@ def read(path):
         return list(csv.DictReader(f))
 
 
-def save(fig, out, name):
+def save(fig, out, name, info):
     fig.tight_layout()
     for ext in ("png", "svg"):
         fig.savefig(os.path.join(out, f"{name}.{ext}"), dpi=130)
     plt.close(fig)
+    DESCRIPTION[name] = info
 
 
 def number(cell):
     return float(cell) if cell not in ("", None) else math.nan
 
 
-def series(summary, solver, figure):
-    rows = [r for r in summary if r["solver"] == solver and r["alpha"] != ""]
+def label_of(solver):
+    return LABELS.get(solver, solver)
+
+
+def style_of(solver):
+    return dict(STYLES.get(solver, dict(marker="o", ls="-")))
+
+
+def panels(summary):
+    """The values of N in the summary, ascending: one panel each."""
+    return sorted({int(r["N"]) for r in summary})
+
+
+def seeds_per_point(summary, n):
+    rows = [int(r["rows"]) for r in summary if int(r["N"]) == n]
+    return max(rows) if rows else 0
+
+
+def series(summary, n, solver, figure):
+    rows = [r for r in summary if r["solver"] == solver and int(r["N"]) == n and r["alpha"] != ""]
     rows.sort(key=lambda r: float(r["alpha"]))
     return ([float(r["alpha"]) for r in rows], [number(r[figure + "_mean"]) for r in rows],
             [number(r[figure + "_ci95"]) for r in rows])
 
 
-def figure4(summary, out):
-    solvers = sorted({r["solver"] for r in summary})
-    for figure, worst, ylabel, name in (
-            ("fuel_saving", "worst_fuel_saving", "average total fuel saving ($)", "fig4a_fuel_saving"),
-            ("non_platooning_share", "worst_non_platooning_share", "average share of non-platooning vehicles",
-             "fig4b_non_platooning")):
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-        for solver in ["best-response", "cooperative-local", "optimum", "enumerate", "potential-max"]:
-            if solver not in solvers:
+def grid_of(count):
+    fig, axes = plt.subplots(1, count, figsize=(5.6 * count, 4.4), squeeze=False, sharey=True)
+    return fig, list(axes[0])
+
+
+def alpha_figure(summary, out, name, figure, worst, ylabel):
+    ns = panels(summary)
+    fig, axes = grid_of(len(ns))
+    info = {"panels": []}
+    solvers = {r["solver"] for r in summary}
+    for ax, n in zip(axes, ns):
+        panel = {"title": "", "series": []}
+        for solver in [s for s in ORDER if s in solvers] + sorted(solvers - set(ORDER)):
+            x, y, ci = series(summary, n, solver, figure)
+            if not x or all(math.isnan(v) for v in y):
                 continue
-            x, y, ci = series(summary, solver, figure)
-            if x:
-                ax.errorbar(x, y, yerr=ci, marker="o", ms=3, capsize=2, label=LABELS[solver])
-            if solver == "enumerate":
-                x, y, ci = series(summary, solver, worst)
-                ax.errorbar(x, y, yerr=ci, marker="s", ms=3, capsize=2, ls="--", label=LABELS["enumerate-worst"])
+            ax.errorbar(x, y, yerr=ci, capsize=2, label=label_of(solver), **style_of(solver))
+            panel["series"].append({"label": label_of(solver), "x": x, "y": y})
+            if solver == "enumerate" and worst:
+                x, y, ci = series(summary, n, solver, worst)
+                ax.errorbar(x, y, yerr=ci, capsize=2, label=LABELS["enumerate-worst"], **style_of("enumerate-worst"))
+                panel["series"].append({"label": LABELS["enumerate-worst"], "x": x, "y": y})
+        panel["title"] = f"N = {n}, {seeds_per_point(summary, n)} seeds per alpha"
+        ax.set_title(panel["title"] + "\nmean, error bars: 95% CI of the mean", fontsize=9)
         ax.set_xlabel("alpha (s): preferred times U(0, alpha)")
-        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        save(fig, out, name)
+        ax.legend(fontsize=7)
+        info["panels"].append(panel)
+    axes[0].set_ylabel(ylabel)
+    save(fig, out, name, info)
 
 
 def prices(summary, out):
-    if not any(r["solver"] == "enumerate" for r in summary):
+    if not any(r["solver"] == "enumerate" and r["poa_mean"] != "" for r in summary):
         return
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for figure, label in (("poa", "price of anarchy  W* / min NE W"), ("pos", "price of stability  W* / max NE W")):
-        x, y, ci = series(summary, "enumerate", figure)
-        ax.errorbar(x, y, yerr=ci, marker="o", ms=3, capsize=2, label=label)
-    ax.axhline(1.0, color="grey", lw=0.8)
-    ax.set_xlabel("alpha (s)")
-    ax.set_ylabel("ratio (mean, 95% CI)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    save(fig, out, "poa_pos")
+    ns = panels(summary)
+    fig, axes = grid_of(len(ns))
+    info = {"panels": []}
+    for ax, n in zip(axes, ns):
+        panel = {"title": f"N = {n}, {seeds_per_point(summary, n)} seeds per alpha", "series": []}
+        for figure, label, marker in (("poa", "price of anarchy  W* / min NE W", "o"),
+                                      ("pos", "price of stability  W* / max NE W", "s")):
+            x, y, ci = series(summary, n, "enumerate", figure)
+            ax.errorbar(x, y, yerr=ci, marker=marker, ms=3, capsize=2, label=label)
+            panel["series"].append({"label": label, "x": x, "y": y})
+        ax.axhline(1.0, color="grey", lw=0.8)
+        ax.set_title(panel["title"] + "\nmean, error bars: 95% CI of the mean", fontsize=9)
+        ax.set_xlabel("alpha (s)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        info["panels"].append(panel)
+    axes[0].set_ylabel("ratio")
+    save(fig, out, "poa_pos", info)
 
 
 def performance_profile(runs, out):
@@ -102,6 +158,7 @@ def performance_profile(runs, out):
             t, status = times.get(s, (math.inf, "missing"))
             ratios[s].append(max(t, 1e-9) / best if status != "limit-reached" else math.inf)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    info = {"panels": [{"title": f"{len(by_instance)} instances", "series": []}]}
     for s in solvers:
         r = sorted(ratios[s])
         if not r:
@@ -110,30 +167,77 @@ def performance_profile(runs, out):
         taus = sorted(set(finite)) or [1.0]
         share = [sum(1 for x in r if x <= tau) / len(r) for tau in taus]
         ax.step(taus, share, where="post", label=s)
+        info["panels"][0]["series"].append({"label": s, "x": taus, "y": share})
     ax.set_xscale("log")
+    ax.set_title(f"performance profile over {len(by_instance)} instances (a limit counts as unsolved)", fontsize=9)
     ax.set_xlabel("tau (time / fastest solver's time on the instance)")
     ax.set_ylabel("share of instances solved within tau")
     ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    save(fig, out, "performance_profile")
+    save(fig, out, "performance_profile", info)
 
 
-def runtime_vs_n(runs, out):
-    groups = {}
+def runtimes(runs, out):
+    """Seconds per solve as a distribution per solver (one box per N), limits marked."""
+    solvers = []
     for r in runs:
-        groups.setdefault(r["solver"], {}).setdefault(int(r["N"]), []).append(number(r["seconds"]))
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for s, by_n in sorted(groups.items()):
-        ns = sorted(by_n)
-        med = [sorted(by_n[n])[len(by_n[n]) // 2] for n in ns]
-        ax.plot(ns, med, marker="o", label=s)
+        if r["solver"] not in solvers:
+            solvers.append(r["solver"])
+    ns = sorted({int(r["N"]) for r in runs})
+    fig, ax = plt.subplots(figsize=(max(6.4, 1.2 * len(solvers) * len(ns)), 4.4))
+    info = {"panels": [{"title": "", "series": []}]}
+    positions, data, names = [], [], []
+    for k, s in enumerate(solvers):
+        for j, n in enumerate(ns):
+            times = [max(number(r["seconds"]), 1e-7) for r in runs if r["solver"] == s and int(r["N"]) == n]
+            stopped = [max(number(r["seconds"]), 1e-7) for r in runs
+                       if r["solver"] == s and int(r["N"]) == n and r["status"] == "limit-reached"]
+            if not times:
+                continue
+            at = k * (len(ns) + 1) + j
+            positions.append(at)
+            data.append(times)
+            names.append(f"{s}\nN = {n}" if len(ns) > 1 else s)
+            if stopped:
+                ax.scatter([at] * len(stopped), stopped, marker="x", color="red", zorder=3,
+                           label="stopped by a limit" if "stopped by a limit" not in ax.get_legend_handles_labels()[1]
+                           else None)
+            info["panels"][0]["series"].append({"label": s, "N": n, "solves": len(times), "stopped": len(stopped)})
+    ax.boxplot(data, positions=positions, widths=0.6)
+    ax.set_xticks(positions)
+    ax.set_xticklabels(names, fontsize=7, rotation=20)
     ax.set_yscale("log")
-    ax.set_xlabel("vehicles N")
-    ax.set_ylabel("median seconds per instance")
-    ax.grid(alpha=0.3, which="both")
+    ax.set_ylabel("seconds per solve")
+    info["panels"][0]["title"] = "time per solve, " + ", ".join(f"N = {n}" for n in ns)
+    ax.set_title(info["panels"][0]["title"] + " (box: quartiles, whiskers 1.5 IQR)", fontsize=9)
+    ax.grid(alpha=0.3, which="both", axis="y")
+    if ax.get_legend_handles_labels()[1]:
+        ax.legend(fontsize=8)
+    save(fig, out, "runtimes", info)
+
+
+def per_instance_prices(runs, out):
+    """Studies of instance files: PoA and PoS of each file (they have no alpha)."""
+    rows = [r for r in runs if r["solver"] == "enumerate" and r.get("poa", "") != ""]
+    if not rows:
+        return
+    fig, ax = plt.subplots(figsize=(max(6.4, 0.35 * len(rows)), 4.4))
+    names = [r["instance"] for r in rows]
+    x = list(range(len(rows)))
+    info = {"panels": [{"title": f"{len(rows)} instance files", "series": []}]}
+    for figure, label, marker in (("poa", "price of anarchy", "o"), ("pos", "price of stability", "s")):
+        y = [number(r[figure]) for r in rows]
+        ax.plot(x, y, marker=marker, ls="none", label=label)
+        info["panels"][0]["series"].append({"label": label, "x": names, "y": y})
+    ax.axhline(1.0, color="grey", lw=0.8)
+    ax.set_xticks(x)
+    ax.set_xticklabels([f"{n}\n(N = {r['N']})" for n, r in zip(names, rows)], fontsize=6, rotation=60)
+    ax.set_ylabel("ratio")
+    ax.set_title(info["panels"][0]["title"], fontsize=9)
+    ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    save(fig, out, "runtime_vs_n")
+    save(fig, out, "per_instance_poa_pos", info)
 
 
 def evolution(rows, out):
@@ -144,15 +248,28 @@ def evolution(rows, out):
     for r in rows:
         if r["vehicle"] not in vehicles:
             vehicles.append(r["vehicle"])
-    for v in vehicles:
+    steps = sorted({int(r["step"]) for r in rows})
+    # Vehicles that share a departure would hide each other: each line is nudged by a small,
+    # fixed fraction of the time range, and has its own marker and style.
+    times = [float(r["departure"]) for r in rows]
+    nudge = (max(times) - min(times) or 1.0) * 0.006
+    markers = "osD^vP*X"
+    styles = ["-", "--", "-.", ":"]
+    info = {"panels": [{"title": "evolution of the strategy profile", "series": []}]}
+    for k, v in enumerate(vehicles):
         pts = [(int(r["step"]), float(r["departure"])) for r in rows if r["vehicle"] == v]
-        ax.step([p[0] for p in pts], [p[1] for p in pts], where="post", marker="o", ms=3, label=f"vehicle {v}")
+        offset = (k - (len(vehicles) - 1) / 2) * nudge
+        ax.step([p[0] for p in pts], [p[1] + offset for p in pts], where="post", marker=markers[k % len(markers)],
+                ls=styles[k % len(styles)], ms=4, mfc="none", label=f"vehicle {v}")
+        info["panels"][0]["series"].append({"label": f"vehicle {v}", "x": [p[0] for p in pts],
+                                             "y": [p[1] for p in pts]})
+    ax.set_xticks(steps)
     ax.set_xlabel("move of Algorithm 1 (0 = preferred times)")
-    ax.set_ylabel("departure time (s)")
-    ax.set_title("evolution of the strategy profile")
+    ax.set_ylabel("departure time (s; lines nudged apart where they coincide)")
+    ax.set_title("evolution of the strategy profile", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    save(fig, out, "evolution")
+    save(fig, out, "evolution", info)
 
 
 def main():
@@ -161,13 +278,22 @@ def main():
     out = sys.argv[1]
     runs = read(os.path.join(out, "runs.csv"))
     summary = read(os.path.join(out, "summary.csv"))
-    figure4(summary, out)
-    prices(summary, out)
+    generated = any(r["alpha"] != "" for r in summary)
+    if generated:
+        alpha_figure(summary, out, "fig4a_fuel_saving", "fuel_saving", "worst_fuel_saving",
+                     "average total fuel saving ($)")
+        alpha_figure(summary, out, "fig4b_non_platooning", "non_platooning_share", "worst_non_platooning_share",
+                     "average share of non-platooning vehicles")
+        prices(summary, out)
+    else:
+        per_instance_prices(runs, out)
     performance_profile(runs, out)
-    runtime_vs_n(runs, out)
+    runtimes(runs, out)
     path = os.path.join(out, "evolution.csv")
     evolution(read(path) if os.path.exists(path) else [], out)
-    print(f"plot_study.py: plots written to {out}/", file=sys.stderr)
+    with open(os.path.join(out, "plots.json"), "w") as f:
+        json.dump(DESCRIPTION, f, indent=1)
+    print(f"plot_study.py: plots written to {os.path.join(out, '')} (what each shows: plots.json)", file=sys.stderr)
 
 
 if __name__ == "__main__":

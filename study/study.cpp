@@ -1,6 +1,7 @@
 #include "study/study.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -28,10 +29,21 @@ constexpr double kMaxEstimatedRows = 5e6;
 std::string number(double x) { return format_number(x); }
 
 /// The columns every row has, before the solvers' own and after them.
-const std::vector<std::string> kFrontColumns = {
-    "instance",   "N",       "alpha",       "seed",           "solver",    "status",
-    "stopped_by", "welfare", "fuel_saving", "deviation_cost", "potential", "non_platooning_share",
-    "platoons",   "bound"};
+const std::vector<std::string> kFrontColumns = {"instance",
+                                                "N",
+                                                "alpha",
+                                                "seed",
+                                                "group",
+                                                "solver",
+                                                "status",
+                                                "stopped_by",
+                                                "welfare",
+                                                "fuel_saving",
+                                                "deviation_cost",
+                                                "potential",
+                                                "non_platooning_share",
+                                                "platoons",
+                                                "bound"};
 const std::vector<std::string> kBackColumns = {"seconds",    "rounds",      "moves",  "nodes",
                                                "departures", "fingerprint", "program"};
 
@@ -41,6 +53,18 @@ std::string hash_hex(const std::string& text, std::uint64_t h = 1469598103934665
   char buffer[17];
   std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
   return buffer;
+}
+
+/// The group of an instance file in the summaries: its name without a trailing seed
+/// ("-s7" or "-7"), so the files of one set-up drawn with different seeds pool together
+/// and files of different set-ups do not.
+std::string file_group(const std::string& name) {
+  std::size_t end = name.size();
+  while (end > 0 && std::isdigit(static_cast<unsigned char>(name[end - 1]))) --end;
+  if (end == name.size() || end == 0) return name;
+  if (name[end - 1] == 's' && end >= 2 && name[end - 2] == '-') return name.substr(0, end - 2);
+  if (name[end - 1] == '-') return name.substr(0, end - 1);
+  return name;
 }
 
 /// What a row's figures depend on besides the program: the instance's content and the
@@ -79,17 +103,47 @@ Instance make_instance(const StudyConfig& c, const InstanceSpec& spec) {
   return instance;
 }
 
+/// Every file loaded before anything is solved: a bad one is refused with the others
+/// (all named), or left out with a warning when the config says to skip them.
+std::vector<InstanceSpec> checked_files(const StudyConfig& c, std::vector<InstanceSpec> files) {
+  std::vector<InstanceSpec> good;
+  std::vector<std::string> bad;
+  for (InstanceSpec& spec : files) {
+    try {
+      (void)load_instance(spec.file);
+      good.push_back(std::move(spec));
+    } catch (const InvalidInput& e) {
+      bad.push_back(e.what());
+    }
+  }
+  if (bad.empty()) return good;
+  std::string list;
+  for (const std::string& b : bad) list += "\n  " + b;
+  if (!c.skip_bad_files) {
+    throw InvalidInput("--instances", std::to_string(bad.size()) + " of " + std::to_string(files.size()) +
+                                          " files are not valid instances (nothing was solved; fix them, or pass "
+                                          "--skip-bad-files to leave them out):" +
+                                          list);
+  }
+  if (c.warnings != nullptr) {
+    *c.warnings << "platoon study: left out " << bad.size() << " files that are not valid instances:" << list << "\n";
+  }
+  if (good.empty()) throw InvalidInput("--instances", "no valid instance files in " + c.instances_dir);
+  return good;
+}
+
 std::vector<InstanceSpec> study_instances(const StudyConfig& c) {
   std::vector<InstanceSpec> out;
   if (!c.instances_dir.empty()) {
     if (!fs::is_directory(c.instances_dir)) throw InvalidInput("--instances", c.instances_dir + " is not a directory");
     for (const auto& entry : fs::directory_iterator(c.instances_dir)) {
-      if (entry.is_regular_file() && entry.path().extension() == ".json")
-        out.push_back({0, 0, 0, entry.path().string()});
+      std::string extension = entry.path().extension().string();
+      for (char& ch : extension) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      if (entry.is_regular_file() && extension == ".json") out.push_back({0, 0, 0, entry.path().string()});
     }
     std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.file < b.file; });
     if (out.empty()) throw InvalidInput("--instances", "no .json files in " + c.instances_dir);
-    return out;
+    return checked_files(c, std::move(out));
   }
   for (int n : c.vehicles) {
     for (double alpha : c.alphas) {
@@ -124,6 +178,7 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
   cells["N"] = std::to_string(game.vehicle_count());
   cells["alpha"] = spec.file.empty() ? number(spec.alpha) : "";
   cells["seed"] = spec.file.empty() ? std::to_string(spec.seed) : "";
+  cells["group"] = spec.file.empty() ? "" : file_group(game.instance().name);
   cells["solver"] = solver.label;
   cells["status"] = to_string(r.status);
   cells["stopped_by"] = to_string(r.stop);
@@ -468,7 +523,8 @@ StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
   outcome.interrupted = outcome.rows < total;
   if (!outcome.interrupted) {
     write_summaries(dir.string());
-    write_evolution(c, dir);
+    // The convergence example belongs to generated studies: instance files have their own.
+    if (c.instances_dir.empty()) write_evolution(c, dir);
     fs::remove(marker);
   }
   outcome.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -134,6 +134,9 @@ StudyConfig parse_study_config(const std::string& text) {
   c.name = top.optional_string("name", c.name);
   c.network = top.optional_string("network", c.network);
   if (c.network != "paper" && c.network != "random") throw InvalidInput("network", "expected \"paper\" or \"random\"");
+  if (c.network == "paper" && top.has("nodes")) {
+    throw InvalidInput("nodes", "applies to \"network\": \"random\" only (the paper's network has 13 nodes)");
+  }
   c.nodes = static_cast<int>(top.optional_integer("nodes", c.nodes, 2, 10'000'000));
   if (const auto* v = top.optional("vehicles")) c.vehicles = read_vehicle_counts(*v);
   if (const auto* v = top.optional("alphas")) c.alphas = read_alphas(*v);
@@ -153,6 +156,7 @@ StudyConfig parse_study_config(const std::string& text) {
     ex.finish();
   }
   c.instances_dir = top.optional_string("instances", "");
+  c.skip_bad_files = top.optional_bool("skip_bad_files", false);
   c.force = top.optional_bool("force", false);
   top.finish();
   return c;
@@ -162,15 +166,23 @@ nlohmann::ordered_json study_config_to_json(const StudyConfig& c) {
   nlohmann::ordered_json j;
   j["format"] = "platoon-study/1";
   j["name"] = c.name;
-  j["network"] = c.network;
-  j["nodes"] = c.nodes;
-  j["vehicles"] = c.vehicles;
-  j["alphas"] = c.alphas;
-  j["first_seed"] = c.first_seed;
-  j["seeds"] = c.seeds;
-  j["window"] = c.window;
-  j["saving"] = c.saving->to_json();
-  j["deviation"] = c.deviation->to_json();
+  // A study of instance files: what generates instances does not apply to it.
+  const bool files = !c.instances_dir.empty();
+  if (files) {
+    j["instances"] = c.instances_dir;
+    j["skip_bad_files"] = c.skip_bad_files;
+  }
+  if (!files) {
+    j["network"] = c.network;
+    if (c.network == "random") j["nodes"] = c.nodes;
+    j["vehicles"] = c.vehicles;
+    j["alphas"] = c.alphas;
+    j["first_seed"] = c.first_seed;
+    j["seeds"] = c.seeds;
+    j["window"] = c.window;
+    j["saving"] = c.saving->to_json();
+    j["deviation"] = c.deviation->to_json();
+  }
   nlohmann::ordered_json solvers = nlohmann::ordered_json::array();
   for (const StudySolver& s : c.solvers) {
     nlohmann::ordered_json options = nlohmann::ordered_json::object();
@@ -183,8 +195,7 @@ nlohmann::ordered_json study_config_to_json(const StudyConfig& c) {
   j["limits"] = {{"time_seconds", c.limits.time_seconds},
                  {"nodes", c.limits.nodes},
                  {"memory_mib", static_cast<double>(c.limits.memory_bytes) / (1024.0 * 1024.0)}};
-  j["example"] = {{"vehicles", c.example_vehicles}, {"alpha", c.example_alpha}, {"seed", c.example_seed}};
-  if (!c.instances_dir.empty()) j["instances"] = c.instances_dir;
+  if (!files) j["example"] = {{"vehicles", c.example_vehicles}, {"alpha", c.example_alpha}, {"seed", c.example_seed}};
   j["force"] = c.force;
   return j;
 }

@@ -39,7 +39,7 @@ const std::vector<const char*> kFigures = {
     "welfare", "fuel_saving", "deviation_cost", "potential",         "non_platooning_share",       "equilibrium_count",
     "poa",     "pos",         "worst_welfare",  "worst_fuel_saving", "worst_non_platooning_share", "seconds"};
 
-using GroupKey = std::tuple<int, double, std::string>;  // N, alpha (-1 for none), solver
+using GroupKey = std::tuple<int, double, std::string, std::string>;  // N, alpha (-1 for none), group, solver
 
 /// The rows of one group and the values of each figure (kFigures order) among them.
 struct Group {
@@ -69,7 +69,8 @@ Groups read_groups(const fs::path& runs) {
     const auto cells = split(line);
     if (cells.size() != columns.size()) continue;
     const std::string& alpha = cell_of(cells, "alpha");
-    GroupKey key{std::stoi(cell_of(cells, "N")), alpha.empty() ? -1.0 : std::stod(alpha), cell_of(cells, "solver")};
+    GroupKey key{std::stoi(cell_of(cells, "N")), alpha.empty() ? -1.0 : std::stod(alpha), cell_of(cells, "group"),
+                 cell_of(cells, "solver")};
     auto [it, fresh] = out.by_key.try_emplace(key);
     if (fresh) {
       out.order.push_back(key);
@@ -85,7 +86,8 @@ Groups read_groups(const fs::path& runs) {
   }
   std::stable_sort(out.order.begin(), out.order.end(), [](const GroupKey& a, const GroupKey& b) {
     if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) < std::get<0>(b);
-    return std::get<1>(a) < std::get<1>(b);
+    if (std::get<1>(a) != std::get<1>(b)) return std::get<1>(a) < std::get<1>(b);
+    return std::get<2>(a) < std::get<2>(b);
   });
   return out;
 }
@@ -126,15 +128,18 @@ void write_summaries(const std::string& directory) {
   const fs::path dir(directory);
   const Groups groups = read_groups(dir / "runs.csv");
   std::ostringstream csv, md;
-  csv << "N,alpha,solver,rows,limit_reached";
+  csv << "N,alpha,group,solver,rows,limit_reached";
   for (const char* f : kFigures) csv << "," << f << "_mean," << f << "_ci95";
   csv << "\n";
-  md << "| N | alpha | solver | rows | limit | fuel saving | non-platooning | welfare | PoA | PoS | time per solve |\n"
+  const bool files = !groups.order.empty() && std::get<1>(groups.order.front()) < 0;
+  md << "| N | " << (files ? "files" : "alpha")
+     << " | solver | rows | limit | fuel saving | non-platooning | welfare | PoA | PoS | time per solve |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const GroupKey& key : groups.order) {
     const Group& g = groups.by_key.at(key);
     const std::string alpha = std::get<1>(key) < 0 ? "" : format_number(std::get<1>(key));
-    csv << std::get<0>(key) << "," << alpha << "," << std::get<2>(key) << "," << g.rows << "," << g.limit_rows;
+    csv << std::get<0>(key) << "," << alpha << "," << std::get<2>(key) << "," << std::get<3>(key) << "," << g.rows
+        << "," << g.limit_rows;
     std::vector<std::pair<double, double>> stats;
     for (const auto& v : g.values) {
       stats.push_back(mean_ci(v));
@@ -145,10 +150,10 @@ void write_summaries(const std::string& directory) {
       }
     }
     csv << "\n";
-    md << "| " << std::get<0>(key) << " | " << alpha << " | " << std::get<2>(key) << " | " << g.rows << " | "
-       << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3) << " | "
-       << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3) << " | " << figure_cell(stats[7], 3) << " | "
-       << duration_cell(stats[11]) << " |\n";
+    md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << std::get<3>(key) << " | "
+       << g.rows << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3)
+       << " | " << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3) << " | " << figure_cell(stats[7], 3)
+       << " | " << duration_cell(stats[11]) << " |\n";
   }
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",

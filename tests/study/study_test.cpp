@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "model/errors.hpp"
@@ -126,8 +127,8 @@ TEST_F(Study, SameBytesWhateverTheThreadCount) {
     ASSERT_EQ(a[k].size(), b[k].size());
     for (std::size_t c = 0; c + 2 < a[k].size(); ++c) EXPECT_EQ(a[k][c], b[k][c]) << "row " << k << " column " << c;
   }
-  EXPECT_EQ(a[1][2], "best-response");  // solvers in the config's order within a group
-  EXPECT_EQ(a[5][2], "optimum");
+  EXPECT_EQ(a[1][3], "best-response");  // solvers in the config's order within a group
+  EXPECT_EQ(a[5][3], "optimum");
 }
 
 TEST_F(Study, InterruptedRunResumesToTheSameRows) {
@@ -206,6 +207,73 @@ TEST_F(Study, ResumeRecomputesRowsWhoseInstanceOrProgramChanged) {
   EXPECT_EQ(without_timing(slurp(base_ / "out" / "runs.csv")).size(), without_timing(runs).size());
 }
 
+TEST_F(Study, PlotsSeparateEveryNumberOfVehicles) {
+  config_ = parse_study_config(R"({"format": "platoon-study/1", "vehicles": [4, 6], "alphas": [300, 900], "seeds": 2,
+    "solvers": ["best-response", "enumerate", "optimum"]})");
+  run("plots", 2);
+  std::ostringstream err;
+  ASSERT_TRUE(draw_plots((base_ / "plots").string(), err)) << err.str();
+  const auto plots = nlohmann::json::parse(slurp(base_ / "plots" / "plots.json"));
+  for (const char* name : {"fig4a_fuel_saving", "fig4b_non_platooning", "poa_pos"}) {
+    const auto& panels = plots.at(name).at("panels");
+    ASSERT_EQ(panels.size(), 2u) << name;
+    EXPECT_NE(panels[0]["title"].get<std::string>().find("N = 4, 2 seeds"), std::string::npos) << name;
+    EXPECT_NE(panels[1]["title"].get<std::string>().find("N = 6, 2 seeds"), std::string::npos) << name;
+    for (const auto& panel : panels) {
+      ASSERT_FALSE(panel["series"].empty()) << name;
+      // One point per alpha: a line that mixed N would visit each alpha twice.
+      for (const auto& line : panel["series"]) EXPECT_EQ(line["x"], nlohmann::json::array({300.0, 900.0})) << name;
+    }
+  }
+  EXPECT_TRUE(fs::exists(base_ / "plots" / "fig4a_fuel_saving.svg"));
+  EXPECT_TRUE(fs::exists(base_ / "plots" / "runtimes.png"));
+}
+
+TEST_F(Study, InstanceFilesAreCheckedUpFrontAndGroupedByName) {
+  const fs::path files = base_ / "mixed";
+  fs::create_directories(files);
+  GeneratorOptions o;
+  o.vehicles = 5;
+  for (std::uint64_t seed : {1, 2}) {
+    o.seed = seed;
+    o.alpha = 300;
+    Instance a = generate_instance(o);
+    a.name = "low-s" + std::to_string(seed);
+    std::ofstream(files / (a.name + ".json")) << instance_to_json(a);
+    o.alpha = 3000;
+    Instance b = generate_instance(o);
+    b.name = "high-s" + std::to_string(seed);
+    std::ofstream(files / (b.name + ".JSON")) << instance_to_json(b);  // the extension in any case
+  }
+  std::ofstream(files / "notes.json") << R"({"comment": "not an instance"})";
+  config_ = parse_study_config(R"({"format": "platoon-study/1", "solvers": ["best-response"]})");
+  config_.instances_dir = files.string();
+  try {
+    run("refused", 1);
+    ADD_FAILURE() << "a directory with a bad file was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(e.reason().find("notes.json: format: is required but missing"), std::string::npos) << e.what();
+    EXPECT_NE(e.reason().find("nothing was solved"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(base_ / "refused"));
+  std::ostringstream warnings;
+  config_.skip_bad_files = true;
+  config_.warnings = &warnings;
+  run("skipped", 1);
+  EXPECT_NE(warnings.str().find("left out 1 files"), std::string::npos) << warnings.str();
+  EXPECT_FALSE(fs::exists(base_ / "skipped" / "evolution.csv")) << "the paper's example has nothing to do with files";
+  // Two groups of two files each, not one pool of four.
+  const auto summary = rows_of(slurp(base_ / "skipped" / "summary.csv"));
+  ASSERT_EQ(summary.size(), 3u);
+  EXPECT_EQ(summary[1][2], "high");
+  EXPECT_EQ(summary[1][4], "2");
+  EXPECT_EQ(summary[2][2], "low");
+  // The saved config is one of files: it names them and no paper defaults.
+  const std::string saved = slurp(base_ / "skipped" / "config.json");
+  EXPECT_EQ(saved.find("alphas"), std::string::npos) << saved;
+  EXPECT_EQ(study_config_to_json(parse_study_config(saved)).dump(), study_config_to_json(config_).dump());
+}
+
 TEST_F(Study, RefusesToResumeADifferentStudy) {
   run("a", 2);
   config_.seeds = 4;
@@ -227,6 +295,7 @@ TEST(StudyConfig, RejectsUnknownAndInvalidKeysByName) {
   rejects(R"({"format": "platoon-study/1", "alphas": {"from": 0, "to": 10}})", "alphas.step");
   rejects(R"({"format": "platoon-study/1", "limits": {"time": 3}})", "limits.time");
   rejects(R"({"format": "platoon-study/1", "window": -1})", "window");
+  rejects(R"({"format": "platoon-study/1", "network": "paper", "nodes": 30})", "nodes");
   rejects(R"({"format": "platoon-study/2"})", "format");
   rejects(R"({"format": "platoon-study/1", "saving": {"model": "follower", "kp": -1}})", "saving.kp");
   const StudyConfig c =
@@ -245,6 +314,7 @@ TEST_F(Study, SavedConfigRerunsTheSameStudy) {
 }
 
 TEST_F(Study, SolverOptionsAndLabelsGiveTheirOwnRowsAndLimitsAreCountedByStatus) {
+  if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
   config_ = parse_study_config(R"({"format": "platoon-study/1", "alphas": [1500], "seeds": 2, "vehicles": [12],
     "solvers": ["best-response", {"solver": "enumerate", "label": "enumerate-capped", "options": {"max-listed": 1}},
                 {"solver": "optimum", "label": "optimum-milp", "options": {"engine": "milp"}}],
