@@ -19,33 +19,52 @@ namespace platoon::cli {
 namespace fs = std::filesystem;
 namespace {
 
-/// A readable report of one solution, for people rather than scripts.
-std::string text_report(const Game& game, const std::string& solver, const Result& result) {
-  const Evaluation ev = evaluate(game, result.profile);
-  std::ostringstream out;
-  out << std::fixed;
-  out << "instance " << game.instance().name << ": " << game.vehicle_count() << " vehicles, " << game.slot_count()
-      << " slots\n";
-  out << "solver   " << solver << " -> " << to_string(result.status) << " in " << result.stats.rounds << " rounds, "
-      << result.stats.moves << " moves\n\n";
-  out << "vehicle  destination  preferred   departure   utility\n";
+/// The vehicles, their departures and utilities, the platoons and the figures (units: s, $).
+void profile_text(const Game& game, const Profile& profile, const Evaluation& ev, std::ostream& out) {
+  out << "vehicle  destination  preferred (s)  departure (s)  utility ($)\n";
   for (int i = 0; i < game.vehicle_count(); ++i) {
     const Vehicle& v = game.vehicle(i);
     out << std::left << std::setw(9) << v.id << std::setw(13) << game.network().node_name(v.destination) << std::right
-        << std::setprecision(1) << std::setw(9) << v.preferred << std::setw(12)
-        << game.slot_time(result.profile[static_cast<std::size_t>(i)]) << std::setprecision(4) << std::setw(10)
+        << std::setprecision(1) << std::setw(13) << v.preferred << std::setw(15)
+        << game.slot_time(profile[static_cast<std::size_t>(i)]) << std::setprecision(4) << std::setw(13)
         << ev.utilities[static_cast<std::size_t>(i)] << "\n";
   }
   out << "\nplatoons\n";
   if (ev.platoons.empty()) out << "  (none: every vehicle leaves alone)\n";
   for (const Platoon& p : ev.platoons) {
-    out << "  at " << std::setprecision(1) << game.slot_time(p.slot) << ":";
+    out << "  at " << std::setprecision(1) << game.slot_time(p.slot) << " s:";
     for (int i : p.vehicles) out << " " << game.vehicle(i).id;
     out << "\n";
   }
-  out << std::setprecision(4) << "\nwelfare " << ev.welfare << " = fuel saving " << ev.fuel_saving
-      << " - deviation cost " << ev.deviation_cost << "\npotential " << ev.potential << "\nnon-platooning share "
+  out << std::setprecision(4) << "\nwelfare " << ev.welfare << " $ = fuel saving " << ev.fuel_saving
+      << " $ - deviation cost " << ev.deviation_cost << " $\npotential " << ev.potential << " $\nnon-platooning share "
       << ev.non_platooning_share << "\n";
+}
+
+/// A readable report of one solution, for people rather than scripts: what the solver
+/// computed (its report's own figures, the bound, why it stopped), then the profile.
+std::string text_report(const Game& game, const SolverEntry& solver, const Result& result) {
+  const Evaluation ev = evaluate(game, result.profile);
+  std::ostringstream out;
+  out << std::fixed;
+  out << "instance " << game.instance().name << ": " << game.vehicle_count() << " vehicles, " << game.slot_count()
+      << " slots\n";
+  out << "solver   " << solver.name << " -> " << to_string(result.status) << " in " << std::setprecision(3)
+      << result.stats.seconds << " s";
+  if (result.stats.rounds > 0) out << ", " << result.stats.rounds << " rounds, " << result.stats.moves << " moves";
+  if (result.stats.nodes > 0) out << ", " << result.stats.nodes << " nodes";
+  out << "\n";
+  if (result.status == Status::limit_reached) out << "stopped  " << result.message << "\n";
+  if (result.bound && solver.maximises != Maximises::nothing) {
+    const bool welfare = solver.maximises == Maximises::welfare;
+    const double value = welfare ? ev.welfare : ev.potential;
+    out << std::setprecision(4) << "bound    " << (welfare ? "W" : "potential") << " <= " << *result.bound
+        << " $ (this profile: " << value << " $, gap " << std::setprecision(3)
+        << 100.0 * (*result.bound - value) / std::max(1e-12, std::abs(*result.bound)) << " %)\n";
+  }
+  if (result.report) result.report->write_text(game, out);
+  out << "\n";
+  profile_text(game, result.profile, ev, out);
   if (!result.trace.empty()) {
     out << "\nmoves (round: vehicle from -> to, potential after)\n";
     for (const Move& m : result.trace) {
@@ -77,7 +96,7 @@ int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>*
   hooks.cancel = cancel;
   const Result result = solver.solve(game, options, hooks);
   const std::string text = args.format == "text"
-                               ? text_report(game, solver.name, result)
+                               ? text_report(game, solver, result)
                                : solution_to_json(game, solver.name, result, args.options.trace).dump(2) + "\n";
   out << text;
   return result.status == Status::limit_reached ? 3 : 0;
@@ -85,9 +104,10 @@ int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>*
 
 int run_evaluate(const EvaluateArgs& args, std::ostream& out) {
   const Game game(load_instance(args.instance));
+  const std::string text = read_text_file(args.solution, kMaxInstanceBytes);  // names the file itself
   Profile profile;
   try {
-    profile = parse_solution_profile(game, read_text_file(args.solution, kMaxInstanceBytes));
+    profile = parse_solution_profile(game, text);
   } catch (const InvalidInput& e) {
     throw InvalidInput(args.solution + ": " + e.path(), e.reason());
   }
@@ -107,6 +127,22 @@ int run_evaluate(const EvaluateArgs& args, std::ostream& out) {
                     {"gain", imp.gain}});
   }
   report["improvements"] = std::move(list);
+  if (args.format == "text") {
+    std::ostringstream text_out;
+    text_out << std::fixed << "instance " << game.instance().name << ": " << game.vehicle_count() << " vehicles\n"
+             << (better.empty() ? "an equilibrium: no vehicle gains more than 1e-9 $ by moving\n"
+                                : "not an equilibrium:\n");
+    for (const Improvement& imp : better) {
+      text_out << std::setprecision(1) << "  vehicle " << game.vehicle(imp.vehicle).id << " gains "
+               << std::setprecision(6) << imp.gain << " $ by moving from "
+               << game.slot_time(profile[static_cast<std::size_t>(imp.vehicle)]) << " s to " << game.slot_time(imp.slot)
+               << " s\n";
+    }
+    text_out << "\n";
+    profile_text(game, profile, ev, text_out);
+    out << text_out.str();
+    return 0;
+  }
   out << report.dump(2) << "\n";
   return 0;
 }
@@ -129,10 +165,18 @@ void print_solver_options(const std::string& name, std::ostream& out) {
 
 namespace platoon::cli {
 
-int run_export_nfg(const std::string& file, std::ostream& out) {
+int run_export_nfg(const std::string& file, const std::string& output, std::ostream& out) {
   const Game game(load_instance(file));
-  std::ostringstream text;  // complete before anything reaches stdout
-  write_nfg(game, text);
+  std::ostringstream text;  // complete before anything reaches stdout or the file
+  try {
+    write_nfg(game, text);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(file + ": " + e.path(), e.reason());
+  }
+  if (!output.empty()) {
+    write_atomically(output, text.str());
+    return 0;
+  }
   out << text.str();
   return 0;
 }

@@ -31,6 +31,7 @@ int run_solve(const SolveArgs& args, std::ostream& out, const std::atomic<bool>*
 struct EvaluateArgs {
   std::string instance;
   std::string solution;
+  std::string format = "json";
 };
 int run_evaluate(const EvaluateArgs& args, std::ostream& out);
 
@@ -51,6 +52,7 @@ struct StudyArgs {
 int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel);
 
 /// Refuses (exit 2, nothing written) when the strategic form exceeds kMaxNfgPayoffs.
-int run_export_nfg(const std::string& file, std::ostream& out);
+/// With `output`, writes that file (whole or not at all) instead of `out`.
+int run_export_nfg(const std::string& file, const std::string& output, std::ostream& out);
 
 }  // namespace platoon::cli

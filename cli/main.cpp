@@ -1,8 +1,11 @@
 // The `platoon` command: parses arguments, calls the library, maps errors to exit codes.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <optional>
 
 #include "cli/commands.hpp"
 #include "model/errors.hpp"
@@ -14,6 +17,8 @@ using namespace platoon::cli;
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
 
+CLI::Validator seconds();
+
 /// Every subcommand's arguments, filled by parsing.
 struct Arguments {
   GenerateArgs generate;
@@ -21,6 +26,7 @@ struct Arguments {
   EvaluateArgs evaluate;
   StudyArgs study;
   std::string nfg_file;
+  std::string nfg_output;
 };
 
 CLI::App* add_generate(CLI::App& app, GenerateArgs& gen) {
@@ -50,7 +56,7 @@ CLI::App* add_solve(CLI::App& app, SolveArgs& sol) {
   solve->add_option("file", sol.file, "instance file")->required();
   solve->add_option("--solver", sol.solver, "solver name (see `platoon solvers`)")->capture_default_str();
   solve->add_option("--time-limit", sol.options.limits.time_seconds, "wall-clock seconds; 0 for none")
-      ->check(CLI::Range(0.0, 1e9));
+      ->check(seconds());
   solve->add_option("--node-limit", sol.options.limits.nodes, "search nodes (sweeps for the dynamics); 0 for none")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
   solve->add_option("--memory-limit", sol.memory_mib, "MiB of resident memory before a solver stops")
@@ -67,7 +73,10 @@ CLI::App* add_solve(CLI::App& app, SolveArgs& sol) {
 CLI::App* add_evaluate(CLI::App& app, EvaluateArgs& ev) {
   auto* evaluate = app.add_subcommand("evaluate", "recompute every figure of a solution and list improvements");
   evaluate->add_option("file", ev.instance, "instance file")->required();
-  evaluate->add_option("solution", ev.solution, "solution file (platoon-solution/1)")->required();
+  evaluate->add_option("solution", ev.solution, "solution file (platoon-solution/1); - for standard input")->required();
+  evaluate->add_option("--format", ev.format, "json or text")
+      ->check(CLI::IsMember({"json", "text"}))
+      ->capture_default_str();
   return evaluate;
 }
 
@@ -83,6 +92,57 @@ CLI::App* add_study(CLI::App& app, StudyArgs& st) {
   study->add_flag("--skip-bad-files", st.skip_bad_files,
                   "with --instances: leave out files that are not valid instances (default: refuse them all, named)");
   return study;
+}
+
+/// Edit distance between two short words, for "did you mean".
+std::size_t distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// An unknown first word is a mistyped command far more often than anything else: name
+/// it and the nearest command, rather than CLI11's "A subcommand is required".
+std::optional<int> unknown_command(const CLI::App& app, int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') return std::nullopt;
+  const std::string word = argv[1];
+  std::string nearest;
+  std::size_t best = 1000;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    if (sub->get_name() == word) return std::nullopt;
+    const std::size_t d = distance(sub->get_name(), word);
+    if (d < best) {
+      best = d;
+      nearest = sub->get_name();
+    }
+  }
+  std::cerr << "platoon: unknown command \"" << word << "\"";
+  if (best <= 3) std::cerr << " (did you mean \"" << nearest << "\"?)";
+  std::cerr << "\n(run `platoon --help` for the commands)\n";
+  return 2;
+}
+
+/// A non-negative number of seconds, with a message that says so.
+CLI::Validator seconds() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double x = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0' || !(x >= 0) || x > 1e9) {
+          return "expected a number of seconds in [0, 1e9], got \"" + text + "\"";
+        }
+        return {};
+      },
+      "SECONDS");
 }
 
 /// Help, version and parse errors; nullopt when parsing succeeded and a command should run.
@@ -123,7 +183,9 @@ int run_command(int argc, char** argv) {
   const CLI::App* study = add_study(app, args.study);
   auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
   export_nfg->add_option("file", args.nfg_file, "instance file")->required();
+  export_nfg->add_option("--output", args.nfg_output, "write this file (whole, or not at all) instead of stdout");
   const CLI::App* solvers = app.add_subcommand("solvers", "list the registered solvers and their options");
+  if (const std::optional<int> status = unknown_command(app, argc, argv)) return *status;
   if (const std::optional<int> status = parse(app, *solve, args, argc, argv)) return *status;
 
   std::signal(SIGINT, on_interrupt);
@@ -132,7 +194,7 @@ int run_command(int argc, char** argv) {
     if (*solve) return run_solve(args.solve, std::cout, &g_interrupted);
     if (*evaluate) return run_evaluate(args.evaluate, std::cout);
     if (*solvers) return run_list_solvers(std::cout);
-    if (*export_nfg) return run_export_nfg(args.nfg_file, std::cout);
+    if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, std::cout);
     if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);
   } catch (const platoon::InvalidInput& e) {
     std::cerr << "platoon: " << e.what() << "\n";

@@ -175,7 +175,7 @@ void check_magnitudes(const Instance& instance) {
 Instance load_instance(const std::string& file) {
   const std::string text = read_text_file(file, kMaxInstanceBytes);
   try {
-    return parse_instance(text, std::filesystem::path(file).stem().string());
+    return parse_instance(text, file == "-" ? std::string("stdin") : std::filesystem::path(file).stem().string());
   } catch (const InvalidInput& e) {
     throw InvalidInput(file + ": " + (e.path().empty() ? "(top)" : e.path()), e.reason());
   }

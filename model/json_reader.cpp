@@ -1,7 +1,9 @@
 #include "model/json_reader.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 
 #include "model/errors.hpp"
@@ -119,8 +121,13 @@ nlohmann::json parse_strict_json(const std::string& text) {
 }
 
 std::string read_text_file(const std::string& file, std::size_t max_bytes) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InvalidInput(file, "cannot open the file");
+  std::ifstream opened;
+  if (file != "-") {
+    opened.open(file, std::ios::binary);
+    if (!opened) throw InvalidInput(file, "cannot open the file");
+  }
+  // "-" is standard input, as the command line accepts it for any input file.
+  std::istream& in = file == "-" ? std::cin : opened;
   std::string text;
   char buffer[1 << 16];
   while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
@@ -157,9 +164,38 @@ ObjectReader::ObjectReader(const nlohmann::json& value, std::string path) : valu
   }
 }
 
+namespace {
+
+/// Edit distance, for pointing at a misspelt key.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
 const nlohmann::json& ObjectReader::required(const std::string& key) {
   auto it = value_.find(key);
-  if (it == value_.end()) throw InvalidInput(path_of(key), "is required but missing");
+  if (it == value_.end()) {
+    // A missing key is often a misspelt one: name the look-alike, which is unknown too.
+    for (auto other = value_.begin(); other != value_.end(); ++other) {
+      if (edit_distance(other.key(), key) <= 2 && other.key() != key) {
+        throw InvalidInput(path_of(key), "is required but missing (\"" + other.key() +
+                                             "\" is there instead: an unknown key, misspelt?)");
+      }
+    }
+    throw InvalidInput(path_of(key), "is required but missing");
+  }
   read_.insert(key);
   return *it;
 }

@@ -11,6 +11,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <variant>
 #include <vector>
@@ -167,6 +168,8 @@ class SolverReport {
   virtual void write_json(const Game& game, nlohmann::ordered_json& solution) const = 0;
   /// One cell per column the registry entry declares (SolverEntry::csv_columns), in order.
   virtual std::vector<std::string> csv_cells(const Game& game) const = 0;
+  /// Its figures for people (`solve --format text`): one line each, units given.
+  virtual void write_text(const Game& game, std::ostream& out) const = 0;
   /// Every profile the report claims is a pure NE (for the conformance tests).
   virtual std::vector<Profile> claimed_equilibria() const { return {}; }
 };

@@ -447,6 +447,20 @@ std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
   return cells;
 }
 
+void EquilibriumSummary::write_text(const Game&, std::ostream& out) const {
+  out << "pure NE  " << format_count(count) << (complete ? "" : " at least (the search was stopped)") << ", "
+      << equilibria.size() << " listed\n";
+  out << "W*       " << format_number(social_optimum) << " $" << (optimum_proven ? "" : " (best known, not proven)")
+      << "\n";
+  if (!worst.empty()) {
+    out << "best NE  W = " << format_number(best_welfare) << " $, worst NE W = " << format_number(worst_welfare)
+        << " $\n";
+  }
+  auto ratio = [](const std::optional<double>& r) { return r ? format_number(*r) : std::string("not known"); };
+  out << "PoA      " << ratio(price_of_anarchy) << ", PoS " << ratio(price_of_stability)
+      << (complete && optimum_proven ? "" : " (given only when every NE was seen and W* is proven)") << "\n";
+}
+
 std::vector<Profile> EquilibriumSummary::claimed_equilibria() const {
   std::vector<Profile> out;
   for (const Equilibrium& e : equilibria) out.push_back(e.profile);

@@ -32,6 +32,7 @@ class EquilibriumSummary : public SolverReport {
 
   void write_json(const Game& game, nlohmann::ordered_json& solution) const override;
   std::vector<std::string> csv_cells(const Game& game) const override;
+  void write_text(const Game& game, std::ostream& out) const override;
   std::vector<Profile> claimed_equilibria() const override;
   /// The columns csv_cells fills.
   static std::vector<std::string> csv_columns();

@@ -259,3 +259,57 @@ TEST_F(Cli, SolverOptionsComeFromTheRegistryAndAreCheckedByName) {
 }
 
 }  // namespace
+
+namespace {
+
+class CliRoughEdges : public Cli {};
+
+TEST_F(CliRoughEdges, MessagesSayWhatIsWrongOnce) {
+  CommandRun typo = run("slove x.json");
+  EXPECT_EQ(typo.status, 2);
+  EXPECT_NE(typo.err.find("unknown command \"slove\" (did you mean \"solve\"?)"), std::string::npos) << typo.err;
+  const fs::path inst = write("inst.json", run("generate --vehicles 3 --alpha 100 --seed 1").out);
+  CommandRun seconds = run("solve " + inst.string() + " --time-limit abc");
+  EXPECT_EQ(seconds.status, 2);
+  EXPECT_NE(seconds.err.find("--time-limit: expected a number of seconds"), std::string::npos) << seconds.err;
+  CommandRun missing = run("evaluate " + inst.string() + " nosuch.json");
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_NE(missing.err.find("platoon: nosuch.json: cannot open the file"), std::string::npos) << missing.err;
+  EXPECT_EQ(missing.err.find("nosuch.json: nosuch.json"), std::string::npos) << missing.err;
+  const fs::path misspelt =
+      write("misspelt.json",
+            R"({"format":"platoon-instance/1","network":{"origin":"a","edges":[{"from":"a","to":"b","lenght":1}]}})");
+  CommandRun spelling = run("solve " + misspelt.string());
+  EXPECT_NE(spelling.err.find("length: is required but missing (\"lenght\" is there instead"), std::string::npos)
+      << spelling.err;
+  CommandRun nodes = run("generate --network paper --nodes 30 --vehicles 3 --alpha 10");
+  EXPECT_EQ(nodes.status, 2);
+  EXPECT_NE(nodes.err.find("--nodes: applies to --network random only"), std::string::npos) << nodes.err;
+}
+
+TEST_F(CliRoughEdges, StandardInputTextReportsAndWholeOutputFiles) {
+  const fs::path inst = write("inst.json", run("generate --vehicles 4 --alpha 300 --seed 2").out);
+  // A solution piped into evaluate through "-", as text.
+  const std::string piped = std::string(PLATOON_BINARY) + " solve " + inst.string() + " | " + PLATOON_BINARY +
+                            " evaluate " + inst.string() + " - --format text > " + (dir_ / "eval.txt").string();
+  ASSERT_EQ(std::system(piped.c_str()), 0);
+  EXPECT_NE(slurp(dir_ / "eval.txt").find("an equilibrium: no vehicle gains"), std::string::npos);
+  // The text report says what each solver computed.
+  CommandRun en = run("solve " + inst.string() + " --solver enumerate --format text");
+  EXPECT_NE(en.out.find("pure NE  "), std::string::npos) << en.out;
+  EXPECT_NE(en.out.find("PoA      "), std::string::npos) << en.out;
+  EXPECT_EQ(en.out.find("0 rounds"), std::string::npos) << en.out;
+  CommandRun opt = run("solve " + inst.string() + " --solver optimum --format text");
+  EXPECT_NE(opt.out.find("bound    W <= "), std::string::npos) << opt.out;
+  // export-nfg writes its file whole or not at all, and a refusal names the instance.
+  const fs::path big = write("big.json", run("generate --vehicles 40 --alpha 1500 --seed 1").out);
+  CommandRun refused = run("export-nfg " + big.string() + " --output " + (dir_ / "big.nfg").string());
+  EXPECT_EQ(refused.status, 2);
+  EXPECT_NE(refused.err.find(big.string() + ": export-nfg"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(dir_ / "big.nfg"));
+  CommandRun small = run("export-nfg " + inst.string() + " --output " + (dir_ / "small.nfg").string());
+  EXPECT_EQ(small.status, 0) << small.err;
+  EXPECT_EQ(slurp(dir_ / "small.nfg").rfind("NFG 1 R", 0), 0u);
+}
+
+}  // namespace
