@@ -1,34 +1,45 @@
-# Thin wrapper: `make run` and `make test` are the two commands README opens with.
+# Thin wrapper: `make run` and `make test` are the two commands README opens with. Each
+# target builds only what it needs: `run` the command, `test` the command and the tests,
+# `bench` the benchmarks.
 BUILD ?= build
 JOBS ?= 2
 
-.PHONY: deps build run example test bench clean
+.PHONY: deps configure build run example test bench limits clean
 
 deps:
 	bash scripts/install-deps.sh
 
-build: deps
+configure: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
-	cmake --build $(BUILD) -j$(JOBS)
+
+build: configure
+	cmake --build $(BUILD) -j$(JOBS) --target platoon
 
 STUDY_OUT ?= study-out
 
 # The main job: the paper's study (1,600 instances x 5 solvers), CSVs, tables and plots.
 run: build
 	$(BUILD)/platoon study --output $(STUDY_OUT)
-	@cat $(STUDY_OUT)/summary.md | head -40
+	@cat $(STUDY_OUT)/summary.md
+	@echo "(the whole table above is $(STUDY_OUT)/summary.md; every row is in $(STUDY_OUT)/runs.csv)"
 
 # The paper's 5-vehicle convergence example, printed readably.
 example: build
 	$(BUILD)/platoon solve instances/paper-5-vehicles.json --trace --format text
 
-test: build
+test: configure
+	cmake --build $(BUILD) -j$(JOBS) --target platoon platoon_tests
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
 
 # Google Benchmark: every registered solver over N, plus the dynamics at scale; then the plot.
-bench: build
+bench: configure
+	cmake --build $(BUILD) -j$(JOBS) --target platoon_bench
 	$(BUILD)/bench/platoon_bench --benchmark_filter='BM_Solver' --benchmark_out=$(BUILD)/bench.json --benchmark_out_format=json
 	/usr/bin/python3 bench/plot_bench.py $(BUILD)/bench.json $(BUILD)/bench-runtime
+
+# Requested against actual stop time and peak memory per solver (README's limits table).
+limits: build
+	bash bench/limits.sh $(BUILD)
 
 clean:
 	rm -rf $(BUILD) $(STUDY_OUT)
