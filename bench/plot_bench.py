@@ -27,15 +27,29 @@ def main():
             continue
         parts = name.split("/")
         solver, n = parts[1], int(parts[2])
-        series.setdefault(solver, {})[n] = b["real_time"] * UNIT[b["time_unit"]]
+        # A solve stopped by the limit measured the limit, not the solver: kept apart.
+        stopped = b.get("limit_reached", 0) > 0
+        series.setdefault(solver, {})[n] = (b["real_time"] * UNIT[b["time_unit"]], stopped)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ns = sorted({n for s in series.values() for n in s})
     print("| solver | " + " | ".join(f"N={n}" for n in ns) + " |")
     print("|---|" + "---|" * len(ns))
+    limit_drawn = False
     for solver, by_n in sorted(series.items()):
-        xs = sorted(by_n)
-        ax.plot(xs, [by_n[n] for n in xs], marker="o", label=solver)
-        print(f"| {solver} | " + " | ".join(f"{by_n[n]:.3g} s" if n in by_n else "–" for n in ns) + " |")
+        xs = [n for n in sorted(by_n) if not by_n[n][1]]
+        line, = ax.plot(xs, [by_n[n][0] for n in xs], marker="o", label=solver)
+        stopped = [n for n in sorted(by_n) if by_n[n][1]]
+        if stopped:
+            ax.scatter(stopped, [by_n[n][0] for n in stopped], marker="x", s=60, color=line.get_color(),
+                       label=None if limit_drawn else "stopped by the 10 s limit (x)")
+            limit_drawn = True
+
+        def cell(n):
+            if n not in by_n:
+                return "–"
+            seconds, stopped = by_n[n]
+            return "limit" if stopped else f"{seconds:.3g} s"
+        print(f"| {solver} | " + " | ".join(cell(n) for n in ns) + " |")
     ax.set_yscale("log")
     ax.set_xlabel("vehicles N (paper set-up, alpha = 1500)")
     ax.set_ylabel("seconds per solve")

@@ -358,7 +358,9 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const LocalSet& set = sets[g];
     // A sub-game of a potential game has at least one NE: a stopped search still counts 1.
-    summary->count *= summary->complete ? set.count : std::max(1.0, set.count);
+    const double factor = summary->complete ? set.count : std::max(1.0, set.count);
+    summary->count *= factor;
+    summary->exact_count.multiply(static_cast<std::uint64_t>(factor));
     if (set.count == 0) {
       any_missing = true;
       continue;
@@ -419,7 +421,7 @@ void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& ou
   }
   out["equilibria"] = std::move(list);
   out["equilibria_listed"] = listed_all;
-  out["equilibrium_count"] = count_json(count);
+  out["equilibrium_count"] = count_json(exact_count);
   out["equilibrium_count_exact"] = complete;
   out["social_optimum"] = social_optimum;
   out["social_optimum_proven"] = optimum_proven;
@@ -433,7 +435,7 @@ std::vector<std::string> EquilibriumSummary::csv_columns() {
 }
 
 std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
-  std::vector<std::string> cells{format_count(count), complete ? "true" : "false",
+  std::vector<std::string> cells{exact_count.text(), complete ? "true" : "false",
                                  price_of_anarchy ? format_number(*price_of_anarchy) : "",
                                  price_of_stability ? format_number(*price_of_stability) : ""};
   if (worst.empty()) {
@@ -448,7 +450,7 @@ std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
 }
 
 void EquilibriumSummary::write_text(const Game&, std::ostream& out) const {
-  out << "pure NE  " << format_count(count) << (complete ? "" : " at least (the search was stopped)") << ", "
+  out << "pure NE  " << exact_count.text() << (complete ? "" : " at least (the search was stopped)") << ", "
       << equilibria.size() << " listed\n";
   out << "W*       " << format_number(social_optimum) << " $" << (optimum_proven ? "" : " (best known, not proven)")
       << "\n";

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "solvers/registry.hpp"
+#include "solvers/report_format.hpp"
 
 namespace platoon {
 
@@ -19,6 +20,7 @@ class EquilibriumSummary : public SolverReport {
   /// How many pure NE there are when `complete`; otherwise a lower bound (every sub-game
   /// of a potential game has at least one).
   double count = 0;
+  ExactCount exact_count;   ///< the same count, exactly (products pass 2^64 at hub scale)
   bool complete = true;     ///< every sub-game was searched to the end
   bool listed_all = true;   ///< `equilibria` holds all `count` of them
   double best_welfare = 0;  ///< of the NE found

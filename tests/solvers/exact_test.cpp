@@ -12,6 +12,7 @@
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
 #include "solvers/registry.hpp"
+#include "solvers/report_format.hpp"
 #include "tests/support.hpp"
 
 namespace platoon {
@@ -324,6 +325,60 @@ TEST(Exact, EveryShippedInstanceSatisfiesTheInvariants) {
     ++checked;
   }
   EXPECT_GE(checked, 5) << "instances/ lost its files";
+}
+
+}  // namespace
+}  // namespace platoon
+
+namespace platoon {
+namespace {
+
+TEST(ExactCount, ProductsAreExactPastSixtyFourBits) {
+  ExactCount c;
+  EXPECT_EQ(c.text(), "1");
+  // 3^50 = 717897987691852588770249, far past 2^64, by repeated small and large factors.
+  for (int k = 0; k < 25; ++k) c.multiply(3);
+  c.multiply(847288609443ULL);  // 3^25
+  EXPECT_EQ(c.text(), "717897987691852588770249");
+  EXPECT_FALSE(c.fits());
+  EXPECT_EQ(count_json(c), nlohmann::ordered_json("717897987691852588770249"));
+  ExactCount small(43);
+  small.multiply(1000000007ULL);
+  EXPECT_TRUE(small.fits());
+  EXPECT_EQ(small.value(), 43000000301ULL);
+  EXPECT_EQ(count_json(small), nlohmann::ordered_json(43000000301ULL));
+  ExactCount zero(5);
+  zero.multiply(0);
+  EXPECT_EQ(zero.text(), "0");
+}
+
+TEST(ExactCount, EnumerateCountsTheProductOfIndependentSubGames) {
+  // Far-apart copies of one small game: the count is the product of the copies' counts.
+  const Game one = testing::paper_game(4, 300, 5);
+  const Result single = find_solver("enumerate")->solve(one, Options{});
+  const double per_copy = single.report_as<EquilibriumSummary>()->count;
+  ASSERT_GE(per_copy, 3.0);
+  Instance many = one.instance();
+  const std::vector<Vehicle> block = many.vehicles;
+  for (int copy = 1; copy < 60; ++copy) {
+    for (Vehicle v : block) {
+      v.id += "-" + std::to_string(copy);
+      const double shift = 100000.0 * copy;  // windows of different copies never meet
+      v.preferred += shift;
+      v.earliest += shift;
+      v.latest += shift;
+      many.vehicles.push_back(v);
+    }
+  }
+  const Game game(many);
+  Options options;
+  options.values.set("max-listed", std::int64_t{0});
+  const Result r = find_solver("enumerate")->solve(game, options);
+  ASSERT_EQ(r.status, Status::optimal);
+  ExactCount expected;
+  for (int copy = 0; copy < 60; ++copy) expected.multiply(static_cast<std::uint64_t>(per_copy));
+  EXPECT_EQ(r.report_as<EquilibriumSummary>()->exact_count.text(), expected.text());
+  EXPECT_FALSE(expected.fits()) << "the check is meant to pass 2^64";
 }
 
 }  // namespace
