@@ -1,7 +1,7 @@
 #include "model/json_reader.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <sstream>
