@@ -9,6 +9,7 @@
 
 #include "cli/commands.hpp"
 #include "model/errors.hpp"
+#include "model/json_reader.hpp"
 
 namespace {
 
@@ -94,22 +95,6 @@ CLI::App* add_study(CLI::App& app, StudyArgs& st) {
   return study;
 }
 
-/// Edit distance between two short words, for "did you mean".
-std::size_t distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
 /// An unknown first word is a mistyped command far more often than anything else: name
 /// it and the nearest command, rather than CLI11's "A subcommand is required".
 std::optional<int> unknown_command(const CLI::App& app, int argc, char** argv) {
@@ -119,7 +104,7 @@ std::optional<int> unknown_command(const CLI::App& app, int argc, char** argv) {
   std::size_t best = 1000;
   for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
     if (sub->get_name() == word) return std::nullopt;
-    const std::size_t d = distance(sub->get_name(), word);
+    const std::size_t d = platoon::edit_distance(sub->get_name(), word);
     if (d < best) {
       best = d;
       nearest = sub->get_name();

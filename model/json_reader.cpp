@@ -164,9 +164,6 @@ ObjectReader::ObjectReader(const nlohmann::json& value, std::string path) : valu
   }
 }
 
-namespace {
-
-/// Edit distance, for pointing at a misspelt key.
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
   for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
@@ -181,8 +178,6 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   }
   return row[b.size()];
 }
-
-}  // namespace
 
 const nlohmann::json& ObjectReader::required(const std::string& key) {
   auto it = value_.find(key);

@@ -18,6 +18,9 @@ nlohmann::json parse_strict_json(const std::string& text);
 /// larger than `max_bytes`.
 std::string read_text_file(const std::string& file, std::size_t max_bytes);
 
+/// Levenshtein distance, for naming the look-alike of a misspelt key or command.
+std::size_t edit_distance(const std::string& a, const std::string& b);
+
 /// `base[index]` and `base.key` for error paths.
 std::string json_path(const std::string& base, const std::string& key);
 std::string json_path(const std::string& base, std::size_t index);

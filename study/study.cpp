@@ -296,16 +296,6 @@ std::vector<std::string> earlier_rows(const fs::path& dir, const std::string& co
   return rows;
 }
 
-/// The cells of a runs.csv line (no field holds a comma).
-std::vector<std::string> cells_of(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
 /// The rows of items [first, total) solved by `threads` workers and written to `out` in
 /// item order as they land. Stops early on Ctrl-C or when a worker fails; the failure is
 /// rethrown here, as it was thrown.
@@ -434,7 +424,7 @@ void reuse_earlier_rows(const StudyConfig& c, const std::vector<std::string>& co
   std::size_t built = ~std::size_t{0};
   std::unique_ptr<Instance> instance;
   for (std::size_t item = 0; item < rows.size(); ++item) {
-    const std::vector<std::string> cells = cells_of(rows[item]);
+    const std::vector<std::string> cells = csv_cells(rows[item]);
     if (cells.size() != columns.size() || cells[program] != program_version()) {
       ++outcome.reprogrammed;
       continue;
@@ -465,6 +455,15 @@ void check_planned_rows(const StudyConfig& c) {
 }
 
 }  // namespace
+
+std::vector<std::string> csv_cells(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
 
 const std::string& program_version() {
   static const std::string version = [] {

@@ -98,6 +98,9 @@ bool draw_plots(const std::string& dir, std::ostream& err);
 /// executable, so that any change of code gives rows a new provenance.
 const std::string& program_version();
 
+/// The cells of a runs.csv line (no field holds a comma; an empty last cell is kept).
+std::vector<std::string> csv_cells(const std::string& line);
+
 /// Writes `text` to `path` through a temporary file, so a reader never sees half of it.
 void write_atomically(const std::string& path, const std::string& text);
 

@@ -13,16 +13,6 @@ namespace platoon {
 namespace fs = std::filesystem;
 namespace {
 
-/// Splits a runs.csv line (no field holds a comma).
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
 /// Two-sided 95% Student t quantile for `df` degrees of freedom.
 double t95(std::size_t df) {
   static const double table[] = {0,     12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
@@ -58,7 +48,7 @@ Groups read_groups(const fs::path& runs) {
   std::ifstream in(runs);
   std::string line;
   std::getline(in, line);
-  const std::vector<std::string> columns = split(line);
+  const std::vector<std::string> columns = csv_cells(line);
   const std::string none;
   auto cell_of = [&](const std::vector<std::string>& cells, const char* name) -> const std::string& {
     const auto k = static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
@@ -66,7 +56,7 @@ Groups read_groups(const fs::path& runs) {
   };
   Groups out;
   while (std::getline(in, line)) {
-    const auto cells = split(line);
+    const auto cells = csv_cells(line);
     if (cells.size() != columns.size()) continue;
     const std::string& alpha = cell_of(cells, "alpha");
     GroupKey key{std::stoi(cell_of(cells, "N")), alpha.empty() ? -1.0 : std::stod(alpha), cell_of(cells, "group"),
