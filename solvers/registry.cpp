@@ -94,14 +94,18 @@ const OptionSpec* SolverEntry::option(std::string_view key) const {
   return nullptr;
 }
 
+const OptionSpec& SolverEntry::require_option(const std::string& key) const {
+  const OptionSpec* spec = option(key);
+  if (spec == nullptr) {
+    throw InvalidInput(key, "unknown option of solver " + name + " (its options: " + option_names(*this) + ")");
+  }
+  return *spec;
+}
+
 OptionValues SolverEntry::resolve(const OptionValues& given) const {
   OptionValues out;
   for (const auto& [key, value] : given.all()) {
-    const OptionSpec* spec = option(key);
-    if (spec == nullptr) {
-      throw InvalidInput(key, "unknown option of solver " + name + " (its options: " + option_names(*this) + ")");
-    }
-    out.set(key, checked(*spec, value, key));
+    out.set(key, checked(require_option(key), value, key));
   }
   for (const OptionSpec& o : options) {
     if (!out.has(o.name)) out.set(o.name, o.default_value);
@@ -110,10 +114,7 @@ OptionValues SolverEntry::resolve(const OptionValues& given) const {
 }
 
 OptionValue SolverEntry::parse_value(const std::string& key, const std::string& text) const {
-  const OptionSpec* spec = option(key);
-  if (spec == nullptr) {
-    throw InvalidInput(key, "unknown option of solver " + name + " (its options: " + option_names(*this) + ")");
-  }
+  const OptionSpec* spec = &require_option(key);
   switch (spec->type) {
     case OptionSpec::Type::boolean:
       if (text == "true" || text == "1" || text == "on") return true;

@@ -30,6 +30,8 @@ struct SolverEntry {
 
   /// The option called `name`, or nullptr.
   const OptionSpec* option(std::string_view name) const;
+  /// The option called `name`; InvalidInput at `name` listing the solver's options otherwise.
+  const OptionSpec& require_option(const std::string& name) const;
   /// `given` checked against the table (unknown names, wrong types, values out of range
   /// are InvalidInput naming the option) with every default filled in.
   OptionValues resolve(const OptionValues& given) const;

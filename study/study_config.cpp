@@ -13,13 +13,10 @@ namespace {
 /// A JSON value as the option's type: booleans, whole numbers, numbers and strings.
 OptionValue option_from_json(const SolverEntry& solver, const std::string& key, const nlohmann::json& value,
                              const std::string& path) {
-  const OptionSpec* spec = solver.option(key);
-  if (spec == nullptr) {
-    try {
-      (void)solver.parse_value(key, "");  // names the solver's options in its message
-    } catch (const InvalidInput& e) {
-      throw InvalidInput(path, e.reason());
-    }
+  try {
+    (void)solver.require_option(key);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(path, e.reason());
   }
   if (value.is_boolean()) return value.get<bool>();
   if (value.is_number_integer()) return static_cast<std::int64_t>(value.get<long long>());
