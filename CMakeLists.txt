@@ -96,8 +96,23 @@ platoon_solver_family(milp SOURCES solvers/milp/milp.cpp DEPENDS best_response
 
 # The study library: experiments over many instances, shared by the command, the fuzz
 # target, the tests and the benchmarks.
-add_library(platoon_study study/study.cpp study/study_config.cpp study/summaries.cpp study/plots.cpp)
+add_library(platoon_study study/study.cpp study/study_config.cpp study/summaries.cpp study/plots.cpp
+  study/merge.cpp)
 target_link_libraries(platoon_study PUBLIC platoon_solvers)
+# Studies over the ranks of an MPI launch (`mpirun -np K platoon study`): on when MPI is
+# found (scripts/install-deps.sh installs Open MPI). Only study/ranks_mpi.cpp sees it;
+# without it every process is rank 0 of 1 and nothing else changes.
+find_package(MPI QUIET COMPONENTS CXX)
+option(PLATOON_WITH_MPI "Spread studies over the ranks of an MPI launch (Open MPI)" ${MPI_CXX_FOUND})
+if(PLATOON_WITH_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  target_sources(platoon_study PRIVATE study/ranks_mpi.cpp)
+  target_link_libraries(platoon_study PRIVATE MPI::MPI_CXX)
+  message(STATUS "platoon: MPI studies on (${MPIEXEC_EXECUTABLE})")
+else()
+  target_sources(platoon_study PRIVATE study/ranks_single.cpp)
+  message(STATUS "platoon: MPI studies left out (PLATOON_WITH_MPI is OFF)")
+endif()
 # Debian's interpreter, which has python3-matplotlib (a pyenv python3 on PATH would not).
 set(PLATOON_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with matplotlib, for the study's plots")
 target_compile_definitions(platoon_study PRIVATE PLATOON_PYTHON="${PLATOON_PYTHON}")

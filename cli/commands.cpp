@@ -12,7 +12,9 @@
 #include "model/json_reader.hpp"
 #include "model/nfg_export.hpp"
 #include "solvers/registry.hpp"
+#include "solvers/report_format.hpp"
 #include "solvers/solution_json.hpp"
+#include "study/ranks.hpp"
 #include "study/study.hpp"
 
 namespace platoon::cli {
@@ -185,30 +187,67 @@ int run_export_nfg(const std::string& file, const std::string& output, std::ostr
 
 namespace platoon::cli {
 
-int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel) {
-  StudyConfig config;
-  if (!args.config.empty()) {
-    try {
-      config = parse_study_config(read_text_file(args.config, std::size_t{16} << 20));
-    } catch (const InvalidInput& e) {
-      throw InvalidInput(args.config + ": " + e.path(), e.reason());
-    }
+namespace {
+
+std::string shard_words(const StudyShard& shard) {
+  return "shard " + std::to_string(shard.index) + "/" + std::to_string(shard.count);
+}
+
+/// A distributed run's balance: what each rank solved and the busiest rank's share.
+void print_loads(const StudyOutcome& outcome, const Ranks& ranks, std::ostream& err) {
+  double total = 0, busiest = 0;
+  for (const RankLoad& load : outcome.loads) {
+    total += load.seconds;
+    busiest = std::max(busiest, load.seconds);
   }
+  err << "platoon study: " << outcome.loads.size() << " MPI ranks (" << ranks.library() << "); solve time per rank:";
+  for (std::size_t r = 0; r < outcome.loads.size(); ++r) {
+    err << (r ? "," : "") << " " << r << ": " << format_number(outcome.loads[r].seconds) << " s ("
+        << outcome.loads[r].rows << " rows)";
+  }
+  if (total > 0) {
+    char share[32];
+    std::snprintf(share, sizeof share, "%.3f", busiest / total);
+    err << "; busiest rank's share " << share << " (ideal " << format_number(1.0 / static_cast<double>(ranks.size()))
+        << ")";
+  }
+  err << "\n";
+}
+
+}  // namespace
+
+int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel) {
+  Ranks& ranks = Ranks::world();
+  StudyConfig config;
+  StudyRun run;
+  // Every rank reads the config; a rank that cannot stops them all (rank 0 says why).
+  ranks.agree([&] {
+    if (!args.config.empty()) {
+      try {
+        config = parse_study_config(read_text_file(args.config, std::size_t{16} << 20));
+      } catch (const InvalidInput& e) {
+        throw InvalidInput(args.config + ": " + e.path(), e.reason());
+      }
+    }
+    if (!args.shard.empty()) run.shard = parse_shard(args.shard);
+  });
   if (!args.instances.empty()) {
     config.instances_dir = args.instances;
     if (args.config.empty()) config.name = fs::path(args.instances).filename().string();
   }
   if (args.skip_bad_files) config.skip_bad_files = true;
   config.warnings = &err;
-  StudyRun run;
   run.output_dir = args.output;
   run.threads = args.threads;
   run.cancel = cancel;
   run.progress = ::isatty(STDERR_FILENO) ? &err : nullptr;
+  run.ranks = &ranks;
   const StudyOutcome outcome = run_study(config, run);
+  if (ranks.rank() != 0) return 0;
+  const std::string runs = (fs::path(args.output) / "runs.csv").string();
   if (outcome.interrupted) {
-    err << "platoon study: interrupted after " << outcome.rows << " rows; they are kept in "
-        << (fs::path(args.output) / "runs.csv").string() << ". Run the same command again to resume.\n";
+    err << "platoon study: interrupted after " << outcome.rows << " of " << outcome.planned
+        << " rows; they are kept in " << runs << " (and landed.csv). Run the same command again to resume.\n";
     return 130;
   }
   if (outcome.changed > 0) {
@@ -219,13 +258,31 @@ int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomi
     err << "platoon study: recomputed " << outcome.reprogrammed
         << " earlier rows written by another build of platoon (program " << program_version() << " now)\n";
   }
-  err << "platoon study: " << outcome.rows << " rows in " << (fs::path(args.output) / "runs.csv").string() << " ("
-      << outcome.resumed << " resumed, " << outcome.limit_rows << " stopped by a limit) in " << outcome.seconds
-      << " s\n";
+  err << "platoon study: " << (run.shard.active() ? shard_words(run.shard) + ": " : "") << outcome.rows << " rows in "
+      << runs << " (" << outcome.resumed << " resumed, " << outcome.limit_rows << " stopped by a limit) in "
+      << outcome.seconds << " s\n";
+  if (!outcome.loads.empty()) print_loads(outcome, ranks, err);
+  if (run.shard.active()) {
+    err << "platoon study: when all " << run.shard.count
+        << " shards are done, join them with `platoon merge DIR... --output DIR` (summaries and plots come from the "
+           "merged directory)\n";
+    return 0;
+  }
   const bool plotted = args.plots && draw_plots(args.output, err);
   err << "platoon study: results in " << (fs::path(args.output) / "").string() << " (runs.csv, summary.csv, summary.md"
       << (config.instances_dir.empty() ? ", evolution.csv" : "")
       << (plotted ? ", plots; plots.json says what each shows" : "") << ")\n";
+  return 0;
+}
+
+int run_merge(const MergeArgs& args, std::ostream& err) {
+  const MergeOutcome outcome = merge_shards(args.shards, args.output);
+  err << "platoon merge: " << outcome.shards << " shards, " << outcome.rows << " rows in "
+      << (fs::path(args.output) / "runs.csv").string() << "\n";
+  const bool plotted = args.plots && draw_plots(args.output, err);
+  err << "platoon merge: results in " << (fs::path(args.output) / "").string() << " (runs.csv, summary.csv, summary.md"
+      << (outcome.generated ? ", evolution.csv" : "") << (plotted ? ", plots; plots.json says what each shows" : "")
+      << ")\n";
   return 0;
 }
 

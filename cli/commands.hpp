@@ -5,6 +5,7 @@
 #include <atomic>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "cli/solver_flags.hpp"
 #include "model/generator.hpp"
@@ -47,9 +48,19 @@ struct StudyArgs {
   int threads = 0;
   bool plots = true;
   bool skip_bad_files = false;
+  std::string shard;  ///< "I/K", or empty for the whole study
 };
 /// Exit 0 when finished, 130 when interrupted (the rows so far are kept).
 int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel);
+
+struct MergeArgs {
+  std::vector<std::string> shards;
+  std::string output;
+  bool plots = true;
+};
+/// Joins shard directories into one study directory; exit 2, writing nothing, when they
+/// are not the complete shards of one study.
+int run_merge(const MergeArgs& args, std::ostream& err);
 
 /// Refuses (exit 2, nothing written) when the strategic form exceeds kMaxNfgPayoffs.
 /// With `output`, writes that file (whole or not at all) instead of `out`.

@@ -4,12 +4,14 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <optional>
 
 #include "cli/commands.hpp"
 #include "model/errors.hpp"
 #include "model/json_reader.hpp"
+#include "study/ranks.hpp"
 
 namespace {
 
@@ -26,6 +28,7 @@ struct Arguments {
   SolveArgs solve;
   EvaluateArgs evaluate;
   StudyArgs study;
+  MergeArgs merge;
   std::string nfg_file;
   std::string nfg_output;
 };
@@ -92,7 +95,18 @@ CLI::App* add_study(CLI::App& app, StudyArgs& st) {
   study->add_flag("!--no-plots", st.plots, "skip the matplotlib plots");
   study->add_flag("--skip-bad-files", st.skip_bad_files,
                   "with --instances: leave out files that are not valid instances (default: refuse them all, named)");
+  study->add_option("--shard", st.shard,
+                    "I/K: run shard I of K (a share of the instances balanced by estimated cost); join the K "
+                    "directories with `platoon merge`");
   return study;
+}
+
+CLI::App* add_merge(CLI::App& app, MergeArgs& mg) {
+  auto* merge = app.add_subcommand("merge", "join the directories of a study's shards (study --shard I/K) into one");
+  merge->add_option("shards", mg.shards, "the K shard directories, in any order")->required();
+  merge->add_option("--output", mg.output, "the merged study's directory")->required();
+  merge->add_flag("!--no-plots", mg.plots, "skip the matplotlib plots");
+  return merge;
 }
 
 /// An unknown first word is a mistyped command far more often than anything else: name
@@ -166,6 +180,7 @@ int run_command(int argc, char** argv) {
   const CLI::App* solve = add_solve(app, args.solve);
   const CLI::App* evaluate = add_evaluate(app, args.evaluate);
   const CLI::App* study = add_study(app, args.study);
+  const CLI::App* merge = add_merge(app, args.merge);
   auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
   export_nfg->add_option("file", args.nfg_file, "instance file")->required();
   export_nfg->add_option("--output", args.nfg_output, "write this file (whole, or not at all) instead of stdout");
@@ -174,6 +189,14 @@ int run_command(int argc, char** argv) {
   if (const std::optional<int> status = parse(app, *solve, args, argc, argv)) return *status;
 
   std::signal(SIGINT, on_interrupt);
+  // A batch system or mpirun ends a job with SIGTERM: the rows solved so far are kept.
+  std::signal(SIGTERM, on_interrupt);
+  platoon::Ranks& ranks = platoon::Ranks::world();
+  if (ranks.distributed() && !*study) {
+    std::cerr << "platoon: only `platoon study` runs over the ranks of an MPI launch; run this command without "
+                 "mpirun\n";
+    return 2;
+  }
   try {
     if (*generate) return run_generate(args.generate, std::cout);
     if (*solve) return run_solve(args.solve, std::cout, &g_interrupted);
@@ -181,6 +204,9 @@ int run_command(int argc, char** argv) {
     if (*solvers) return run_list_solvers(std::cout);
     if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, std::cout);
     if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);
+    if (*merge) return run_merge(args.merge, std::cerr);
+  } catch (const platoon::RankStopped& e) {
+    return e.status();  // rank 0 says why
   } catch (const platoon::InvalidInput& e) {
     std::cerr << "platoon: " << e.what() << "\n";
     return 2;
@@ -198,10 +224,23 @@ int run_command(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Rank 0 speaks for an MPI study: the other ranks' errors reach it through the ranks.
+  std::ofstream silent;
+  std::streambuf* const out = std::cout.rdbuf();
+  std::streambuf* const err = std::cerr.rdbuf();
+  if (platoon::Ranks::world().rank() != 0) {
+    std::cout.rdbuf(silent.rdbuf());
+    std::cerr.rdbuf(silent.rdbuf());
+  }
+  int status = 70;
   try {
-    return run_command(argc, argv);
+    status = run_command(argc, argv);
   } catch (...) {
     std::cerr << "platoon: internal error\n";
-    return 70;
   }
+  std::cout.rdbuf(out);
+  std::cerr.rdbuf(err);
+  std::cout.clear();
+  std::cerr.clear();
+  return status;
 }

@@ -1,15 +1,21 @@
 #include "study/study.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -17,8 +23,10 @@
 #include "model/evaluation.hpp"
 #include "model/generator.hpp"
 #include "model/json_reader.hpp"
+#include "model/subgames.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/report_format.hpp"
+#include "study/ranks.hpp"
 
 namespace platoon {
 namespace fs = std::filesystem;
@@ -161,6 +169,7 @@ struct Row {
   std::string line;
   Status status = Status::limit_reached;
   StopReason stop = StopReason::none;
+  double seconds = 0;   ///< the solve's own time
   bool reused = false;  ///< kept from an earlier run, not solved by this one
 };
 
@@ -206,7 +215,7 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
   cells["departures"] = departures;
   cells["fingerprint"] = row_fingerprint(c, game.instance(), solver);
   cells["program"] = program_version();
-  Row row{{}, r.status, r.stop};
+  Row row{{}, r.status, r.stop, r.stats.seconds};
   for (std::size_t k = 0; k < columns.size(); ++k) row.line += (k ? "," : "") + cells[columns[k]];
   return row;
 }
@@ -217,8 +226,9 @@ std::string header_line(const std::vector<std::string>& columns) {
   return out;
 }
 
-/// evolution.csv: the profile after each move of Algorithm 1 on the convergence example.
-void write_evolution(const StudyConfig& c, const fs::path& dir) {
+}  // namespace
+
+void write_evolution(const StudyConfig& c, const std::string& dir) {
   if (c.example_vehicles <= 0) return;
   // The study's own network and models, so the example is one of its instances.
   const Game game(make_instance(c, {c.example_vehicles, c.example_alpha, c.example_seed, ""}));
@@ -239,8 +249,10 @@ void write_evolution(const StudyConfig& c, const fs::path& dir) {
     s[static_cast<std::size_t>(r.trace[k].vehicle)] = r.trace[k].to;
     dump(k + 1, r.trace[k].round);
   }
-  write_atomically((dir / "evolution.csv").string(), out.str());
+  write_atomically((fs::path(dir) / "evolution.csv").string(), out.str());
 }
+
+namespace {
 
 class ProgressBar {
  public:
@@ -268,179 +280,535 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_;
 };
 
-/// The complete rows of an earlier run of the same study in `dir` (by item, in file order;
-/// a half-written last line is dropped), or none when there is no earlier run. Refuses a
-/// directory that holds another study.
-std::vector<std::string> earlier_rows(const fs::path& dir, const std::string& config, const std::string& header,
-                                      std::size_t total) {
-  const fs::path runs = dir / "runs.csv";
-  if (!fs::exists(runs)) return {};
-  std::ifstream old_config(dir / "config.json");
+/// A row as a rank sends it to rank 0: "status stop seconds", a line end, the CSV line.
+std::string encode_row(const Row& row) {
+  return std::to_string(static_cast<int>(row.status)) + " " + std::to_string(static_cast<int>(row.stop)) + " " +
+         format_number(row.seconds) + "\n" + row.line;
+}
+
+Row decode_row(const std::string& text) {
+  const std::size_t end = text.find('\n');
+  if (end == std::string::npos) throw std::logic_error("a row message without its line");
+  std::istringstream head(text.substr(0, end));
+  int status = 0, stop = 0;
+  Row row;
+  head >> status >> stop >> row.seconds;
+  row.status = static_cast<Status>(status);
+  row.stop = static_cast<StopReason>(stop);
+  row.line = text.substr(end + 1);
+  return row;
+}
+
+/// A rough cost of solving an instance with the study's solvers, in no particular unit:
+/// only ratios matter (it balances shards and orders the ranks' queue). On the paper's
+/// study the time of an instance's solves grows like P^0.19 with P the profile count of
+/// its largest sub-game (log-log correlation 0.94 over its 1,600 instances), plus a
+/// constant that every solve pays.
+double estimated_cost(const Game& game) {
+  double cost = 1;
+  for (const std::vector<int>& group : independent_subgames(game)) {
+    double log_profiles = 0;
+    for (int i : group) log_profiles += std::log(static_cast<double>(game.action_count(i)));
+    cost += std::exp(0.19 * std::min(log_profiles, 2000.0));
+  }
+  return cost;
+}
+
+/// What this run solves: the items (instance x solver) of the selected instances, in the
+/// order of runs.csv. Item k is solver k % S of instance selected[k / S].
+struct Plan {
+  const StudyConfig* c = nullptr;
+  std::vector<std::string> columns;
+  std::vector<InstanceSpec> instances;   ///< the whole study's
+  std::vector<double> costs;             ///< per instance, when shards or ranks need them
+  std::vector<std::size_t> selected;     ///< this run's instances, ascending
+  std::vector<std::size_t> claim_order;  ///< the items in the order they are handed out
+
+  std::size_t solvers() const { return c->solvers.size(); }
+  std::size_t items() const { return selected.size() * solvers(); }
+  std::size_t instance(std::size_t item) const { return selected[item / solvers()]; }
+  const StudySolver& solver(std::size_t item) const { return c->solvers[item % solvers()]; }
+  /// The item's number in the whole study: what landed.csv records, whatever the shard.
+  std::uint64_t study_item(std::size_t item) const { return instance(item) * solvers() + item % solvers(); }
+  std::optional<std::size_t> item_of(std::uint64_t study_item) const {
+    const std::size_t which = static_cast<std::size_t>(study_item / solvers());
+    const auto at = std::lower_bound(selected.begin(), selected.end(), which);
+    if (at == selected.end() || *at != which) return std::nullopt;
+    return static_cast<std::size_t>(at - selected.begin()) * solvers() +
+           static_cast<std::size_t>(study_item % solvers());
+  }
+};
+
+/// Longest-first greedy over K bins (ties to the lowest index): a deterministic split
+/// whose busiest shard is within 4/3 of the best possible.
+std::vector<std::size_t> shard_instances(const std::vector<double>& costs, StudyShard shard) {
+  std::vector<std::size_t> by_cost(costs.size());
+  for (std::size_t i = 0; i < by_cost.size(); ++i) by_cost[i] = i;
+  std::stable_sort(by_cost.begin(), by_cost.end(), [&](std::size_t a, std::size_t b) { return costs[a] > costs[b]; });
+  std::vector<double> load(static_cast<std::size_t>(shard.count), 0.0);
+  std::vector<std::size_t> mine;
+  for (std::size_t i : by_cost) {
+    const auto k = static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
+    load[k] += costs[i];
+    if (static_cast<int>(k) == shard.index - 1) mine.push_back(i);
+  }
+  std::sort(mine.begin(), mine.end());
+  return mine;
+}
+
+Plan make_plan(const StudyConfig& c, StudyShard shard, bool distributed) {
+  Plan plan;
+  plan.c = &c;
+  plan.columns = runs_columns(c);
+  plan.instances = study_instances(c);
+  if (shard.active() || distributed) {
+    for (const InstanceSpec& spec : plan.instances) plan.costs.push_back(estimated_cost(Game(make_instance(c, spec))));
+  }
+  if (shard.active()) {
+    plan.selected = shard_instances(plan.costs, shard);
+  } else {
+    plan.selected.resize(plan.instances.size());
+    for (std::size_t i = 0; i < plan.selected.size(); ++i) plan.selected[i] = i;
+  }
+  plan.claim_order.resize(plan.items());
+  for (std::size_t k = 0; k < plan.claim_order.size(); ++k) plan.claim_order[k] = k;
+  if (distributed) {
+    // Dearest instances first, so that no rank is left with a long solve at the end.
+    std::stable_sort(plan.claim_order.begin(), plan.claim_order.end(), [&](std::size_t a, std::size_t b) {
+      return plan.costs[plan.instance(a)] > plan.costs[plan.instance(b)];
+    });
+  }
+  return plan;
+}
+
+/// shard.json: which shard a directory holds, of how many, and its instances.
+std::string shard_text(const Plan& plan, StudyShard shard) {
+  if (!shard.active()) return "";
+  nlohmann::ordered_json j;
+  j["format"] = "platoon-shard/1";
+  j["shard"] = shard.index;
+  j["of"] = shard.count;
+  j["study_instances"] = plan.instances.size();
+  j["instances"] = plan.selected;
+  return j.dump() + "\n";
+}
+
+std::string read_whole(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
   std::stringstream buffer;
-  buffer << old_config.rdbuf();
-  if (buffer.str() != config) {
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+/// The complete lines of a file being appended to (a half-written last line is dropped).
+std::vector<std::string> complete_lines(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> lines;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (in.eof()) break;  // no line end: cut short while it was written
+    lines.push_back(std::move(line));
+  }
+  return lines;
+}
+
+/// The rows an earlier run of the same study (and shard) left in `dir`, by item (empty:
+/// none): runs.csv's rows by position, and landed.csv's by study item. Refuses a directory
+/// that holds another study or another shard of it.
+std::vector<std::string> earlier_rows(const fs::path& dir, const std::string& config, const std::string& shard,
+                                      const std::string& header, const Plan& plan) {
+  const fs::path runs = dir / "runs.csv", landed = dir / "landed.csv";
+  if (!fs::exists(runs) && !fs::exists(landed)) return {};
+  if (read_whole(dir / "config.json") != config) {
     throw InvalidInput(dir.string(),
                        "holds results of a different study (config.json differs); choose another --output");
   }
-  std::ifstream in(runs, std::ios::binary);
-  std::string line;
-  if (!std::getline(in, line) || line != header) {
-    throw InvalidInput(runs.string(), "has an unexpected header (written by another version of the program?)");
+  const std::string old_shard = fs::exists(dir / "shard.json") ? read_whole(dir / "shard.json") : "";
+  if (old_shard != shard) {
+    throw InvalidInput(dir.string(),
+                       old_shard.empty() ? "holds a whole run of this study, not a shard; choose another --output"
+                       : shard.empty()   ? "holds a shard of this study (shard.json); merge it with `platoon "
+                                           "merge`, or choose another --output"
+                                         : "holds another shard of this study (shard.json differs); choose "
+                                           "another --output");
   }
-  std::vector<std::string> rows;
-  while (std::getline(in, line)) {
-    if (in.eof()) break;  // no line end: cut short while it was written
-    rows.push_back(line);
+  std::vector<std::string> rows(plan.items());
+  std::vector<std::string> lines = complete_lines(runs);
+  if (!lines.empty()) {
+    if (lines.front() != header) {
+      throw InvalidInput(runs.string(), "has an unexpected header (written by another version of the program?)");
+    }
+    if (lines.size() - 1 > rows.size()) throw InvalidInput(runs.string(), "has more rows than the study");
+    for (std::size_t k = 1; k < lines.size(); ++k) rows[k - 1] = std::move(lines[k]);
   }
-  if (rows.size() > total) throw InvalidInput(runs.string(), "has more rows than the study");
+  lines = complete_lines(landed);
+  if (!lines.empty() && lines.front() == "item," + header) {
+    for (std::size_t k = 1; k < lines.size(); ++k) {
+      const std::size_t comma = lines[k].find(',');
+      char* end = nullptr;
+      const unsigned long long study_item = std::strtoull(lines[k].c_str(), &end, 10);
+      if (comma == std::string::npos || end != lines[k].c_str() + comma) continue;
+      if (const std::optional<std::size_t> item = plan.item_of(study_item)) rows[*item] = lines[k].substr(comma + 1);
+    }
+  }
   return rows;
 }
 
-/// The rows of items [first, total) solved by `threads` workers and written to `out` in
-/// item order as they land. Stops early on Ctrl-C or when a worker fails; the failure is
-/// rethrown here, as it was thrown.
-class RowPool {
- public:
-  RowPool(const StudyConfig& c, const std::vector<std::string>& columns, const std::vector<InstanceSpec>& instances,
-          const StudyRun& run)
-      : c_(c),
-        columns_(columns),
-        instances_(instances),
-        run_(run),
-        total_(instances.size() * c.solvers.size()),
-        rows_(total_),
-        ready_(total_, 0) {}
-
-  /// Keeps an earlier row for `item` instead of solving it again.
-  void reuse(std::size_t item, std::string line) {
-    rows_[item].line = std::move(line);
-    rows_[item].reused = true;
-    ready_[item] = 1;
-  }
-
-  /// Runs every item not reused; returns how many rows the file holds at the end.
-  std::size_t run(std::ofstream& out, StudyOutcome& outcome) {
-    const std::size_t first = 0;
-    next_ = first;
-    const int threads =
-        run_.threads > 0 ? run_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-    std::vector<std::thread> pool;
-    pool.reserve(static_cast<std::size_t>(threads));
-    for (int t = 0; t < threads; ++t) pool.emplace_back([this] { work(); });
-    ProgressBar bar(run_.progress, total_, first);
-    std::size_t written = first;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      while (written < total_) {
-        cv_.wait_for(lock, std::chrono::milliseconds(200), [&] { return ready_[written] || stop_.load(); });
-        // Rows go out in item order, so the file is the same whatever the thread count.
-        written = drain(written, out, outcome);
-        if (run_.cancel && run_.cancel->load()) stop_ = true;
-        if (stop_.load() && !ready_[std::min(written, total_ - 1)]) break;
-        lock.unlock();
-        bar.update(written);
-        lock.lock();
-      }
-    }
-    // Items in flight may still land cleanly: give them the chance before stopping.
-    for (auto& t : pool) t.join();
-    written = drain(written, out, outcome);
-    bar.finish();
-    if (failure_) std::rethrow_exception(failure_);
-    return written;
-  }
-
- private:
-  std::size_t drain(std::size_t written, std::ofstream& out, StudyOutcome& outcome) {
-    while (written < total_ && ready_[written]) {
-      out << rows_[written].line << "\n";
-      out.flush();
-      if (!rows_[written].reused && rows_[written].status == Status::limit_reached) ++outcome.limit_rows;
-      std::string().swap(rows_[written].line);
-      ++written;
-    }
-    return written;
-  }
-
-  void work() {
-    std::unique_ptr<Game> game;
-    std::size_t game_instance = ~std::size_t{0};
-    for (;;) {
-      const std::size_t item = next_.fetch_add(1);
-      if (item >= total_ || stop_.load()) break;
-      if (ready_[item]) continue;  // reused: set before the workers started
-      const std::size_t which = item / c_.solvers.size();
-      Row row;
-      bool keep = true;
-      try {
-        if (which != game_instance) {
-          game = std::make_unique<Game>(make_instance(c_, instances_[which]));
-          game_instance = which;
-        }
-        row = solve_row(c_, columns_, instances_[which], *game, c_.solvers[item % c_.solvers.size()], run_.cancel);
-        // A solve cut short by Ctrl-C is not a result: it is redone when the study resumes.
-        keep = row.stop != StopReason::cancelled;
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (!failure_) failure_ = std::current_exception();
-        keep = false;
-      }
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!keep || (run_.cancel && run_.cancel->load())) {
-        stop_ = true;
-      } else {
-        rows_[item] = std::move(row);
-        ready_[item] = 1;
-      }
-      cv_.notify_all();
-    }
-    std::lock_guard<std::mutex> lock(mutex_);
-    cv_.notify_all();
-  }
-
-  const StudyConfig& c_;
-  const std::vector<std::string>& columns_;
-  const std::vector<InstanceSpec>& instances_;
-  const StudyRun& run_;
-  const std::size_t total_;
-  std::vector<Row> rows_;
-  std::vector<char> ready_;
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::atomic<std::size_t> next_{0};
-  std::atomic<bool> stop_{false};
-  std::exception_ptr failure_;
-};
-
-/// Keeps each earlier row whose provenance matches what this run would write: the same
-/// program and the same fingerprint (instance content, solver, options, limits).
-void reuse_earlier_rows(const StudyConfig& c, const std::vector<std::string>& columns,
-                        const std::vector<InstanceSpec>& instances, const std::vector<std::string>& rows, RowPool& pool,
-                        StudyOutcome& outcome) {
+/// Which earlier rows to keep: those whose provenance matches what this run would write,
+/// the same program and the same fingerprint (instance content, solver, options, limits).
+std::vector<std::string> reusable_rows(const Plan& plan, std::vector<std::string> rows, StudyOutcome& outcome) {
   const auto at = [&](const char* name) {
-    return static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
+    return static_cast<std::size_t>(std::find(plan.columns.begin(), plan.columns.end(), name) - plan.columns.begin());
   };
   const std::size_t fingerprint = at("fingerprint"), program = at("program");
   std::size_t built = ~std::size_t{0};
   std::unique_ptr<Instance> instance;
   for (std::size_t item = 0; item < rows.size(); ++item) {
+    if (rows[item].empty()) continue;
     const std::vector<std::string> cells = csv_cells(rows[item]);
-    if (cells.size() != columns.size() || cells[program] != program_version()) {
+    if (cells.size() != plan.columns.size() || cells[program] != program_version()) {
       ++outcome.reprogrammed;
+      rows[item].clear();
       continue;
     }
-    const std::size_t which = item / c.solvers.size();
-    if (which != built) {
-      instance = std::make_unique<Instance>(make_instance(c, instances[which]));
-      built = which;
+    if (plan.instance(item) != built) {
+      built = plan.instance(item);
+      instance = std::make_unique<Instance>(make_instance(*plan.c, plan.instances[built]));
     }
-    if (cells[fingerprint] != row_fingerprint(c, *instance, c.solvers[item % c.solvers.size()])) {
+    if (cells[fingerprint] != row_fingerprint(*plan.c, *instance, plan.solver(item))) {
       ++outcome.changed;
+      rows[item].clear();
       continue;
     }
-    pool.reuse(item, rows[item]);
     ++outcome.resumed;
   }
+  return rows;
+}
+
+/// The rows of a run on the process that writes them: each lands in landed.csv at once
+/// (any order) and in runs.csv once every row before it has (item order).
+class RowTable {
+ public:
+  RowTable(std::size_t items, std::ofstream& runs, std::ofstream& landed, const Plan& plan)
+      : rows_(items), ready_(items, 0), runs_(runs), landed_(landed), plan_(plan) {}
+
+  void reuse(std::size_t item, std::string line) {
+    rows_[item].line = std::move(line);
+    rows_[item].reused = true;
+    ready_[item] = 1;
+    landed_ << plan_.study_item(item) << "," << rows_[item].line << "\n";
+  }
+  bool reused(std::size_t item) const { return rows_[item].reused; }
+
+  void land(std::size_t item, Row row) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (ready_[item]) return;  // a rank sent it twice: keep the first
+    landed_ << plan_.study_item(item) << "," << row.line << "\n";
+    landed_.flush();
+    rows_[item] = std::move(row);
+    ready_[item] = 1;
+    cv_.notify_all();
+  }
+
+  /// Writes to runs.csv the rows next in item order; returns how many it holds.
+  std::size_t drain(StudyOutcome& outcome) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    while (written_ < rows_.size() && ready_[written_]) {
+      Row& row = rows_[written_];
+      runs_ << row.line << "\n";
+      if (!row.reused && row.status == Status::limit_reached) ++outcome.limit_rows;
+      std::string().swap(row.line);
+      ++written_;
+    }
+    runs_.flush();
+    return written_;
+  }
+
+  /// Waits until the next row in order lands, `also` holds, or `timeout` passes.
+  template <class Predicate>
+  void wait(std::chrono::microseconds timeout, Predicate also) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait_for(lock, timeout, [&] { return (written_ < rows_.size() && ready_[written_]) || also(); });
+  }
+  void notify() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    cv_.notify_all();
+  }
+  std::size_t written() const { return written_; }
+  std::size_t total() const { return rows_.size(); }
+
+ private:
+  std::vector<Row> rows_;
+  std::vector<char> ready_;
+  std::ofstream& runs_;
+  std::ofstream& landed_;
+  const Plan& plan_;
+  std::size_t written_ = 0;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+};
+
+/// The items still to solve, handed out once each in the plan's claim order.
+class ItemQueue {
+ public:
+  ItemQueue(const Plan& plan, const RowTable& table) {
+    for (std::size_t item : plan.claim_order) {
+      if (!table.reused(item)) order_.push_back(item);
+    }
+  }
+  std::optional<std::size_t> next() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_ || next_ == order_.size()) return std::nullopt;
+    return order_[next_++];
+  }
+  void close() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closed_ = true;
+  }
+
+ private:
+  std::vector<std::size_t> order_;
+  std::size_t next_ = 0;
+  bool closed_ = false;
+  std::mutex mutex_;
+};
+
+/// The cores this process may run on (an MPI launcher or a batch system may bind it to
+/// fewer than the machine has).
+int usable_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+/// The solver threads of one process: each claims an item, solves it and lands its row,
+/// until claims run out, Ctrl-C, or a solve fails (the first failure is kept for join).
+class SolverThreads {
+ public:
+  using Claim = std::function<std::optional<std::size_t>()>;
+  using Land = std::function<void(std::size_t, Row)>;
+
+  SolverThreads(const Plan& plan, const StudyRun& run, Claim claim, Land land, std::function<void()> exited)
+      : plan_(plan), run_(run), claim_(std::move(claim)), land_(std::move(land)), exited_(std::move(exited)) {
+    const int count = run.threads > 0 ? run.threads : usable_cores();
+    running_ = count;
+    for (int t = 0; t < count; ++t) pool_.emplace_back([this] { work(); });
+  }
+  ~SolverThreads() { (void)join(); }
+  SolverThreads(const SolverThreads&) = delete;
+  SolverThreads& operator=(const SolverThreads&) = delete;
+
+  void stop() { stop_ = true; }
+  bool stopped() const { return stop_.load(); }
+  bool finished() const { return running_.load() == 0; }
+  /// Waits for every thread; the first failure of a solve, or null.
+  std::exception_ptr join() {
+    for (auto& t : pool_) {
+      if (t.joinable()) t.join();
+    }
+    return failure_;
+  }
+
+ private:
+  void work() {
+    std::unique_ptr<Game> game;
+    std::size_t game_instance = ~std::size_t{0};
+    while (!stop_.load()) {
+      const std::optional<std::size_t> item = claim_();
+      if (!item) break;
+      try {
+        const std::size_t which = plan_.instance(*item);
+        if (which != game_instance) {
+          game = std::make_unique<Game>(make_instance(*plan_.c, plan_.instances[which]));
+          game_instance = which;
+        }
+        Row row = solve_row(*plan_.c, plan_.columns, plan_.instances[which], *game, plan_.solver(*item), run_.cancel);
+        // A solve cut short by Ctrl-C is not a result: it is redone when the study resumes.
+        if (row.stop == StopReason::cancelled) {
+          stop_ = true;
+          break;
+        }
+        land_(*item, std::move(row));
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!failure_) failure_ = std::current_exception();
+        stop_ = true;
+      }
+      if (run_.cancel && run_.cancel->load()) stop_ = true;
+    }
+    --running_;
+    exited_();
+  }
+
+  const Plan& plan_;
+  const StudyRun& run_;
+  Claim claim_;
+  Land land_;
+  std::function<void()> exited_;
+  std::vector<std::thread> pool_;
+  std::atomic<int> running_{0};
+  std::atomic<bool> stop_{false};
+  std::mutex mutex_;
+  std::exception_ptr failure_;
+};
+
+bool cancelled(const StudyRun& run) { return run.cancel != nullptr && run.cancel->load(); }
+
+/// One process alone: its threads solve every item.
+void solve_here(const Plan& plan, const StudyRun& run, RowTable& table, ItemQueue& queue, StudyOutcome& outcome) {
+  SolverThreads threads(
+      plan, run, [&] { return queue.next(); }, [&](std::size_t item, Row row) { table.land(item, std::move(row)); },
+      [&] { table.notify(); });
+  ProgressBar bar(run.progress, table.total(), table.drain(outcome));
+  while (table.drain(outcome) < table.total() && !threads.finished()) {
+    table.wait(std::chrono::milliseconds(200), [&] { return threads.finished(); });
+    if (cancelled(run)) {
+      queue.close();
+      threads.stop();
+    }
+    bar.update(table.written());
+  }
+  const std::exception_ptr failure = threads.join();
+  table.drain(outcome);
+  bar.finish();
+  if (failure) std::rethrow_exception(failure);
+}
+
+/// Rank 0 of an MPI launch: hands out the items (its own threads take them too), lands
+/// every rank's rows and counts each rank's share of the work.
+void coordinate_ranks(const Plan& plan, const StudyRun& run, RowTable& table, ItemQueue& queue, StudyOutcome& outcome) {
+  Ranks& ranks = *run.ranks;
+  outcome.loads.assign(static_cast<std::size_t>(ranks.size()), RankLoad{});
+  std::mutex load_mutex;
+  const auto count = [&](int rank, const Row& row) {
+    std::lock_guard<std::mutex> lock(load_mutex);
+    RankLoad& load = outcome.loads[static_cast<std::size_t>(rank)];
+    ++load.rows;
+    load.seconds += row.seconds;
+  };
+  SolverThreads threads(
+      plan, run, [&] { return queue.next(); },
+      [&](std::size_t item, Row row) {
+        count(0, row);
+        table.land(item, std::move(row));
+      },
+      [] {});
+  ProgressBar bar(run.progress, table.total(), table.drain(outcome));
+  int listening = ranks.size() - 1;
+  std::string remote_failure;
+  while (listening > 0 || !threads.finished()) {
+    bool heard = false;
+    while (const std::optional<RankMessage> m = ranks.poll()) {
+      heard = true;
+      switch (m->kind) {
+        case RankMessage::Kind::request:
+          ranks.send_item(m->from, queue.next());
+          break;
+        case RankMessage::Kind::row: {
+          Row row = decode_row(m->text);
+          if (m->item >= table.total())
+            throw std::logic_error("rank " + std::to_string(m->from) + " sent an unknown item");
+          count(m->from, row);
+          table.land(static_cast<std::size_t>(m->item), std::move(row));
+          break;
+        }
+        case RankMessage::Kind::failure:
+          if (remote_failure.empty()) remote_failure = "rank " + std::to_string(m->from) + ": " + m->text;
+          queue.close();
+          threads.stop();
+          break;
+        case RankMessage::Kind::bye:
+          --listening;
+          break;
+      }
+    }
+    table.drain(outcome);
+    if (cancelled(run)) {
+      queue.close();
+      threads.stop();
+    }
+    bar.update(table.written());
+    if (!heard) std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  const std::exception_ptr failure = threads.join();
+  table.drain(outcome);
+  bar.finish();
+  if (failure) std::rethrow_exception(failure);
+  if (!remote_failure.empty()) throw std::runtime_error(remote_failure);
+}
+
+/// A rank other than 0: asks rank 0 for items (one ahead of its idle threads, so they do
+/// not wait for the round trip), solves them and sends the rows back. Only this thread
+/// calls MPI.
+void serve_rank_zero(const Plan& plan, const StudyRun& run) {
+  Ranks& ranks = *run.ranks;
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::deque<std::size_t> inbox;
+  std::vector<std::pair<std::size_t, Row>> outbox;
+  bool no_more = false;
+  std::size_t waiting = 0;
+  SolverThreads threads(
+      plan, run,
+      [&]() -> std::optional<std::size_t> {
+        std::unique_lock<std::mutex> lock(mutex);
+        ++waiting;
+        cv.notify_all();
+        cv.wait(lock, [&] { return !inbox.empty() || no_more; });
+        --waiting;
+        if (inbox.empty()) return std::nullopt;
+        const std::size_t item = inbox.front();
+        inbox.pop_front();
+        return item;
+      },
+      [&](std::size_t item, Row row) {
+        std::lock_guard<std::mutex> lock(mutex);
+        outbox.emplace_back(item, std::move(row));
+        cv.notify_all();
+      },
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        cv.notify_all();
+      });
+  for (;;) {
+    std::vector<std::pair<std::size_t, Row>> rows;
+    bool want = false, done = false;
+    {
+      std::unique_lock<std::mutex> lock(mutex);
+      cv.wait_for(lock, std::chrono::milliseconds(20),
+                  [&] { return !outbox.empty() || (!no_more && inbox.size() <= waiting) || threads.finished(); });
+      if (threads.stopped() || cancelled(run)) no_more = true;
+      rows.swap(outbox);
+      want = !no_more && inbox.size() <= waiting;
+      done = threads.finished() && rows.empty() && outbox.empty();
+      cv.notify_all();
+    }
+    for (const auto& [item, row] : rows) ranks.send_row(item, encode_row(row));
+    if (done) break;
+    if (want) {
+      const std::optional<std::size_t> item = ranks.request_item();
+      std::lock_guard<std::mutex> lock(mutex);
+      if (item) {
+        inbox.push_back(*item);
+      } else {
+        no_more = true;
+      }
+      cv.notify_all();
+    }
+  }
+  const std::exception_ptr failure = threads.join();
+  if (failure) {
+    try {
+      std::rethrow_exception(failure);
+    } catch (const std::exception& e) {
+      ranks.send_failure(e.what());
+    } catch (...) {
+      ranks.send_failure("unknown error");
+    }
+  }
+  ranks.send_bye();
+  if (failure) throw RankStopped(70);
 }
 
 /// Refuses, before anything is built or written, a study whose row count alone is absurd.
@@ -455,6 +823,18 @@ void check_planned_rows(const StudyConfig& c) {
 }
 
 }  // namespace
+
+StudyShard parse_shard(const std::string& text, const std::string& where) {
+  StudyShard shard;
+  char slash = 0;
+  std::string rest;
+  std::istringstream in(text);
+  if (!(in >> shard.index >> slash >> shard.count) || slash != '/' || (in >> rest) || shard.count < 1 ||
+      shard.index < 1 || shard.index > shard.count) {
+    throw InvalidInput(where, "\"" + text + "\" is not a shard I/K with 1 <= I <= K (e.g. 3/8)");
+  }
+  return shard;
+}
 
 std::vector<std::string> csv_cells(const std::string& line) {
   std::vector<std::string> out;
@@ -497,33 +877,73 @@ void write_atomically(const std::string& path, const std::string& text) {
 
 StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
   const auto start = std::chrono::steady_clock::now();
-  check_planned_rows(c);
-  const std::vector<InstanceSpec> instances = study_instances(c);
-  const std::vector<std::string> columns = runs_columns(c);
-  const std::size_t total = instances.size() * c.solvers.size();
-
+  Ranks* ranks = run.ranks != nullptr && run.ranks->distributed() ? run.ranks : nullptr;
+  const bool writer = ranks == nullptr || ranks->rank() == 0;
   const fs::path dir(run.output_dir);
+  const std::string config = config_fingerprint(c);
+  Plan plan;
+  std::string shard, header;
+  std::vector<std::string> kept;
+  StudyOutcome outcome;
+  // Everything that can refuse the study happens here, on every rank, before any rank
+  // starts: an error anywhere stops them all.
+  const auto prepare = [&] {
+    check_planned_rows(c);
+    plan = make_plan(c, run.shard, ranks != nullptr);
+    shard = shard_text(plan, run.shard);
+    header = header_line(plan.columns);
+    if (writer) kept = reusable_rows(plan, earlier_rows(dir, config, shard, header, plan), outcome);
+  };
+  if (ranks != nullptr) {
+    ranks->agree(prepare);
+  } else {
+    prepare();
+  }
+  if (!writer) {
+    serve_rank_zero(plan, run);
+    return outcome;
+  }
+  outcome.planned = plan.items();
+
   fs::create_directories(dir);
   const fs::path marker = dir / "INCOMPLETE";
-  StudyOutcome outcome;
-  const std::string config = config_fingerprint(c);
-  const std::string header = header_line(columns);
-  RowPool pool(c, columns, instances, run);
-  reuse_earlier_rows(c, columns, instances, earlier_rows(dir, config, header, total), pool, outcome);
   write_atomically((dir / "config.json").string(), config);
+  if (shard.empty()) {
+    fs::remove(dir / "shard.json");
+  } else {
+    write_atomically((dir / "shard.json").string(), shard);
+  }
   std::ofstream(marker) << "this study is not finished: rerun the same command to resume\n";
   for (const char* stale : {"summary.csv", "summary.md"}) fs::remove(dir / stale);
 
-  // Written afresh: kept rows land again in item order as soon as the rows before them.
+  // Both written afresh: kept rows go to landed.csv at once and to runs.csv in item order.
+  std::ofstream landed(dir / "landed.csv", std::ios::binary | std::ios::trunc);
+  landed << "item," << header << "\n";
   std::ofstream out(dir / "runs.csv", std::ios::binary | std::ios::trunc);
   out << header << "\n";
-  outcome.rows = pool.run(out, outcome);
+  RowTable table(plan.items(), out, landed, plan);
+  for (std::size_t item = 0; item < kept.size(); ++item) {
+    if (!kept[item].empty()) table.reuse(item, std::move(kept[item]));
+  }
+  landed.flush();
+  ItemQueue queue(plan, table);
+  if (ranks != nullptr) {
+    coordinate_ranks(plan, run, table, queue, outcome);
+  } else {
+    solve_here(plan, run, table, queue, outcome);
+  }
+  outcome.rows = table.written();
   out.close();
-  outcome.interrupted = outcome.rows < total;
+  landed.close();
+  outcome.interrupted = outcome.rows < plan.items();
   if (!outcome.interrupted) {
-    write_summaries(dir.string());
-    // The convergence example belongs to generated studies: instance files have their own.
-    if (c.instances_dir.empty()) write_evolution(c, dir);
+    fs::remove(dir / "landed.csv");
+    // A shard's summaries would be of part of the study: merge_shards writes them.
+    if (!run.shard.active()) {
+      write_summaries(dir.string());
+      // The convergence example belongs to generated studies: instance files have their own.
+      if (c.instances_dir.empty()) write_evolution(c, dir.string());
+    }
     fs::remove(marker);
   }
   outcome.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -57,11 +57,34 @@ StudyConfig parse_study_config(const std::string& text);
 /// study. Saved as the output directory's config.json.
 nlohmann::ordered_json study_config_to_json(const StudyConfig& config);
 
+/// Which part of a study one process runs (`--shard I/K`, 1 <= I <= K): a deterministic
+/// share of the instances, balanced by an estimate of their cost, not by their count. The
+/// K shard directories are joined by merge_shards. count 0: the whole study.
+struct StudyShard {
+  int index = 0;
+  int count = 0;
+  bool active() const { return count > 0; }
+};
+/// "I/K" as a shard; InvalidInput naming `where` otherwise.
+StudyShard parse_shard(const std::string& text, const std::string& where = "--shard");
+
+class Ranks;
+
 struct StudyRun {
   std::string output_dir = "study-out";
-  int threads = 0;                            ///< 0: every core
+  int threads = 0;                            ///< 0: every core this process may run on
   const std::atomic<bool>* cancel = nullptr;  ///< Ctrl-C
   std::ostream* progress = nullptr;           ///< a terminal to draw a progress bar on, or null
+  StudyShard shard;                           ///< the whole study unless active
+  /// The ranks of an MPI launch, which share the items (rank 0 writes every file), or null
+  /// for this process alone. Every rank calls run_study with the same config and run.
+  Ranks* ranks = nullptr;
+};
+
+/// What one rank solved in a distributed study (rank 0 counts its own threads' rows too).
+struct RankLoad {
+  std::size_t rows = 0;
+  double seconds = 0;  ///< the solves' own times
 };
 
 struct StudyOutcome {
@@ -70,16 +93,39 @@ struct StudyOutcome {
   std::size_t changed = 0;       ///< earlier rows recomputed: their instance or solver options changed
   std::size_t reprogrammed = 0;  ///< earlier rows recomputed: another build of the program wrote them
   std::size_t limit_rows = 0;    ///< rows of this run whose solver hit a limit
+  std::size_t planned = 0;       ///< rows this run is to hold (a shard's share, or the whole study)
   bool interrupted = false;
   double seconds = 0;
+  std::vector<RankLoad> loads;  ///< per rank, on rank 0 of a distributed run; empty otherwise
 };
 
-/// Runs the study into run.output_dir: runs.csv (one row per instance x solver, appended
-/// and flushed as each finishes, in a fixed order whatever the thread count), then
-/// summary.csv, summary.md and evolution.csv. A rerun into the same directory resumes.
-/// A bad instance file is InvalidInput; a worker's bug or bad_alloc reaches the caller as
-/// it was thrown.
+/// Runs the study into run.output_dir: runs.csv (one row per instance x solver, written in
+/// a fixed order whatever the thread or rank count), then summary.csv, summary.md and
+/// evolution.csv. Each row is also appended to landed.csv the moment it is solved, so a
+/// crash loses only the solves in flight; a rerun into the same directory resumes from
+/// both files. A shard writes config.json, shard.json and its rows only (merge_shards
+/// writes the summaries). A bad instance file is InvalidInput; a worker's bug or bad_alloc
+/// reaches the caller as it was thrown. With run.ranks, every rank calls this; ranks
+/// other than 0 return an empty outcome, and an error on any rank stops every rank
+/// (rank 0 throws it, the others RankStopped).
 StudyOutcome run_study(const StudyConfig& config, const StudyRun& run);
+
+struct MergeOutcome {
+  std::size_t rows = 0;
+  int shards = 0;
+  bool generated = false;  ///< a generated study (evolution.csv written), not instance files
+};
+
+/// Joins the directories of shards 1/K..K/K of one study into `output`: config.json,
+/// runs.csv in the single run's order (so it equals a single run's, timing aside),
+/// summaries and evolution.csv. Refuses (InvalidInput, naming the directory or shard) a
+/// directory that is not a finished shard, shards of different studies or of different
+/// K, a shard given twice and a missing one, before writing anything.
+MergeOutcome merge_shards(const std::vector<std::string>& shard_dirs, const std::string& output);
+
+/// evolution.csv in `dir`: the profile after each move of Algorithm 1 on the config's
+/// convergence example (nothing when it has none).
+void write_evolution(const StudyConfig& config, const std::string& dir);
 
 /// The header of runs.csv: the shared columns, with the columns of the study's solvers'
 /// reports (each once, in the order of the solvers) before the timing columns.

@@ -9,6 +9,7 @@ target_include_directories(platoon_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(platoon_tests PRIVATE platoon_cli_lib GTest::gtest GTest::gtest_main)
 target_compile_definitions(platoon_tests PRIVATE
   PLATOON_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  PLATOON_BINARY="$<TARGET_FILE:platoon>")
+  PLATOON_BINARY="$<TARGET_FILE:platoon>"
+  PLATOON_MPIEXEC="$<$<BOOL:${PLATOON_WITH_MPI}>:${MPIEXEC_EXECUTABLE}>")
 add_dependencies(platoon_tests platoon)
 gtest_discover_tests(platoon_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,26 @@
+// The ranks of a build without MPI: one process, rank 0 of 1.
+#include <stdexcept>
+
+#include "study/ranks.hpp"
+
+namespace platoon {
+
+Ranks::Ranks() = default;
+Ranks::~Ranks() = default;
+
+Ranks& Ranks::world() {
+  static Ranks ranks;
+  return ranks;
+}
+
+void Ranks::agree(const std::function<void()>& step) { step(); }
+
+std::optional<RankMessage> Ranks::poll() { return std::nullopt; }
+
+void Ranks::send_item(int, std::optional<std::uint64_t>) { throw std::logic_error("no other ranks"); }
+std::optional<std::uint64_t> Ranks::request_item() { throw std::logic_error("no rank 0 to ask"); }
+void Ranks::send_row(std::uint64_t, const std::string&) { throw std::logic_error("no rank 0 to send to"); }
+void Ranks::send_failure(const std::string&) { throw std::logic_error("no rank 0 to send to"); }
+void Ranks::send_bye() { throw std::logic_error("no rank 0 to send to"); }
+
+}  // namespace platoon
