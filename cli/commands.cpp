@@ -246,8 +246,9 @@ int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomi
   if (ranks.rank() != 0) return 0;
   const std::string runs = (fs::path(args.output) / "runs.csv").string();
   if (outcome.interrupted) {
-    err << "platoon study: interrupted after " << outcome.rows << " of " << outcome.planned
-        << " rows; they are kept in " << runs << " (and landed.csv). Run the same command again to resume.\n";
+    err << "platoon study: interrupted with " << outcome.kept << " of " << outcome.planned << " rows done and kept ("
+        << runs << " holds the first " << outcome.rows
+        << " in order, landed.csv all of them). Run the same command again to resume.\n";
     return 130;
   }
   if (outcome.changed > 0) {
@@ -270,7 +271,7 @@ int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomi
   }
   const bool plotted = args.plots && draw_plots(args.output, err);
   err << "platoon study: results in " << (fs::path(args.output) / "").string() << " (runs.csv, summary.csv, summary.md"
-      << (config.instances_dir.empty() ? ", evolution.csv" : "")
+      << (fs::exists(fs::path(args.output) / "evolution.csv") ? ", evolution.csv" : "")
       << (plotted ? ", plots; plots.json says what each shows" : "") << ")\n";
   return 0;
 }
@@ -281,8 +282,8 @@ int run_merge(const MergeArgs& args, std::ostream& err) {
       << (fs::path(args.output) / "runs.csv").string() << "\n";
   const bool plotted = args.plots && draw_plots(args.output, err);
   err << "platoon merge: results in " << (fs::path(args.output) / "").string() << " (runs.csv, summary.csv, summary.md"
-      << (outcome.generated ? ", evolution.csv" : "") << (plotted ? ", plots; plots.json says what each shows" : "")
-      << ")\n";
+      << (fs::exists(fs::path(args.output) / "evolution.csv") ? ", evolution.csv" : "")
+      << (plotted ? ", plots; plots.json says what each shows" : "") << ")\n";
   return 0;
 }
 

@@ -134,7 +134,7 @@ MergeOutcome merge_shards(const std::vector<std::string>& shard_dirs, const std:
     for (std::size_t k = 0; k < solvers; ++k) runs += shard->rows[position * solvers + k] + "\n";
   }
   fs::create_directories(dir);
-  for (const char* stale : {"INCOMPLETE", "landed.csv", "shard.json", "summary.csv", "summary.md"}) {
+  for (const char* stale : {"INCOMPLETE", "landed.csv", "shard.json", "summary.csv", "summary.md", "evolution.csv"}) {
     fs::remove(dir / stale);
   }
   write_atomically((dir / "config.json").string(), first.config);

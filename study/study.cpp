@@ -496,6 +496,7 @@ class RowTable {
     rows_[item].line = std::move(line);
     rows_[item].reused = true;
     ready_[item] = 1;
+    ++reused_count_;
     landed_ << plan_.study_item(item) << "," << rows_[item].line << "\n";
   }
   bool reused(std::size_t item) const { return rows_[item].reused; }
@@ -507,6 +508,7 @@ class RowTable {
     landed_.flush();
     rows_[item] = std::move(row);
     ready_[item] = 1;
+    ++landed_count_;
     cv_.notify_all();
   }
 
@@ -536,6 +538,11 @@ class RowTable {
   }
   std::size_t written() const { return written_; }
   std::size_t total() const { return rows_.size(); }
+  /// Rows done: kept from an earlier run or landed in this one.
+  std::size_t done() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return reused_count_ + landed_count_;
+  }
 
  private:
   std::vector<Row> rows_;
@@ -543,8 +550,8 @@ class RowTable {
   std::ofstream& runs_;
   std::ofstream& landed_;
   const Plan& plan_;
-  std::size_t written_ = 0;
-  std::mutex mutex_;
+  std::size_t written_ = 0, reused_count_ = 0, landed_count_ = 0;
+  mutable std::mutex mutex_;
   std::condition_variable cv_;
 };
 
@@ -933,6 +940,7 @@ StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
     solve_here(plan, run, table, queue, outcome);
   }
   outcome.rows = table.written();
+  outcome.kept = table.done();
   out.close();
   landed.close();
   outcome.interrupted = outcome.rows < plan.items();

@@ -88,7 +88,8 @@ struct RankLoad {
 };
 
 struct StudyOutcome {
-  std::size_t rows = 0;          ///< rows in runs.csv now
+  std::size_t rows = 0;          ///< rows in runs.csv now (in item order)
+  std::size_t kept = 0;          ///< rows done and on disk now, in runs.csv or landed.csv
   std::size_t resumed = 0;       ///< rows of an earlier run kept (their fingerprints match)
   std::size_t changed = 0;       ///< earlier rows recomputed: their instance or solver options changed
   std::size_t reprogrammed = 0;  ///< earlier rows recomputed: another build of the program wrote them
