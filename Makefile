@@ -4,7 +4,7 @@
 BUILD ?= build
 JOBS ?= 2
 
-.PHONY: deps configure build run example test bench limits clean
+.PHONY: deps configure build run example test bench limits distributed clean
 
 deps:
 	bash scripts/install-deps.sh
@@ -40,6 +40,10 @@ bench: configure
 # Requested against actual stop time and peak memory per solver (README's limits table).
 limits: build
 	bash bench/limits.sh $(BUILD)
+
+# MPI ranks and shards against one process (README's "Studies past one machine" tables).
+distributed: build
+	/usr/bin/python3 bench/distributed.py $(BUILD)
 
 clean:
 	rm -rf $(BUILD) $(STUDY_OUT)

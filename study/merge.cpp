@@ -67,6 +67,7 @@ std::string shard_name(const Shard& s) { return "shard " + std::to_string(s.inde
 MergeOutcome merge_shards(const std::vector<std::string>& shard_dirs, const std::string& output) {
   if (shard_dirs.empty()) throw InvalidInput("merge", "no shard directories given");
   std::vector<Shard> shards;
+  shards.reserve(shard_dirs.size());
   for (const std::string& dir : shard_dirs) shards.push_back(read_shard(dir));
   const Shard& first = shards.front();
   std::map<int, const Shard*> by_index;

@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace platoon {
 
@@ -56,12 +57,14 @@ class Ranks {
   // Rank 0.
   /// A message from another rank, or none waiting.
   std::optional<RankMessage> poll();
-  /// Answers a request: the next item, or none (no more work).
-  void send_item(int to, std::optional<std::uint64_t> item);
+  /// Answers a request: the next items, or none (no more work).
+  void send_items(int to, const std::vector<std::uint64_t>& items);
 
   // Other ranks.
-  /// Asks rank 0 for work and waits for its answer.
-  std::optional<std::uint64_t> request_item();
+  /// Asks rank 0 for work and waits for its answer (empty: no more work). Waits by
+  /// polling with short sleeps rather than in MPI_Recv, which spins in Open MPI and would
+  /// take the core from this rank's solver threads.
+  std::vector<std::uint64_t> request_items();
   void send_row(std::uint64_t item, const std::string& text);
   void send_failure(const std::string& what);
   void send_bye();

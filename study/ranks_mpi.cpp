@@ -5,9 +5,11 @@
 #define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <thread>
 #include <vector>
 
 #include "model/errors.hpp"
@@ -17,7 +19,6 @@ namespace platoon {
 namespace {
 
 enum Tag : int { kRequest = 1, kItem, kRow, kFailure, kBye, kAgree };
-constexpr std::uint64_t kNoItem = ~std::uint64_t{0};
 
 /// Started by an MPI launcher: mpirun/mpiexec of Open MPI or MPICH, or srun with PMI/PMIx.
 bool launched_by_mpi() {
@@ -134,17 +135,24 @@ std::optional<RankMessage> Ranks::poll() {
   return m;
 }
 
-void Ranks::send_item(int to, std::optional<std::uint64_t> item) {
-  const std::uint64_t value = item ? *item : kNoItem;
-  MPI_Send(&value, 1, MPI_UINT64_T, to, kItem, MPI_COMM_WORLD);
+void Ranks::send_items(int to, const std::vector<std::uint64_t>& items) {
+  MPI_Send(items.data(), static_cast<int>(items.size()), MPI_UINT64_T, to, kItem, MPI_COMM_WORLD);
 }
 
-std::optional<std::uint64_t> Ranks::request_item() {
+std::vector<std::uint64_t> Ranks::request_items() {
   MPI_Send(nullptr, 0, MPI_BYTE, 0, kRequest, MPI_COMM_WORLD);
-  std::uint64_t value = kNoItem;
-  MPI_Recv(&value, 1, MPI_UINT64_T, 0, kItem, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-  if (value == kNoItem) return std::nullopt;
-  return value;
+  MPI_Status status;
+  for (;;) {
+    int arrived = 0;
+    MPI_Iprobe(0, kItem, MPI_COMM_WORLD, &arrived, &status);
+    if (arrived != 0) break;
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
+  }
+  int count = 0;
+  MPI_Get_count(&status, MPI_UINT64_T, &count);
+  std::vector<std::uint64_t> items(static_cast<std::size_t>(count));
+  MPI_Recv(items.data(), count, MPI_UINT64_T, 0, kItem, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  return items;
 }
 
 void Ranks::send_row(std::uint64_t item, const std::string& text) { send_text(kRow, item, text); }

@@ -17,8 +17,8 @@ void Ranks::agree(const std::function<void()>& step) { step(); }
 
 std::optional<RankMessage> Ranks::poll() { return std::nullopt; }
 
-void Ranks::send_item(int, std::optional<std::uint64_t>) { throw std::logic_error("no other ranks"); }
-std::optional<std::uint64_t> Ranks::request_item() { throw std::logic_error("no rank 0 to ask"); }
+void Ranks::send_items(int, const std::vector<std::uint64_t>&) { throw std::logic_error("no other ranks"); }
+std::vector<std::uint64_t> Ranks::request_items() { throw std::logic_error("no rank 0 to ask"); }
 void Ranks::send_row(std::uint64_t, const std::string&) { throw std::logic_error("no rank 0 to send to"); }
 void Ranks::send_failure(const std::string&) { throw std::logic_error("no rank 0 to send to"); }
 void Ranks::send_bye() { throw std::logic_error("no rank 0 to send to"); }

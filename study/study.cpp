@@ -560,13 +560,33 @@ class ItemQueue {
  public:
   ItemQueue(const Plan& plan, const RowTable& table) {
     for (std::size_t item : plan.claim_order) {
-      if (!table.reused(item)) order_.push_back(item);
+      if (table.reused(item)) continue;
+      order_.push_back(item);
+      cost_.push_back(plan.costs.empty() ? 1.0 : plan.costs[plan.instance(item)]);
+      remaining_cost_ += cost_.back();
     }
   }
   std::optional<std::size_t> next() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_ || next_ == order_.size()) return std::nullopt;
+    remaining_cost_ -= cost_[next_];
     return order_[next_++];
+  }
+  /// The next items for a rank of `ranks`: a chunk worth about a (4 x ranks)-th of the
+  /// estimated work left, at least one item (guided self-scheduling, weighted by cost),
+  /// so that cheap items travel in bulk and dear ones alone; none when there is no more.
+  std::vector<std::uint64_t> next_chunk(int ranks) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<std::uint64_t> chunk;
+    if (closed_) return chunk;
+    const double target = remaining_cost_ / (4.0 * ranks);
+    double taken = 0;
+    while (next_ < order_.size() && chunk.size() < 512 && (chunk.empty() || taken + cost_[next_] <= target)) {
+      taken += cost_[next_];
+      remaining_cost_ -= cost_[next_];
+      chunk.push_back(order_[next_++]);
+    }
+    return chunk;
   }
   void close() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -575,6 +595,8 @@ class ItemQueue {
 
  private:
   std::vector<std::size_t> order_;
+  std::vector<double> cost_;  ///< estimated, per entry of order_
+  double remaining_cost_ = 0;
   std::size_t next_ = 0;
   bool closed_ = false;
   std::mutex mutex_;
@@ -710,7 +732,7 @@ void coordinate_ranks(const Plan& plan, const StudyRun& run, RowTable& table, It
       heard = true;
       switch (m->kind) {
         case RankMessage::Kind::request:
-          ranks.send_item(m->from, queue.next());
+          ranks.send_items(m->from, queue.next_chunk(ranks.size()));
           break;
         case RankMessage::Kind::row: {
           Row row = decode_row(m->text);
@@ -736,7 +758,8 @@ void coordinate_ranks(const Plan& plan, const StudyRun& run, RowTable& table, It
       threads.stop();
     }
     bar.update(table.written());
-    if (!heard) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    // Idle: sleep rather than spin, which would take the core from this rank's solvers.
+    if (!heard) std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
   const std::exception_ptr failure = threads.join();
   table.drain(outcome);
@@ -794,13 +817,10 @@ void serve_rank_zero(const Plan& plan, const StudyRun& run) {
     for (const auto& [item, row] : rows) ranks.send_row(item, encode_row(row));
     if (done) break;
     if (want) {
-      const std::optional<std::size_t> item = ranks.request_item();
+      const std::vector<std::uint64_t> items = ranks.request_items();
       std::lock_guard<std::mutex> lock(mutex);
-      if (item) {
-        inbox.push_back(*item);
-      } else {
-        no_more = true;
-      }
+      inbox.insert(inbox.end(), items.begin(), items.end());
+      if (items.empty()) no_more = true;
       cv.notify_all();
     }
   }
