@@ -12,13 +12,6 @@ namespace platoon {
 namespace fs = std::filesystem;
 namespace {
 
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
 /// One finished shard directory as merge reads it.
 struct Shard {
   std::string dir;
@@ -39,9 +32,9 @@ Shard read_shard(const std::string& dir) {
   }
   Shard s;
   s.dir = dir;
-  s.config = read_file(d / "config.json");
+  s.config = file_bytes((d / "config.json").string());
   try {
-    const nlohmann::json j = nlohmann::json::parse(read_file(d / "shard.json"));
+    const nlohmann::json j = nlohmann::json::parse(file_bytes((d / "shard.json").string()));
     if (j.at("format") != "platoon-shard/1") throw InvalidInput(dir + "/shard.json", "unknown format");
     s.index = j.at("shard").get<int>();
     s.count = j.at("of").get<int>();
@@ -127,7 +120,7 @@ MergeOutcome merge_shards(const std::vector<std::string>& shard_dirs, const std:
       throw InvalidInput(output, "is one of the shards; choose another --output");
   }
   const fs::path dir(output);
-  if (fs::exists(dir / "runs.csv") && read_file(dir / "config.json") != first.config) {
+  if (fs::exists(dir / "runs.csv") && file_bytes((dir / "config.json").string()) != first.config) {
     throw InvalidInput(output, "holds results of a different study (config.json differs); choose another --output");
   }
   std::string runs = header + "\n";

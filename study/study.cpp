@@ -393,13 +393,6 @@ std::string shard_text(const Plan& plan, StudyShard shard) {
   return j.dump() + "\n";
 }
 
-std::string read_whole(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
 /// The complete lines of a file being appended to (a half-written last line is dropped).
 std::vector<std::string> complete_lines(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -419,11 +412,11 @@ std::vector<std::string> earlier_rows(const fs::path& dir, const std::string& co
                                       const std::string& header, const Plan& plan) {
   const fs::path runs = dir / "runs.csv", landed = dir / "landed.csv";
   if (!fs::exists(runs) && !fs::exists(landed)) return {};
-  if (read_whole(dir / "config.json") != config) {
+  if (file_bytes((dir / "config.json").string()) != config) {
     throw InvalidInput(dir.string(),
                        "holds results of a different study (config.json differs); choose another --output");
   }
-  const std::string old_shard = fs::exists(dir / "shard.json") ? read_whole(dir / "shard.json") : "";
+  const std::string old_shard = fs::exists(dir / "shard.json") ? file_bytes((dir / "shard.json").string()) : "";
   if (old_shard != shard) {
     throw InvalidInput(dir.string(),
                        old_shard.empty() ? "holds a whole run of this study, not a shard; choose another --output"
@@ -890,6 +883,13 @@ std::vector<std::string> runs_columns(const StudyConfig& config) {
   }
   columns.insert(columns.end(), kBackColumns.begin(), kBackColumns.end());
   return columns;
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
 }
 
 void write_atomically(const std::string& path, const std::string& text) {

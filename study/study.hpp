@@ -148,6 +148,9 @@ const std::string& program_version();
 /// The cells of a runs.csv line (no field holds a comma; an empty last cell is kept).
 std::vector<std::string> csv_cells(const std::string& line);
 
+/// The bytes of a file of a study's directory, or "" when it is missing or unreadable.
+std::string file_bytes(const std::string& path);
+
 /// Writes `text` to `path` through a temporary file, so a reader never sees half of it.
 void write_atomically(const std::string& path, const std::string& text);
 

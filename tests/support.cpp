@@ -1,12 +1,21 @@
 #include "tests/support.hpp"
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 
 #include "solvers/registry.hpp"
 
 #include <memory>
 
 namespace platoon::testing {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
 
 Instance random_small_instance(Rng& rng, int max_vehicles, int max_nodes) {
   const int nodes = 2 + static_cast<int>(rng.below(static_cast<std::uint64_t>(max_nodes - 1)));

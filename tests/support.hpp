@@ -27,6 +27,9 @@ Profile decode_profile(const Game& game, long long code);
 /// PLATOON_WITH_CBC).
 bool has_engine(const std::string& name);
 
+/// A file's bytes ("" when it cannot be read).
+std::string slurp(const std::string& path);
+
 /// Number of profiles (product of action counts).
 long long profile_count(const Game& game);
 

@@ -21,12 +21,7 @@ struct CommandRun {
   std::string err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+using platoon::testing::slurp;
 
 class Cli : public ::testing::Test {
  protected:

@@ -13,18 +13,14 @@
 
 #include "model/errors.hpp"
 #include "study/study.hpp"
+#include "tests/support.hpp"
 
 namespace platoon {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::slurp;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;
