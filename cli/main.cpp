@@ -212,10 +212,12 @@ int run_command(int argc, char** argv) {
     return 2;
   } catch (const std::bad_alloc&) {
     std::cerr << "platoon: out of memory\n";
+    ranks.abort(4);  // the other ranks may be waiting for this one
     return 4;
   } catch (const std::exception& e) {
     // A bug, not bad input: say so rather than let the runtime abort.
     std::cerr << "platoon: internal error: " << e.what() << "\n";
+    ranks.abort(70);
     return 70;
   }
   return 0;

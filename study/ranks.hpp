@@ -69,6 +69,10 @@ class Ranks {
   void send_failure(const std::string& what);
   void send_bye();
 
+  /// Ends every rank at once (MPI_Abort) after an error on this one that the others
+  /// cannot know of; nothing when not distributed.
+  void abort(int status);
+
   Ranks(const Ranks&) = delete;
   Ranks& operator=(const Ranks&) = delete;
   ~Ranks();

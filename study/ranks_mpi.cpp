@@ -60,6 +60,10 @@ Ranks& Ranks::world() {
   return ranks;
 }
 
+void Ranks::abort(int status) {
+  if (distributed()) MPI_Abort(MPI_COMM_WORLD, status);
+}
+
 void Ranks::agree(const std::function<void()>& step) {
   if (!distributed()) {
     step();

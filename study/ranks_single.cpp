@@ -13,6 +13,8 @@ Ranks& Ranks::world() {
   return ranks;
 }
 
+void Ranks::abort(int) {}
+
 void Ranks::agree(const std::function<void()>& step) { step(); }
 
 std::optional<RankMessage> Ranks::poll() { return std::nullopt; }

@@ -919,7 +919,16 @@ StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
     plan = make_plan(c, run.shard, ranks != nullptr);
     shard = shard_text(plan, run.shard);
     header = header_line(plan.columns);
-    if (writer) kept = reusable_rows(plan, earlier_rows(dir, config, shard, header, plan), outcome);
+    if (!writer) return;
+    kept = reusable_rows(plan, earlier_rows(dir, config, shard, header, plan), outcome);
+    std::error_code error;
+    fs::create_directories(dir, error);
+    if (error || !fs::is_directory(dir)) {
+      throw InvalidInput(dir.string(),
+                         "cannot create the output directory" +
+                             (error ? " (" + error.message() + ")" : std::string(" (a file is in the way)")));
+    }
+    write_atomically((dir / "config.json").string(), config);
   };
   if (ranks != nullptr) {
     ranks->agree(prepare);
@@ -932,9 +941,7 @@ StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
   }
   outcome.planned = plan.items();
 
-  fs::create_directories(dir);
   const fs::path marker = dir / "INCOMPLETE";
-  write_atomically((dir / "config.json").string(), config);
   if (shard.empty()) {
     fs::remove(dir / "shard.json");
   } else {

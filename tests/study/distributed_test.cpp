@@ -176,6 +176,18 @@ TEST_F(Distributed, MergeRefusesMissingDuplicatedForeignAndUnfinishedShardsWriti
   EXPECT_NE(refusal(dirs).find("rows, not the"), std::string::npos);
 }
 
+TEST_F(Distributed, AnOutputDirectoryThatCannotBeMadeIsBadInput) {
+  std::ofstream(base_ / "file") << "in the way\n";
+  try {
+    run("file/out");
+    ADD_FAILURE() << "a study ran into a path under a file";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot create the output directory"), std::string::npos) << e.what();
+  }
+  const std::vector<std::string> dirs = shard_dirs(2);
+  EXPECT_THROW(merge_shards(dirs, (base_ / "file" / "merged").string()), InvalidInput);
+}
+
 TEST_F(Distributed, AShardResumesAndRefusesAnotherShardsDirectory) {
   run("s", StudyShard{1, 2});
   const StudyOutcome again = run("s", StudyShard{1, 2});
@@ -224,11 +236,12 @@ CommandRun run_command(const std::string& command, const fs::path& err) {
 }
 
 /// `mpiexec -np 2` of the platoon binary, allowed to run as root (CI does), and without
-/// leak checks under AddressSanitizer: Open MPI's own allocations are never freed.
+/// leak checks under AddressSanitizer: Open MPI's own allocations are never freed. A
+/// rank left waiting would hang the job: `timeout` turns that into a failure.
 std::string mpi(int ranks) {
   return std::string(
              "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
-             "ASAN_OPTIONS=detect_leaks=0 ") +
+             "ASAN_OPTIONS=detect_leaks=0 timeout 300 ") +
          PLATOON_MPIEXEC + " -np " + std::to_string(ranks) + " " + PLATOON_BINARY;
 }
 
@@ -266,6 +279,15 @@ TEST_F(Distributed, MpiRefusesBadInputOnceWithExitTwo) {
   EXPECT_EQ(messages, 1u) << bad.err;  // rank 0 speaks for all
   EXPECT_NE(bad.err.find("seeds"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(base_ / "o"));
+
+  // An output directory rank 0 cannot create (a file is in the way): every rank stops.
+  const fs::path good = base_ / "good.json";
+  std::ofstream(good) << kConfig;
+  std::ofstream(base_ / "file") << "in the way\n";
+  const CommandRun blocked =
+      run_command(mpi(2) + " study " + good.string() + " --output " + (base_ / "file" / "out").string(), base_ / "err");
+  EXPECT_EQ(blocked.status, 2) << blocked.err;
+  EXPECT_NE(blocked.err.find("cannot create the output directory"), std::string::npos) << blocked.err;
 
   // Only the study runs over ranks.
   const CommandRun solve = run_command(mpi(2) + " solve instances/paper-5-vehicles.json", base_ / "err");
