@@ -89,7 +89,9 @@ CLI::App* add_study(CLI::App& app, StudyArgs& st) {
   study->add_option("config", st.config, "study config (platoon-study/1); default: the paper's study");
   study->add_option("--instances", st.instances, "solve every .json instance file in this directory instead");
   study->add_option("--output", st.output, "output directory")->capture_default_str();
-  study->add_option("--threads", st.threads, "worker threads; 0 for every core")
+  study
+      ->add_option("--threads", st.threads,
+                   "worker threads; 0 for every core this process may use (under mpirun: the rank's cores)")
       ->check(CLI::Range(0, 256))
       ->capture_default_str();
   study->add_flag("!--no-plots", st.plots, "skip the matplotlib plots");
@@ -192,6 +194,11 @@ int run_command(int argc, char** argv) {
   // A batch system or mpirun ends a job with SIGTERM: the rows solved so far are kept.
   std::signal(SIGTERM, on_interrupt);
   platoon::Ranks& ranks = platoon::Ranks::world();
+  if (ranks.distributed() && !ranks.has_mpi()) {
+    std::cerr << "platoon: this build has no MPI (PLATOON_WITH_MPI is OFF), so its " << ranks.size()
+              << " processes would each run the whole study: run it without mpirun, or build with MPI\n";
+    return 2;
+  }
   if (ranks.distributed() && !*study) {
     std::cerr << "platoon: only `platoon study` runs over the ranks of an MPI launch; run this command without "
                  "mpirun\n";

@@ -46,6 +46,10 @@ class Ranks {
   int rank() const { return rank_; }
   int size() const { return size_; }
   bool distributed() const { return size_ > 1; }
+  /// False in a build without MPI. Such a build started by an MPI launcher still learns
+  /// its rank and size from the launcher's variables, so that it can refuse to run as K
+  /// processes that would each write the whole study.
+  bool has_mpi() const;
   /// "Open MPI v4.1.4" or the like; empty when not distributed.
   const std::string& library() const { return library_; }
 

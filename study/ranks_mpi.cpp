@@ -51,6 +51,8 @@ Ranks::Ranks() {
   if (const std::size_t comma = library_.find(','); comma != std::string::npos) library_.resize(comma);
 }
 
+bool Ranks::has_mpi() const { return true; }
+
 Ranks::~Ranks() {
   if (initialised_) MPI_Finalize();
 }

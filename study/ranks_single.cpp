@@ -1,11 +1,27 @@
 // The ranks of a build without MPI: one process, rank 0 of 1.
+#include <cstdlib>
 #include <stdexcept>
 
 #include "study/ranks.hpp"
 
 namespace platoon {
 
-Ranks::Ranks() = default;
+namespace {
+
+int launcher_variable(const char* open_mpi, const char* pmi, int otherwise) {
+  for (const char* name : {open_mpi, pmi}) {
+    if (const char* value = std::getenv(name)) return std::atoi(value);
+  }
+  return otherwise;
+}
+
+}  // namespace
+
+Ranks::Ranks()
+    : rank_(launcher_variable("OMPI_COMM_WORLD_RANK", "PMI_RANK", 0)),
+      size_(launcher_variable("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", 1)) {}
+
+bool Ranks::has_mpi() const { return false; }
 Ranks::~Ranks() = default;
 
 Ranks& Ranks::world() {

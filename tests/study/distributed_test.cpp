@@ -295,5 +295,24 @@ TEST_F(Distributed, MpiRefusesBadInputOnceWithExitTwo) {
   EXPECT_NE(solve.err.find("only `platoon study`"), std::string::npos) << solve.err;
 }
 
+// Without MPI, K processes started by a launcher would each run the whole study into
+// the same directory: the build refuses (the launcher's variables, set by hand here,
+// are what it sees).
+TEST_F(Distributed, ABuildWithoutMpiRefusesAnMpiLaunch) {
+  if (!std::string(PLATOON_MPIEXEC).empty()) GTEST_SKIP() << "MPI build on: the Mpi tests cover launches";
+  const CommandRun launched = run_command("OMPI_COMM_WORLD_SIZE=2 OMPI_COMM_WORLD_RANK=0 " +
+                                              std::string(PLATOON_BINARY) + " study --output " + (base_ / "o").string(),
+                                          base_ / "err");
+  EXPECT_EQ(launched.status, 2);
+  EXPECT_NE(launched.err.find("this build has no MPI"), std::string::npos) << launched.err;
+  EXPECT_FALSE(fs::exists(base_ / "o"));
+  const CommandRun other_rank =
+      run_command("OMPI_COMM_WORLD_SIZE=2 OMPI_COMM_WORLD_RANK=1 " + std::string(PLATOON_BINARY) + " study --output " +
+                      (base_ / "o").string(),
+                  base_ / "err");
+  EXPECT_EQ(other_rank.status, 2);
+  EXPECT_EQ(other_rank.err, "");  // rank 0 speaks for all
+}
+
 }  // namespace
 }  // namespace platoon
