@@ -235,14 +235,17 @@ CommandRun run_command(const std::string& command, const fs::path& err) {
   return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(err)};
 }
 
-/// `mpiexec -np 2` of the platoon binary, allowed to run as root (CI does), and without
-/// leak checks under AddressSanitizer: Open MPI's own allocations are never freed. A
-/// rank left waiting would hang the job: `timeout` turns that into a failure.
+/// What `mpiexec -np K` of the platoon binary runs with: allowed to run as root (CI
+/// does) and with more ranks than cores; without the shared-memory single copy (ptrace
+/// based, refused in many containers; the messages here are small anyway); without leak
+/// checks under AddressSanitizer (Open MPI's own allocations are never freed); and under
+/// `timeout`, which turns a rank left waiting into a failure rather than a hung job.
+constexpr const char* kMpiEnvironment =
+    "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+    "OMPI_MCA_btl_vader_single_copy_mechanism=none ASAN_OPTIONS=detect_leaks=0 timeout 300 ";
+
 std::string mpi(int ranks) {
-  return std::string(
-             "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
-             "ASAN_OPTIONS=detect_leaks=0 timeout 300 ") +
-         PLATOON_MPIEXEC + " -np " + std::to_string(ranks) + " " + PLATOON_BINARY;
+  return std::string(kMpiEnvironment) + PLATOON_MPIEXEC + " -np " + std::to_string(ranks) + " " + PLATOON_BINARY;
 }
 
 TEST_F(Distributed, MpiRanksWriteTheSingleProcessStudy) {
