@@ -56,6 +56,12 @@ def per_instance_seconds(runs_csv):
     return totals  # in the study's instance order (dicts keep insertion order)
 
 
+def one_thread(config_name, out_dir):
+    """A bench config studied by one process on one thread: wall seconds, per-instance solve seconds."""
+    wall, _ = run([PLATOON, "study", os.path.join(ROOT, "bench", config_name), "--threads", "1"], out_dir)
+    return wall, list(per_instance_seconds(os.path.join(out_dir, "runs.csv")).values())
+
+
 def busiest_share(loads):
     return max(loads) / sum(loads)
 
@@ -82,9 +88,7 @@ def speedup():
 
 def balance():
     config = os.path.join(ROOT, "bench", "mixed-cost.json")
-    single_dir = os.path.join(WORK, "mixed-1")
-    wall1, _ = run([PLATOON, "study", config, "--threads", "1"], single_dir)
-    times = list(per_instance_seconds(os.path.join(single_dir, "runs.csv")).values())
+    wall1, times = one_thread("mixed-cost.json", os.path.join(WORK, "mixed-1"))
     print("Instances: %d; solve time per instance %.2g s to %.2g s (ratio %.0f×); one thread: %.2f s wall."
           % (len(times), min(times), max(times), max(times) / min(times), wall1))
     print()
@@ -114,10 +118,7 @@ def balance():
 
 
 def estimate():
-    config = os.path.join(ROOT, "bench", "n20-exact.json")
-    out = os.path.join(WORK, "n20")
-    wall, _ = run([PLATOON, "study", config, "--threads", "1"], out)
-    times = list(per_instance_seconds(os.path.join(out, "runs.csv")).values())
+    wall, times = one_thread("n20-exact.json", os.path.join(WORK, "n20"))
     mean = statistics.mean(times)
     half = 1.96 * statistics.stdev(times) / len(times) ** 0.5
     instances = 16 * 10000
