@@ -46,6 +46,7 @@ find_package(PkgConfig REQUIRED)
 
 # Third-party engines, each behind its own option (scripts/install-deps.sh installs them all).
 option(PLATOON_WITH_CBC "Build the MILP engine of the exact maximisers (COIN-OR CBC)" ON)
+option(PLATOON_WITH_SUITESPARSE "Build the Markov chain analyses of the dynamics (SuiteSparse UMFPACK)" ON)
 
 # The one shared game model: knows no solver.
 add_library(platoon_model
@@ -65,10 +66,11 @@ target_link_libraries(platoon_solvers PUBLIC platoon_solver_core)
 # A solver family: one folder under solvers/ and one call here (plus its line in
 # solvers/registry.cpp). OPTION is the CMake option guarding its third-party engine (the
 # family is left out when it is off), PACKAGES that engine's pkg-config modules (linked
-# privately: only the family's folder sees its headers), DEPENDS the families whose public
+# privately: only the family's folder sees its headers), LIBRARIES libraries found by name
+# where an engine has no pkg-config module, DEPENDS the families whose public
 # headers it uses. The registry sees PLATOON_HAS_<NAME>.
 function(platoon_solver_family name)
-  cmake_parse_arguments(F "" "OPTION" "SOURCES;DEPENDS;PACKAGES" ${ARGN})
+  cmake_parse_arguments(F "" "OPTION" "SOURCES;DEPENDS;PACKAGES;LIBRARIES" ${ARGN})
   if(F_OPTION AND NOT ${F_OPTION})
     message(STATUS "platoon: solver family ${name} left out (${F_OPTION} is OFF)")
     return()
@@ -82,6 +84,11 @@ function(platoon_solver_family name)
     pkg_check_modules(PLATOON_PKG_${name} REQUIRED IMPORTED_TARGET ${F_PACKAGES})
     target_link_libraries(platoon_family_${name} PRIVATE PkgConfig::PLATOON_PKG_${name})
   endif()
+  # Engines without pkg-config files (SuiteSparse on Debian 12): found by library name.
+  foreach(library IN LISTS F_LIBRARIES)
+    find_library(PLATOON_LIB_${library} ${library} REQUIRED)
+    target_link_libraries(platoon_family_${name} PRIVATE ${PLATOON_LIB_${library}})
+  endforeach()
   target_link_libraries(platoon_solvers PUBLIC platoon_family_${name})
   string(TOUPPER ${name} upper)
   target_compile_definitions(platoon_solvers PRIVATE PLATOON_HAS_${upper}=1)
@@ -93,6 +100,10 @@ platoon_solver_family(exact SOURCES solvers/exact/dynamic_program.cpp solvers/ex
 platoon_solver_family(enumeration SOURCES solvers/enumeration/enumerate.cpp DEPENDS exact best_response)
 platoon_solver_family(milp SOURCES solvers/milp/milp.cpp DEPENDS best_response
                       OPTION PLATOON_WITH_CBC PACKAGES cbc osi-clp)
+platoon_solver_family(markov SOURCES solvers/markov/revision_chain.cpp solvers/markov/sparse_lu.cpp
+                      solvers/markov/vehicle_dynamics.cpp solvers/markov/random_order.cpp
+                      solvers/markov/dynamics_report.cpp
+                      DEPENDS exact best_response OPTION PLATOON_WITH_SUITESPARSE LIBRARIES umfpack)
 
 # The study library: experiments over many instances, shared by the command, the fuzz
 # target, the tests and the benchmarks.
@@ -119,15 +130,19 @@ target_compile_definitions(platoon_study PRIVATE PLATOON_PYTHON="${PLATOON_PYTHO
 # The plot script sits where the program finds it, beside the build's binary as beside an
 # installed one: <bin>/../share/platoon (installed) or <bin>/share/platoon (build tree).
 configure_file(study/plot_study.py ${CMAKE_BINARY_DIR}/share/platoon/plot_study.py COPYONLY)
+configure_file(study/plot_dynamics.py ${CMAKE_BINARY_DIR}/share/platoon/plot_dynamics.py COPYONLY)
 
-add_library(platoon_cli_lib cli/commands.cpp cli/solver_flags.cpp)
+add_library(platoon_cli_lib cli/commands.cpp cli/analyze.cpp cli/solver_flags.cpp)
 target_link_libraries(platoon_cli_lib PUBLIC platoon_study CLI11::CLI11)
+if(TARGET platoon_family_markov)
+  target_compile_definitions(platoon_cli_lib PRIVATE PLATOON_HAS_MARKOV=1)
+endif()
 
 add_executable(platoon cli/main.cpp)
 target_link_libraries(platoon PRIVATE platoon_cli_lib)
 include(GNUInstallDirs)
 install(TARGETS platoon RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES study/plot_study.py DESTINATION ${CMAKE_INSTALL_DATADIR}/platoon)
+install(FILES study/plot_study.py study/plot_dynamics.py DESTINATION ${CMAKE_INSTALL_DATADIR}/platoon)
 
 if(PLATOON_FUZZ)
   add_executable(platoon_fuzz fuzz/fuzz_inputs.cpp)

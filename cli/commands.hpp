@@ -67,3 +67,25 @@ int run_merge(const MergeArgs& args, std::ostream& err);
 int run_export_nfg(const std::string& file, const std::string& output, std::ostream& out);
 
 }  // namespace platoon::cli
+
+namespace platoon::cli {
+
+struct AnalyzeArgs {
+  std::string file;
+  std::string rule = "best";  ///< best, better or logit
+  std::string start;          ///< a solution file to start from; empty: s = t
+  std::vector<double> betas{0.5, 1, 2, 4, 8};
+  std::int64_t max_states = 2'000'000;
+  std::int64_t max_profiles = 10'000'000;
+  double time_seconds = 0;
+  double memory_mib = 4096;
+  std::string output;  ///< directory for the CSVs and plots; empty: none
+  bool plots = true;
+  std::string format = "json";
+};
+/// `platoon analyze dynamics`: the dynamics as an exact Markov chain. Exit 3 when a limit
+/// (state count, memory, time) stopped it, with what was solved so far.
+int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostream& err,
+                         const std::atomic<bool>* cancel);
+
+}  // namespace platoon::cli

@@ -29,6 +29,7 @@ struct Arguments {
   EvaluateArgs evaluate;
   StudyArgs study;
   MergeArgs merge;
+  AnalyzeArgs analyze;
   std::string nfg_file;
   std::string nfg_output;
 };
@@ -111,6 +112,41 @@ CLI::App* add_merge(CLI::App& app, MergeArgs& mg) {
   return merge;
 }
 
+CLI::App* add_analyze(CLI::App& app, AnalyzeArgs& an) {
+  auto* analyze = app.add_subcommand("analyze", "analyses of one game beyond a solver's answer");
+  analyze->require_subcommand(1);
+  auto* dynamics = analyze->add_subcommand(
+      "dynamics", "the dynamics as an exact Markov chain: where random-order play ends, or logit-response dynamics");
+  dynamics->add_option("file", an.file, "instance file")->required();
+  dynamics
+      ->add_option("--rule", an.rule,
+                   "best: a random vehicle takes its best response; better: a random improving (vehicle, slot); "
+                   "logit: a random vehicle picks slot a with probability ~ exp(beta u)")
+      ->check(CLI::IsMember({"best", "better", "logit"}))
+      ->capture_default_str();
+  dynamics->add_option("--start", an.start, "start from this solution file's departures (default: s = t)");
+  dynamics->add_option("--beta", an.betas, "logit: the noise levels beta, 1/$ (comma-separated)")
+      ->delimiter(',')
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  dynamics->add_option("--max-states", an.max_states, "best/better: most reachable profiles explored")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000}))
+      ->capture_default_str();
+  dynamics->add_option("--max-profiles", an.max_profiles, "logit: most profiles (the chain's states)")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000}))
+      ->capture_default_str();
+  dynamics->add_option("--time-limit", an.time_seconds, "wall-clock seconds; 0 for none")->check(seconds());
+  dynamics->add_option("--memory-limit", an.memory_mib, "MiB of resident memory, factorisations included")
+      ->check(CLI::Range(1.0, 1e7))
+      ->capture_default_str();
+  dynamics->add_option("--output", an.output, "also write dynamics.json, the CSV and its plot into this directory");
+  dynamics->add_flag("!--no-plots", an.plots, "with --output: skip the matplotlib plot");
+  dynamics->add_option("--format", an.format, "json or text")
+      ->check(CLI::IsMember({"json", "text"}))
+      ->capture_default_str();
+  return dynamics;
+}
+
 /// An unknown first word is a mistyped command far more often than anything else: name
 /// it and the nearest command, rather than CLI11's "A subcommand is required".
 std::optional<int> unknown_command(const CLI::App& app, int argc, char** argv) {
@@ -183,6 +219,7 @@ int run_command(int argc, char** argv) {
   const CLI::App* evaluate = add_evaluate(app, args.evaluate);
   const CLI::App* study = add_study(app, args.study);
   const CLI::App* merge = add_merge(app, args.merge);
+  const CLI::App* dynamics = add_analyze(app, args.analyze);
   auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
   export_nfg->add_option("file", args.nfg_file, "instance file")->required();
   export_nfg->add_option("--output", args.nfg_output, "write this file (whole, or not at all) instead of stdout");
@@ -212,6 +249,7 @@ int run_command(int argc, char** argv) {
     if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, std::cout);
     if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);
     if (*merge) return run_merge(args.merge, std::cerr);
+    if (*dynamics) return run_analyze_dynamics(args.analyze, std::cout, std::cerr, &g_interrupted);
   } catch (const platoon::RankStopped& e) {
     return e.status();  // rank 0 says why
   } catch (const platoon::InvalidInput& e) {

@@ -12,6 +12,9 @@
 #if PLATOON_HAS_MILP
 #include "solvers/milp/milp.hpp"
 #endif
+#if PLATOON_HAS_MARKOV
+#include "solvers/markov/random_order.hpp"
+#endif
 
 namespace platoon {
 namespace {
@@ -81,8 +84,12 @@ std::vector<SolverEntry> make_registry() {
   engines.push_back(milp_engine());
 #endif
   // Adding a solver family: its folder under solvers/, one CMake call, one line here.
-  return {best_response_solver(), cooperative_local_solver(), enumerate_solver(), potential_max_solver(engines),
-          optimum_solver(engines)};
+  std::vector<SolverEntry> solvers{best_response_solver(), cooperative_local_solver(), enumerate_solver(),
+                                   potential_max_solver(engines), optimum_solver(engines)};
+#if PLATOON_HAS_MARKOV
+  solvers.push_back(random_order_solver());
+#endif
+  return solvers;
 }
 
 }  // namespace

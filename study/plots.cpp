@@ -21,11 +21,10 @@ fs::path program_directory() {
 
 /// The plot script beside the program: installed (<bin>/../share/platoon) or in the build
 /// tree (<bin>/share/platoon). Empty when neither holds it.
-fs::path plot_script() {
+fs::path plot_script(const std::string& name) {
   const fs::path bin = program_directory();
   if (bin.empty()) return {};
-  for (const fs::path& candidate :
-       {bin / ".." / "share" / "platoon" / "plot_study.py", bin / "share" / "platoon" / "plot_study.py"}) {
+  for (const fs::path& candidate : {bin / ".." / "share" / "platoon" / name, bin / "share" / "platoon" / name}) {
     if (fs::is_regular_file(candidate)) return fs::weakly_canonical(candidate);
   }
   return {};
@@ -40,16 +39,17 @@ std::string quoted(const std::string& text) {
 
 }  // namespace
 
-bool draw_plots(const std::string& dir, std::ostream& err) {
-  const fs::path script = plot_script();
+bool draw_plots(const std::string& dir, std::ostream& err, const std::string& script_name,
+                const std::string& command_name) {
+  const fs::path script = plot_script(script_name);
   if (script.empty()) {
-    err << "platoon study: the plots were not drawn: plot_study.py is not installed beside the program ("
+    err << command_name << ": the plots were not drawn: " << script_name << " is not installed beside the program ("
         << program_directory().string() << "/../share/platoon/)\n";
     return false;
   }
   const std::string command = std::string(PLATOON_PYTHON) + " " + quoted(script.string()) + " " + quoted(dir);
   if (std::system(command.c_str()) != 0) {
-    err << "platoon study: the plots were not drawn (" << PLATOON_PYTHON << " " << script.string()
+    err << command_name << ": the plots were not drawn (" << PLATOON_PYTHON << " " << script.string()
         << " failed; see the message above)\n";
     return false;
   }

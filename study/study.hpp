@@ -136,10 +136,11 @@ std::vector<std::string> runs_columns(const StudyConfig& config);
 /// stopped by a limit, and the mean and 95% Student-t half-width of each figure.
 void write_summaries(const std::string& dir);
 
-/// Draws the plots of `dir` with study/plot_study.py, found beside the program
-/// (<bin>/../share/platoon or <bin>/share/platoon). False, with the reason on `err`,
-/// when they could not be drawn.
-bool draw_plots(const std::string& dir, std::ostream& err);
+/// Draws the plots of `dir` with a plot script (study/plot_study.py unless named), found
+/// beside the program (<bin>/../share/platoon or <bin>/share/platoon). False, with the
+/// reason on `err` under `command_name`, when they could not be drawn.
+bool draw_plots(const std::string& dir, std::ostream& err, const std::string& script_name = "plot_study.py",
+                const std::string& command_name = "platoon study");
 
 /// What identifies the running program's build in runs.csv (`program`): a hash of its
 /// executable, so that any change of code gives rows a new provenance.

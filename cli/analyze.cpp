@@ -1,0 +1,126 @@
+// `platoon analyze dynamics`: reads the files, runs the Markov chain analyses of
+// solvers/markov/, writes what they found.
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "model/errors.hpp"
+#include "model/json_reader.hpp"
+#include "solvers/report_format.hpp"
+#include "solvers/solution_json.hpp"
+#include "study/study.hpp"
+#if PLATOON_HAS_MARKOV
+#include "solvers/markov/dynamics_report.hpp"
+#include "solvers/markov/random_order.hpp"
+#endif
+
+namespace platoon::cli {
+namespace fs = std::filesystem;
+
+#if PLATOON_HAS_MARKOV
+namespace {
+
+Profile start_profile(const Game& game, const std::string& file) {
+  if (file.empty()) return game.preferred_profile();
+  const std::string text = read_text_file(file, kMaxInstanceBytes);
+  try {
+    return parse_solution_profile(game, text);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(file + ": " + e.path(), e.reason());
+  }
+}
+
+void make_directory(const std::string& dir) {
+  std::error_code error;
+  fs::create_directories(dir, error);
+  if (error || !fs::is_directory(dir)) throw InvalidInput("--output", "cannot create the output directory " + dir);
+}
+
+std::string logit_text(const LogitDynamics& d) {
+  std::ostringstream out;
+  out << "logit-response dynamics: " << d.profiles << " profiles, " << d.transitions << " transitions, "
+      << d.maximisers.size() << " potential maximiser(s), max Phi = " << format_number(d.potential_max) << " $\n";
+  out << "    beta (1/$)   E[W] ($)   E[Phi] ($)   P(maximiser)   steps to a maximiser   |pi - closed form|\n";
+  for (const LogitPoint& p : d.points) {
+    out << std::setw(12) << format_number(p.beta);
+    if (p.stationary_accurate) {
+      out << std::setw(11) << std::setprecision(4) << std::fixed << p.expected_welfare << std::setw(13)
+          << p.expected_potential << std::setw(15) << p.maximiser_probability << std::defaultfloat;
+    } else {
+      out << std::setw(39) << "(beyond double precision)";
+    }
+    out << std::setw(23) << std::setprecision(6);
+    if (p.hitting_accurate) {
+      out << p.hitting_time;
+    } else {
+      out << "(beyond precision)";
+    }
+    out << std::setw(21) << std::setprecision(2);
+    if (p.stationary_accurate) {
+      out << p.closed_form_gap;
+    } else {
+      out << "-";
+    }
+    out << "   rcond " << std::setprecision(1) << p.stationary_rcond << ", " << p.hitting_rcond << "\n";
+  }
+  if (d.stop != StopReason::none) out << "stopped: " << d.message << "\n";
+  return out.str();
+}
+
+}  // namespace
+
+int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostream& err,
+                         const std::atomic<bool>* cancel) {
+  const Game game(load_instance(args.file));
+  const Profile start = start_profile(game, args.start);
+  Limits limits;
+  limits.time_seconds = args.time_seconds;
+  limits.memory_bytes = static_cast<std::size_t>(args.memory_mib * 1024 * 1024);
+  StopWatch watch(limits, cancel);
+
+  nlohmann::ordered_json report;
+  report["format"] = "platoon-dynamics/1";
+  report["instance"] = game.instance().name;
+  report["start"] = departures_json(game, start);
+  std::string text, csv_name, csv;
+  bool stopped = false;
+  if (args.rule == "logit") {
+    const LogitDynamics d = logit_dynamics(game, start, args.betas, args.max_profiles, false, watch);
+    write_logit_dynamics(game, d, report);
+    text = logit_text(d);
+    csv_name = "logit.csv";
+    csv = logit_csv(d);
+    stopped = d.stop != StopReason::none;
+  } else {
+    const RevisionRule rule = args.rule == "better" ? RevisionRule::better : RevisionRule::best;
+    std::string note;
+    const std::optional<double> potential_max = proven_potential_max(game, watch, note);
+    const EndDistribution d = end_distribution(game, start, rule, args.max_states, potential_max, watch);
+    write_end_distribution(game, d, report);
+    if (!note.empty()) report["potential_max_note"] = note;
+    std::ostringstream t;
+    EndDistributionReport(d).write_text(game, t);
+    text = t.str();
+    csv_name = "end_points.csv";
+    csv = end_points_csv(game, d);
+    stopped = !d.complete;
+  }
+  report["seconds"] = watch.seconds();
+  const std::string json = report.dump(2) + "\n";
+  if (!args.output.empty()) {
+    make_directory(args.output);
+    write_atomically((fs::path(args.output) / "dynamics.json").string(), json);
+    write_atomically((fs::path(args.output) / csv_name).string(), csv);
+    if (args.plots) draw_plots(args.output, err, "plot_dynamics.py", "platoon analyze");
+  }
+  out << (args.format == "text" ? text : json);
+  return stopped ? 3 : 0;
+}
+#else
+int run_analyze_dynamics(const AnalyzeArgs&, std::ostream&, std::ostream&, const std::atomic<bool>*) {
+  throw InvalidInput("analyze", "this build has no Markov chain analyses (PLATOON_WITH_SUITESPARSE is OFF)");
+}
+#endif
+
+}  // namespace platoon::cli

@@ -1,0 +1,114 @@
+#pragma once
+/// The vehicle game's revision dynamics as Markov chains, solved exactly: random-order best
+/// and better response (where play ends, with what probability, after how long), and
+/// Blume's logit-response dynamics (stationary distribution and hitting times).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "solvers/markov/revision_chain.hpp"
+
+namespace platoon {
+
+/// How a revising vehicle chooses.
+enum class RevisionRule {
+  /// A uniformly random vehicle revises and takes its best response by SPEC §2's rule
+  /// (tolerance, earliest near-best slot), or stays.
+  best,
+  /// A uniformly random improving (vehicle, slot) pair is taken.
+  better,
+};
+/// "best", "better".
+std::string to_string(RevisionRule rule);
+
+/// The vehicle game's rule as a revision process (a GameState moved to each profile asked).
+std::unique_ptr<RevisionProcess> revision_process(const Game& game, RevisionRule rule);
+
+/// One profile where play can end, with the figures of SPEC §1.
+struct EndPoint {
+  Profile profile;
+  double probability = 0;
+  double welfare = 0;
+  double potential = 0;
+};
+
+/// Where random-order play from `start` ends.
+struct EndDistribution {
+  RevisionRule rule = RevisionRule::best;
+  Profile start;
+  std::int64_t reachable = 0;  ///< profiles reachable from the start (all of them when complete)
+  bool complete = false;       ///< false: the state limit or a stop cut the exploration short
+  StopReason stop = StopReason::none;
+  std::string message;
+  int components = 0;                 ///< strongly connected components of the step graph
+  int largest_component = 0;          ///< 1: every move raises the potential, the graph is acyclic
+  std::vector<EndPoint> ends;         ///< every sink of one profile (a pure NE), by profile order of discovery
+  std::vector<SinkComponent> cycles;  ///< sinks of more than one profile (none in a potential game)
+  double expected_welfare = 0;        ///< at the end
+  double expected_potential = 0;
+  double expected_moves = 0;
+  double expected_revisions = 0;  ///< steps of the chain: revisions under `best`, moves under `better`
+  /// P(play ends at a potential maximiser), when the maximum of Phi is known.
+  std::optional<double> potential_max_probability;
+  std::optional<double> potential_max;  ///< max Phi over all profiles, when proven
+  /// The end with the largest probability (the earliest found among equal ones).
+  const EndPoint* most_likely() const;
+};
+
+/// Explores the chain from `start` (at most `max_states` profiles) and absorbs it. When
+/// `potential_max` is given, also the probability of ending at a maximiser of Phi.
+EndDistribution end_distribution(const Game& game, const Profile& start, RevisionRule rule, std::int64_t max_states,
+                                 std::optional<double> potential_max, StopWatch& watch);
+
+/// Blume's logit-response dynamics at noise beta: a uniformly random vehicle revises and
+/// takes slot a with probability proportional to exp(beta u_i(a, s_-i)).
+struct LogitPoint {
+  double beta = 0;
+  double expected_welfare = 0;  ///< under the stationary distribution
+  double expected_potential = 0;
+  double maximiser_probability = 0;  ///< stationary mass on the potential maximisers
+  double hitting_time = 0;           ///< expected steps from the start to a potential maximiser
+  /// max over profiles of |pi(s) - exp(beta Phi(s)) / Z|: the chain against the closed form
+  /// of an exact potential game.
+  double closed_form_gap = 0;
+  /// UMFPACK's reciprocal condition estimates of the two solves (1 when none was needed).
+  double stationary_rcond = 1, hitting_rcond = 1;
+  /// Whether the figures of each solve can be trusted to about 1e-6: the condition estimate
+  /// is at least kMinRcond and the answer has the right sign. At large beta the chain's
+  /// time scales part by more than double precision resolves.
+  bool stationary_accurate = true, hitting_accurate = true;
+  std::vector<double> stationary;  ///< by profile number (kept only when asked)
+};
+
+/// Below this reciprocal condition estimate a solve's figures are not reported.
+inline constexpr double kMinRcond = 1e-10;
+
+struct LogitDynamics {
+  std::int64_t profiles = 0;     ///< every profile of the game (the chain's states)
+  std::int64_t transitions = 0;  ///< non-zero entries of the transition matrix
+  Profile start;
+  double potential_max = 0;
+  std::vector<std::int64_t> maximisers;  ///< profile numbers within kTolerance of max Phi
+  std::vector<LogitPoint> points;        ///< one per beta solved, in the order asked
+  StopReason stop = StopReason::none;    ///< a limit stopped it before every beta was solved
+  std::string message;
+  /// Profile number k: vehicle 0's slot varies fastest, each over its own window.
+  Profile profile(std::int64_t k) const;
+  std::vector<int> first_slots, action_counts;
+};
+
+/// The profile space of `game`, or nullopt when it exceeds `max_profiles`.
+std::optional<std::int64_t> profile_count(const Game& game, std::int64_t max_profiles);
+
+/// Builds the chain over all profiles and solves it at each beta with UMFPACK. Stops (with
+/// the betas solved so far; `stop` and `message` say why) when the profile space exceeds
+/// `max_profiles` (size_cap), when the utility table or a factorisation would pass the
+/// watch's memory limit (memory_limit, by UMFPACK's own estimate before it allocates), or
+/// when the watch says stop. InvalidInput naming `beta` when a chain is numerically
+/// reducible (its smallest probabilities underflow).
+LogitDynamics logit_dynamics(const Game& game, const Profile& start, const std::vector<double>& betas,
+                             std::int64_t max_profiles, bool keep_stationary, StopWatch& watch);
+
+}  // namespace platoon
