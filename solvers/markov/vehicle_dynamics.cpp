@@ -81,7 +81,8 @@ EndDistribution end_distribution(const Game& game, const Profile& start, Revisio
   out.start = start;
   const std::unique_ptr<RevisionProcess> process = revision_process(game, rule);
   const RevisionChain chain = explore(*process, start, max_states, watch);
-  out.reachable = chain.states();
+  // Cut short, the chain has stored more profiles than it has expanded: count them all.
+  out.reachable = static_cast<std::int64_t>(chain.slots.size() / static_cast<std::size_t>(std::max(1, chain.width)));
   out.complete = chain.complete;
   out.stop = chain.stop;
   if (!chain.complete) {
