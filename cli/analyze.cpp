@@ -62,7 +62,11 @@ std::string logit_text(const LogitDynamics& d) {
     } else {
       out << "-";
     }
-    out << "   rcond " << std::setprecision(1) << p.stationary_rcond << ", " << p.hitting_rcond << "\n";
+    if (p.method == LogitMethod::lu) {
+      out << "   lu, rcond " << std::setprecision(1) << p.stationary_rcond << ", " << p.hitting_rcond << "\n";
+    } else {
+      out << "   reversible, balance " << std::setprecision(1) << p.balance_gap << ", " << p.iterations << " CG steps\n";
+    }
   }
   if (d.stop != StopReason::none) out << "stopped: " << d.message << "\n";
   return out.str();
@@ -86,7 +90,12 @@ int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostrea
   std::string text, csv_name, csv;
   bool stopped = false;
   if (args.rule == "logit") {
-    const LogitDynamics d = logit_dynamics(game, start, args.betas, args.max_profiles, false, watch);
+    LogitSettings settings;
+    settings.max_profiles = args.max_profiles;
+    settings.method = args.method == "lu"           ? LogitMethod::lu
+                      : args.method == "reversible" ? LogitMethod::reversible
+                                                    : LogitMethod::automatic;
+    const LogitDynamics d = logit_dynamics(game, start, args.betas, settings, watch);
     write_logit_dynamics(game, d, report);
     text = logit_text(d);
     csv_name = "logit.csv";

@@ -77,6 +77,7 @@ struct AnalyzeArgs {
   std::vector<double> betas{0.5, 1, 2, 4, 8};
   std::int64_t max_states = 2'000'000;
   std::int64_t max_profiles = 10'000'000;
+  std::string method = "auto";  ///< logit: auto, lu or reversible
   double time_seconds = 0;
   double memory_mib = 4096;
   std::string output;  ///< directory for the CSVs and plots; empty: none

@@ -135,6 +135,11 @@ CLI::App* add_analyze(CLI::App& app, AnalyzeArgs& an) {
   dynamics->add_option("--max-profiles", an.max_profiles, "logit: most profiles (the chain's states)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000}))
       ->capture_default_str();
+  dynamics->add_option("--method", an.method,
+                       "logit: lu (UMFPACK, any chain), reversible (detailed balance and conjugate gradients, "
+                       "large chains), auto (reversible, lu where detailed balance fails)")
+      ->check(CLI::IsMember({"auto", "lu", "reversible"}))
+      ->capture_default_str();
   dynamics->add_option("--time-limit", an.time_seconds, "wall-clock seconds; 0 for none")->check(seconds());
   dynamics->add_option("--memory-limit", an.memory_mib, "MiB of resident memory, factorisations included")
       ->check(CLI::Range(1.0, 1e7))

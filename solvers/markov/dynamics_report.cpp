@@ -80,8 +80,15 @@ void write_logit_dynamics(const Game& game, const LogitDynamics& d, nlohmann::or
                   {"maximiser_probability", when(p.stationary_accurate, p.maximiser_probability)},
                   {"hitting_time", when(p.hitting_accurate, p.hitting_time)},
                   {"closed_form_gap", when(p.stationary_accurate, p.closed_form_gap)},
-                  {"stationary_rcond", p.stationary_rcond},
-                  {"hitting_rcond", p.hitting_rcond}};
+                  {"method", to_string(p.method)}};
+    if (p.method == LogitMethod::lu) {
+      point["stationary_rcond"] = p.stationary_rcond;
+      point["hitting_rcond"] = p.hitting_rcond;
+    } else {
+      point["balance_gap"] = p.balance_gap;
+      point["iterations"] = p.iterations;
+      point["hitting_residual"] = p.hitting_residual;
+    }
     if (!p.stationary_accurate || !p.hitting_accurate) {
       point["reason"] =
           "the chain's time scales part by more than double precision resolves (condition estimate "

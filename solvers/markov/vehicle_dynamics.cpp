@@ -146,167 +146,410 @@ Profile LogitDynamics::profile(std::int64_t k) const {
 
 namespace {
 
-void solve_logit(const Game& game, const std::vector<double>& betas, bool keep_stationary, StopWatch& watch,
-                 LogitDynamics& out) {
-  const Profile& start = out.start;
-  const int n = game.vehicle_count();
-  std::vector<std::int64_t> stride(static_cast<std::size_t>(n));
-  std::vector<std::size_t> offset(static_cast<std::size_t>(n) + 1, 0);
-  std::int64_t start_number = 0;
-  for (int i = 0; i < n; ++i) {
-    out.first_slots.push_back(game.first_slot(i));
-    out.action_counts.push_back(game.action_count(i));
-    stride[static_cast<std::size_t>(i)] =
-        i == 0 ? 1 : stride[static_cast<std::size_t>(i) - 1] * game.action_count(i - 1);
-    offset[static_cast<std::size_t>(i) + 1] =
-        offset[static_cast<std::size_t>(i)] + static_cast<std::size_t>(game.action_count(i));
-    start_number += (start[static_cast<std::size_t>(i)] - game.first_slot(i)) * stride[static_cast<std::size_t>(i)];
+/// A symmetric positive definite matrix: its diagonal and its off-diagonal rows.
+struct SymmetricRows {
+  std::vector<std::int64_t> start;
+  std::vector<std::int32_t> column;
+  std::vector<double> value, diagonal;
+  void multiply(const std::vector<double>& x, std::vector<double>& y) const {
+    for (std::size_t r = 0; r < diagonal.size(); ++r) {
+      double acc = diagonal[r] * x[r];
+      for (auto e = start[r]; e < start[r + 1]; ++e) {
+        acc += value[static_cast<std::size_t>(e)] * x[static_cast<std::size_t>(column[static_cast<std::size_t>(e)])];
+      }
+      y[r] = acc;
+    }
   }
-  const std::size_t actions = offset.back();
-  const auto profiles = static_cast<std::size_t>(out.profiles);
-  const std::size_t table_bytes = profiles * (actions + 2) * sizeof(double);
-  if (table_bytes > factorisation_budget(watch)) {
-    throw SparseTooLarge("the utility table of " + std::to_string(profiles) + " profiles needs " +
+};
+
+struct ConjugateGradients {
+  std::vector<double> x;
+  std::int64_t iterations = 0;
+  double residual = 1;  ///< |b - A x| / |b|
+};
+
+/// Conjugate gradients with the diagonal as preconditioner, from x = 0, until the relative
+/// residual reaches kConjugateGradientTolerance, kMaxConjugateGradientSteps pass or the
+/// watch says stop.
+ConjugateGradients conjugate_gradients(const SymmetricRows& a, const std::vector<double>& b, StopWatch& watch) {
+  const std::size_t m = b.size();
+  ConjugateGradients out;
+  out.x.assign(m, 0.0);
+  std::vector<double> res = b, z(m), dir(m), a_dir(m);
+  double b_norm = 0, rz = 0;
+  for (std::size_t r = 0; r < m; ++r) {
+    b_norm += b[r] * b[r];
+    dir[r] = z[r] = res[r] / a.diagonal[r];
+    rz += res[r] * z[r];
+  }
+  b_norm = std::sqrt(b_norm);
+  if (b_norm == 0) {
+    out.residual = 0;
+    return out;
+  }
+  while (out.iterations < kMaxConjugateGradientSteps) {
+    if ((out.iterations & 15) == 0 && watch.should_stop()) break;
+    ++out.iterations;
+    a.multiply(dir, a_dir);
+    double curvature = 0;
+    for (std::size_t r = 0; r < m; ++r) curvature += dir[r] * a_dir[r];
+    const double step = rz / curvature;
+    double norm = 0;
+    for (std::size_t r = 0; r < m; ++r) {
+      out.x[r] += step * dir[r];
+      res[r] -= step * a_dir[r];
+      norm += res[r] * res[r];
+    }
+    out.residual = std::sqrt(norm) / b_norm;
+    if (out.residual <= kConjugateGradientTolerance) break;
+    double rz_next = 0;
+    for (std::size_t r = 0; r < m; ++r) {
+      z[r] = res[r] / a.diagonal[r];
+      rz_next += res[r] * z[r];
+    }
+    const double ratio = rz_next / rz;
+    rz = rz_next;
+    for (std::size_t r = 0; r < m; ++r) dir[r] = z[r] + ratio * dir[r];
+  }
+  return out;
+}
+
+/// The logit-response chain over every profile: the utilities tabulated once, then at each
+/// beta the log choice probabilities and one of two solution methods.
+class LogitChain {
+ public:
+  LogitChain(const Game& game, LogitDynamics& out, StopWatch& watch) : game_(game), out_(out), watch_(watch) {}
+
+  /// Tabulates u_i(a, s_-i), W and Phi of every profile; false when the watch stopped it.
+  bool tabulate();
+  /// Solves at one beta by `method` into `point`.
+  void solve(double beta, LogitMethod method, bool keep_stationary, LogitPoint& point);
+
+ private:
+  std::size_t profiles() const { return static_cast<std::size_t>(out_.profiles); }
+  /// Profile number of k with vehicle i's slot index (within its window) set to `digit`.
+  std::size_t neighbour(std::size_t k, int i, int digit) const {
+    const auto st = stride_[static_cast<std::size_t>(i)];
+    const auto own = static_cast<std::int64_t>((static_cast<std::int64_t>(k) / st) % action_count(i));
+    return static_cast<std::size_t>(static_cast<std::int64_t>(k) + (digit - own) * st);
+  }
+  int digit(std::size_t k, int i) const {
+    return static_cast<int>((static_cast<std::int64_t>(k) / stride_[static_cast<std::size_t>(i)]) % action_count(i));
+  }
+  int action_count(int i) const { return out_.action_counts[static_cast<std::size_t>(i)]; }
+  /// log P(k -> neighbour(k, i, a)) = log q_i(a | k) - log N, for every k, i, a.
+  void log_choices(double beta);
+  double log_step(std::size_t k, int i, int a) const {
+    return log_choice_[k * actions_ + offset_[static_cast<std::size_t>(i)] + static_cast<std::size_t>(a)];
+  }
+  /// Sum of the ways out of k (the diagonal of I - P, without 1 - P(stay)'s rounding).
+  double leave(std::size_t k) const;
+  void solve_lu(double beta, LogitPoint& point, std::vector<double>& pi);
+  void solve_reversible(LogitPoint& point, std::vector<double>& pi);
+  void figures(double beta, const std::vector<double>& pi, LogitPoint& point) const;
+
+  const Game& game_;
+  LogitDynamics& out_;
+  StopWatch& watch_;
+  int n_ = 0;
+  std::vector<std::int64_t> stride_;
+  std::vector<std::size_t> offset_;
+  std::size_t actions_ = 0;
+  std::size_t start_ = 0;
+  std::vector<double> utility_, welfare_, potential_, log_choice_;
+  std::vector<char> target_;
+};
+
+bool LogitChain::tabulate() {
+  const Profile& start = out_.start;
+  n_ = game_.vehicle_count();
+  stride_.assign(static_cast<std::size_t>(n_), 1);
+  offset_.assign(static_cast<std::size_t>(n_) + 1, 0);
+  for (int i = 0; i < n_; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    out_.first_slots.push_back(game_.first_slot(i));
+    out_.action_counts.push_back(game_.action_count(i));
+    if (i > 0) stride_[u] = stride_[u - 1] * game_.action_count(i - 1);
+    offset_[u + 1] = offset_[u] + static_cast<std::size_t>(game_.action_count(i));
+    start_ += static_cast<std::size_t>((start[u] - game_.first_slot(i)) * stride_[u]);
+  }
+  actions_ = offset_.back();
+  // The utilities, the log choice probabilities and the sparse matrices built from them.
+  const std::size_t table_bytes = profiles() * (3 * actions_ + 4) * sizeof(double);
+  if (table_bytes > factorisation_budget(watch_)) {
+    throw SparseTooLarge("the tables of " + std::to_string(profiles()) + " profiles need " +
                          std::to_string(table_bytes >> 20) + " MiB, above the memory limit");
   }
-  // u_i(a, s_-i) for every profile, vehicle and slot, then W and Phi of every profile.
-  std::vector<double> utility(profiles * actions), welfare(profiles), potential(profiles);
-  Profile p = out.profile(0);
-  GameState state(game, p);
-  for (std::size_t k = 0; k < profiles; ++k) {
-    if ((k & 1023) == 0 && watch.should_stop()) {
-      out.stop = watch.reason();
-      out.message = watch.message() + " while tabulating the utilities";
-      return;
+  utility_.resize(profiles() * actions_);
+  welfare_.resize(profiles());
+  potential_.resize(profiles());
+  Profile p = out_.profile(0);
+  GameState state(game_, p);
+  for (std::size_t k = 0; k < profiles(); ++k) {
+    if ((k & 1023) == 0 && watch_.should_stop()) {
+      out_.stop = watch_.reason();
+      out_.message = watch_.message() + " while tabulating the utilities";
+      return false;
     }
-    for (int i = 0; i < n; ++i) {
+    for (int i = 0; i < n_; ++i) {
       if (state.slot_of(i) != p[static_cast<std::size_t>(i)]) state.move(i, p[static_cast<std::size_t>(i)]);
     }
-    double* row = utility.data() + k * actions;
-    for (int i = 0; i < n; ++i) {
-      for (int a = game.first_slot(i); a <= game.last_slot(i); ++a) {
-        row[offset[static_cast<std::size_t>(i)] + static_cast<std::size_t>(a - game.first_slot(i))] =
+    double* row = utility_.data() + k * actions_;
+    for (int i = 0; i < n_; ++i) {
+      for (int a = game_.first_slot(i); a <= game_.last_slot(i); ++a) {
+        row[offset_[static_cast<std::size_t>(i)] + static_cast<std::size_t>(a - game_.first_slot(i))] =
             state.value(i, a, Objective::utility);
       }
     }
-    const Evaluation e = evaluate(game, p);
-    welfare[k] = e.welfare;
-    potential[k] = e.potential;
-    for (int i = 0; i < n; ++i) {  // the next profile number: vehicle 0 fastest
-      if (++p[static_cast<std::size_t>(i)] <= game.last_slot(i)) break;
-      p[static_cast<std::size_t>(i)] = game.first_slot(i);
+    const Evaluation e = evaluate(game_, p);
+    welfare_[k] = e.welfare;
+    potential_[k] = e.potential;
+    for (int i = 0; i < n_; ++i) {  // the next profile number: vehicle 0 fastest
+      if (++p[static_cast<std::size_t>(i)] <= game_.last_slot(i)) break;
+      p[static_cast<std::size_t>(i)] = game_.first_slot(i);
     }
   }
-  out.potential_max = *std::max_element(potential.begin(), potential.end());
-  std::vector<char> target(profiles, 0);
-  for (std::size_t k = 0; k < profiles; ++k) {
-    if (potential[k] >= out.potential_max - kTolerance) {
-      target[k] = 1;
-      out.maximisers.push_back(static_cast<std::int64_t>(k));
+  out_.potential_max = *std::max_element(potential_.begin(), potential_.end());
+  target_.assign(profiles(), 0);
+  for (std::size_t k = 0; k < profiles(); ++k) {
+    if (potential_[k] >= out_.potential_max - kTolerance) {
+      target_[k] = 1;
+      out_.maximisers.push_back(static_cast<std::int64_t>(k));
     }
   }
-  std::vector<std::int64_t> hitting_index(profiles, -1);
-  std::int64_t transient = 0;
-  for (std::size_t k = 0; k < profiles; ++k) {
-    if (!target[k]) hitting_index[k] = transient++;
-  }
+  std::int64_t steps = 0;
+  for (int i = 0; i < n_; ++i) steps += game_.action_count(i) - 1;
+  out_.transitions = static_cast<std::int64_t>(profiles()) * (steps + 1);
+  return true;
+}
 
-  std::vector<double> choice(actions);  // one profile's choice probabilities
-  for (const double beta : betas) {
-    LogitPoint point;
-    point.beta = beta;
-    SparseMatrix stationary_system(static_cast<std::int64_t>(profiles));
-    SparseMatrix hitting_system(transient);
-    std::int64_t nonzeros = 0;
-    for (std::size_t k = 0; k < profiles; ++k) {
-      const double* u = utility.data() + k * actions;
-      Profile digits = out.profile(static_cast<std::int64_t>(k));
-      // The diagonal of I - P as the sum of the ways out, not 1 - P(stay): at large beta
-      // staying has probability 1 - 1e-17, and the difference would be lost.
-      double leave = 0;
-      for (int i = 0; i < n; ++i) {
-        const std::size_t lo = offset[static_cast<std::size_t>(i)], hi = offset[static_cast<std::size_t>(i) + 1];
-        const double top = *std::max_element(u + lo, u + hi);
-        double sum = 0;
-        for (std::size_t a = lo; a < hi; ++a) sum += choice[a] = std::exp(beta * (u[a] - top));
-        const int own = digits[static_cast<std::size_t>(i)] - game.first_slot(i);
-        for (std::size_t a = lo; a < hi; ++a) {
-          const double q = choice[a] / sum / n;
-          const auto move = static_cast<std::int64_t>(a - lo) - own;
-          if (move == 0) continue;
-          leave += q;
-          const auto to =
-              static_cast<std::size_t>(static_cast<std::int64_t>(k) + move * stride[static_cast<std::size_t>(i)]);
-          ++nonzeros;
-          // (I - P)^T with row 0 the normalisation; (I - P) on the non-maximisers.
-          if (to != 0) stationary_system.add(static_cast<std::int64_t>(to), static_cast<std::int64_t>(k), -q);
-          if (!target[k] && !target[to]) hitting_system.add(hitting_index[k], hitting_index[to], -q);
-        }
-      }
-      stationary_system.add(0, static_cast<std::int64_t>(k), 1.0);
-      if (k != 0) stationary_system.add(static_cast<std::int64_t>(k), static_cast<std::int64_t>(k), leave);
-      if (!target[k]) hitting_system.add(hitting_index[k], hitting_index[k], leave);
-    }
-    out.transitions = nonzeros + static_cast<std::int64_t>(profiles);
-    std::vector<double> b(profiles, 0.0);
-    b[0] = 1;
-    std::vector<double> pi;
-    try {
-      pi = stationary_system.solve(b, factorisation_budget(watch), &point.stationary_rcond);
-    } catch (const SparseTooLarge&) {
-      throw;
-    } catch (const std::runtime_error& e) {
-      throw InvalidInput("beta", "at beta " + format_number(beta) + " the chain cannot be solved (" + e.what() +
-                                     "): its smallest choice probabilities underflow; use a smaller beta");
-    }
-    const double z_top = out.potential_max;
-    double z = 0;
-    for (std::size_t k = 0; k < profiles; ++k) z += std::exp(beta * (potential[k] - z_top));
-    for (std::size_t k = 0; k < profiles; ++k) {
-      point.expected_welfare += pi[k] * welfare[k];
-      point.expected_potential += pi[k] * potential[k];
-      if (target[k]) point.maximiser_probability += pi[k];
-      point.closed_form_gap =
-          std::max(point.closed_form_gap, std::abs(pi[k] - std::exp(beta * (potential[k] - z_top)) / z));
-      if (pi[k] < -1e-12) point.stationary_accurate = false;
-    }
-    point.stationary_accurate = point.stationary_accurate && point.stationary_rcond >= kMinRcond;
-    if (!target[static_cast<std::size_t>(start_number)]) {
-      const std::vector<double> h = hitting_system.solve(std::vector<double>(static_cast<std::size_t>(transient), 1.0),
-                                                         factorisation_budget(watch), &point.hitting_rcond);
-      point.hitting_time = h[static_cast<std::size_t>(hitting_index[static_cast<std::size_t>(start_number)])];
-      point.hitting_accurate = point.hitting_rcond >= kMinRcond && point.hitting_time >= 1;
-    }
-    if (keep_stationary) point.stationary = std::move(pi);
-    out.points.push_back(std::move(point));
-    if (watch.should_stop() && out.points.size() < betas.size()) {
-      out.stop = watch.reason();
-      out.message = watch.message() + " after " + std::to_string(out.points.size()) + " of " +
-                    std::to_string(betas.size()) + " betas";
-      return;
+void LogitChain::log_choices(double beta) {
+  log_choice_.resize(profiles() * actions_);
+  const double log_n = std::log(static_cast<double>(n_));
+  for (std::size_t k = 0; k < profiles(); ++k) {
+    const double* u = utility_.data() + k * actions_;
+    double* out = log_choice_.data() + k * actions_;
+    for (int i = 0; i < n_; ++i) {
+      const std::size_t lo = offset_[static_cast<std::size_t>(i)], hi = offset_[static_cast<std::size_t>(i) + 1];
+      const double top = *std::max_element(u + lo, u + hi);
+      double sum = 0;
+      for (std::size_t a = lo; a < hi; ++a) sum += std::exp(beta * (u[a] - top));
+      const double log_sum = std::log(sum) + log_n;
+      for (std::size_t a = lo; a < hi; ++a) out[a] = beta * (u[a] - top) - log_sum;
     }
   }
 }
 
+double LogitChain::leave(std::size_t k) const {
+  double out = 0;
+  for (int i = 0; i < n_; ++i) {
+    const int own = digit(k, i);
+    for (int a = 0; a < action_count(i); ++a) {
+      if (a != own) out += std::exp(log_step(k, i, a));
+    }
+  }
+  return out;
+}
+
+void LogitChain::figures(double beta, const std::vector<double>& pi, LogitPoint& point) const {
+  const double top = out_.potential_max;
+  double z = 0;
+  for (std::size_t k = 0; k < profiles(); ++k) z += std::exp(beta * (potential_[k] - top));
+  for (std::size_t k = 0; k < profiles(); ++k) {
+    point.expected_welfare += pi[k] * welfare_[k];
+    point.expected_potential += pi[k] * potential_[k];
+    if (target_[k]) point.maximiser_probability += pi[k];
+    point.closed_form_gap =
+        std::max(point.closed_form_gap, std::abs(pi[k] - std::exp(beta * (potential_[k] - top)) / z));
+  }
+}
+
+void LogitChain::solve_lu(double beta, LogitPoint& point, std::vector<double>& pi) {
+  std::vector<std::int64_t> hitting_index(profiles(), -1);
+  std::int64_t transient = 0;
+  for (std::size_t k = 0; k < profiles(); ++k) {
+    if (!target_[k]) hitting_index[k] = transient++;
+  }
+  SparseMatrix stationary_system(static_cast<std::int64_t>(profiles()));
+  SparseMatrix hitting_system(transient);
+  for (std::size_t k = 0; k < profiles(); ++k) {
+    for (int i = 0; i < n_; ++i) {
+      const int own = digit(k, i);
+      for (int a = 0; a < action_count(i); ++a) {
+        if (a == own) continue;
+        const double q = std::exp(log_step(k, i, a));
+        const std::size_t to = neighbour(k, i, a);
+        // (I - P)^T with row 0 the normalisation; (I - P) on the non-maximisers.
+        if (to != 0) stationary_system.add(static_cast<std::int64_t>(to), static_cast<std::int64_t>(k), -q);
+        if (!target_[k] && !target_[to]) hitting_system.add(hitting_index[k], hitting_index[to], -q);
+      }
+    }
+    const double out = leave(k);
+    stationary_system.add(0, static_cast<std::int64_t>(k), 1.0);
+    if (k != 0) stationary_system.add(static_cast<std::int64_t>(k), static_cast<std::int64_t>(k), out);
+    if (!target_[k]) hitting_system.add(hitting_index[k], hitting_index[k], out);
+  }
+  std::vector<double> b(profiles(), 0.0);
+  b[0] = 1;
+  try {
+    pi = stationary_system.solve(b, factorisation_budget(watch_), &point.stationary_rcond);
+  } catch (const SparseTooLarge&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw InvalidInput("beta", "at beta " + format_number(beta) + " the chain cannot be solved (" + e.what() +
+                                   "): its smallest choice probabilities underflow; use a smaller beta");
+  }
+  for (const double x : pi) point.stationary_accurate = point.stationary_accurate && x >= -1e-12;
+  point.stationary_accurate = point.stationary_accurate && point.stationary_rcond >= kMinRcond;
+  if (!target_[start_]) {
+    const std::vector<double> h = hitting_system.solve(std::vector<double>(static_cast<std::size_t>(transient), 1.0),
+                                                       factorisation_budget(watch_), &point.hitting_rcond);
+    point.hitting_time = h[static_cast<std::size_t>(hitting_index[start_])];
+    point.hitting_accurate = point.hitting_rcond >= kMinRcond && point.hitting_time >= 1;
+  }
+}
+
+void LogitChain::solve_reversible(LogitPoint& point, std::vector<double>& pi) {
+  // log pi along the spanning tree k -> k with its lowest non-zero digit set to 0 (a
+  // smaller number): pi(k) / pi(parent) = P(parent -> k) / P(k -> parent).
+  std::vector<double> log_pi(profiles(), 0.0);
+  for (std::size_t k = 1; k < profiles(); ++k) {
+    int i = 0;
+    while (digit(k, i) == 0) ++i;
+    const std::size_t parent = neighbour(k, i, 0);
+    log_pi[k] = log_pi[parent] + log_step(parent, i, digit(k, i)) - log_step(k, i, 0);
+  }
+  // Detailed balance on every edge certifies pi stationary; a chain without it has no
+  // such pi (Kolmogorov's criterion) and is refused.
+  double worst = 0;
+  for (std::size_t k = 0; k < profiles(); ++k) {
+    for (int i = 0; i < n_; ++i) {
+      const int own = digit(k, i);
+      for (int a = own + 1; a < action_count(i); ++a) {
+        const std::size_t to = neighbour(k, i, a);
+        worst = std::max(worst, std::abs(log_pi[k] + log_step(k, i, a) - log_pi[to] - log_step(to, i, own)));
+      }
+    }
+  }
+  point.balance_gap = worst;
+  point.stationary_accurate = worst <= 1e-8;
+  const double top = *std::max_element(log_pi.begin(), log_pi.end());
+  double partition = 0;
+  for (const double x : log_pi) partition += std::exp(x - top);
+  pi.resize(profiles());
+  for (std::size_t k = 0; k < profiles(); ++k) pi[k] = std::exp(log_pi[k] - top) / partition;
+  if (target_[start_] || !point.stationary_accurate) {
+    point.hitting_accurate = target_[start_] != 0;
+    return;
+  }
+  // (I - Q) h = 1 off the maximisers, symmetrised by reversibility: S = D^1/2 (I - Q)
+  // D^-1/2 has off-diagonal -sqrt(P(k->k') P(k'->k)); conjugate gradients with the
+  // diagonal as preconditioner, on y = D^1/2 h.
+  std::vector<std::int64_t> index(profiles(), -1);
+  std::vector<std::size_t> member;
+  for (std::size_t k = 0; k < profiles(); ++k) {
+    if (!target_[k]) {
+      index[k] = static_cast<std::int64_t>(member.size());
+      member.push_back(k);
+    }
+  }
+  const std::size_t m = member.size();
+  SymmetricRows rows;
+  rows.start.assign(m + 1, 0);
+  rows.diagonal.resize(m);
+  const std::size_t off_diagonal = m * (actions_ - static_cast<std::size_t>(n_));  // at most; no regrowth
+  rows.column.reserve(off_diagonal);
+  rows.value.reserve(off_diagonal);
+  for (std::size_t r = 0; r < m; ++r) {
+    const std::size_t k = member[r];
+    rows.diagonal[r] = leave(k);
+    for (int i = 0; i < n_; ++i) {
+      const int own = digit(k, i);
+      for (int a = 0; a < action_count(i); ++a) {
+        const std::size_t to = neighbour(k, i, a);
+        if (a == own || target_[to]) continue;
+        rows.column.push_back(static_cast<std::int32_t>(index[to]));
+        rows.value.push_back(-std::exp(0.5 * (log_step(k, i, a) + log_step(to, i, own))));
+      }
+    }
+    rows.start[r + 1] = static_cast<std::int64_t>(rows.column.size());
+  }
+  std::vector<double> b(m);
+  for (std::size_t r = 0; r < m; ++r) b[r] = std::exp(0.5 * (log_pi[member[r]] - top));
+  const ConjugateGradients cg = conjugate_gradients(rows, b, watch_);
+  const std::vector<double>& x = cg.x;
+  const std::int64_t iterations = cg.iterations;
+  const double residual = cg.residual;
+  point.iterations = iterations;
+  point.hitting_residual = residual;
+  const auto r0 = static_cast<std::size_t>(index[start_]);
+  point.hitting_time = x[r0] / std::exp(0.5 * (log_pi[start_] - top));
+  point.hitting_accurate = residual <= kConjugateGradientTolerance && point.hitting_time >= 1;
+}
+
+void LogitChain::solve(double beta, LogitMethod method, bool keep_stationary, LogitPoint& point) {
+  point.beta = beta;
+  log_choices(beta);
+  std::vector<double> pi;
+  point.method = method == LogitMethod::lu ? LogitMethod::lu : LogitMethod::reversible;
+  if (point.method == LogitMethod::reversible) solve_reversible(point, pi);
+  if (method == LogitMethod::lu || (method == LogitMethod::automatic && !point.stationary_accurate)) {
+    // Not reversible (never so for the vehicle game, whose potential makes it so): the LU
+    // needs nothing of the chain.
+    point = LogitPoint{};
+    point.beta = beta;
+    point.method = LogitMethod::lu;
+    solve_lu(beta, point, pi);
+  }
+  figures(beta, pi, point);
+  if (keep_stationary) point.stationary = std::move(pi);
+}
+
 }  // namespace
 
+std::string to_string(LogitMethod method) {
+  switch (method) {
+    case LogitMethod::automatic:
+      return "auto";
+    case LogitMethod::lu:
+      return "lu";
+    case LogitMethod::reversible:
+      return "reversible";
+  }
+  return "auto";
+}
+
 LogitDynamics logit_dynamics(const Game& game, const Profile& start, const std::vector<double>& betas,
-                             std::int64_t max_profiles, bool keep_stationary, StopWatch& watch) {
+                             const LogitSettings& settings, StopWatch& watch) {
   LogitDynamics out;
   out.start = start;
-  const std::optional<std::int64_t> count = profile_count(game, max_profiles);
+  const std::optional<std::int64_t> count = profile_count(game, settings.max_profiles);
   if (!count) {
     out.stop = StopReason::size_cap;
-    out.message = "the logit-response chain has one state per profile, and this game has more than " +
-                  std::to_string(max_profiles) + " profiles (max-profiles)";
+    double all = 1;
+    for (int i = 0; i < game.vehicle_count(); ++i) all *= game.action_count(i);
+    out.message = "the logit-response chain has one state per profile, and this game has " + format_number(all) +
+                  ", more than " + std::to_string(settings.max_profiles) + " (max-profiles)";
     return out;
   }
   out.profiles = *count;
   try {
-    solve_logit(game, betas, keep_stationary, watch, out);
+    LogitChain chain(game, out, watch);
+    if (!chain.tabulate()) return out;
+    for (const double beta : betas) {
+      LogitPoint point;
+      chain.solve(beta, settings.method, settings.keep_stationary, point);
+      out.points.push_back(std::move(point));
+      if (watch.should_stop() && out.points.size() < betas.size()) {
+        out.stop = watch.reason();
+        out.message = watch.message() + " after " + std::to_string(out.points.size()) + " of " +
+                      std::to_string(betas.size()) + " betas";
+        break;
+      }
+    }
   } catch (const SparseTooLarge& e) {
     out.stop = StopReason::memory_limit;
-    out.message = e.what();
+    out.message = std::string(e.what()) + " (method reversible needs no factorisation)";
   }
   return out;
 }

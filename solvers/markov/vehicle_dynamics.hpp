@@ -62,6 +62,25 @@ struct EndDistribution {
 EndDistribution end_distribution(const Game& game, const Profile& start, RevisionRule rule, std::int64_t max_states,
                                  std::optional<double> potential_max, StopWatch& watch);
 
+/// How the logit-response chain is solved.
+enum class LogitMethod {
+  automatic,  ///< reversible, and lu where detailed balance fails
+  /// UMFPACK: the stationary distribution from (I - P)^T pi = 0 with sum pi = 1, the hitting
+  /// times from (I - Q) h = 1. Needs nothing of the chain; its fill grows fast with the
+  /// profile space (a product of complete graphs): 3,125 profiles (5 vehicles x 5
+  /// slots) take seconds, 67,500 would need 66 GB.
+  lu,
+  /// Detailed balance: pi along a spanning tree, certified on every edge (a chain without
+  /// it is not reversible and gets no figures); hitting times by conjugate gradients on the
+  /// symmetrised system. Memory linear in the transitions.
+  reversible,
+};
+/// "auto", "lu", "reversible".
+std::string to_string(LogitMethod method);
+/// Conjugate gradients stop at this relative residual, or give up after this many steps.
+inline constexpr double kConjugateGradientTolerance = 1e-11;
+inline constexpr std::int64_t kMaxConjugateGradientSteps = 200'000;
+
 /// Blume's logit-response dynamics at noise beta: a uniformly random vehicle revises and
 /// takes slot a with probability proportional to exp(beta u_i(a, s_-i)).
 struct LogitPoint {
@@ -79,6 +98,10 @@ struct LogitPoint {
   /// is at least kMinRcond and the answer has the right sign. At large beta the chain's
   /// time scales part by more than double precision resolves.
   bool stationary_accurate = true, hitting_accurate = true;
+  LogitMethod method = LogitMethod::lu;  ///< the one used
+  double balance_gap = 0;                ///< reversible: worst |log detailed-balance ratio|
+  std::int64_t iterations = 0;           ///< reversible: conjugate gradient steps
+  double hitting_residual = 0;           ///< reversible: their final relative residual
   std::vector<double> stationary;  ///< by profile number (kept only when asked)
 };
 
@@ -108,7 +131,12 @@ std::optional<std::int64_t> profile_count(const Game& game, std::int64_t max_pro
 /// watch's memory limit (memory_limit, by UMFPACK's own estimate before it allocates), or
 /// when the watch says stop. InvalidInput naming `beta` when a chain is numerically
 /// reducible (its smallest probabilities underflow).
+struct LogitSettings {
+  std::int64_t max_profiles = 10'000'000;
+  LogitMethod method = LogitMethod::automatic;
+  bool keep_stationary = false;  ///< keep each beta's pi in its point
+};
 LogitDynamics logit_dynamics(const Game& game, const Profile& start, const std::vector<double>& betas,
-                             std::int64_t max_profiles, bool keep_stationary, StopWatch& watch);
+                             const LogitSettings& settings, StopWatch& watch);
 
 }  // namespace platoon

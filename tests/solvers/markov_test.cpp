@@ -272,11 +272,14 @@ std::vector<double> potentials(const Game& game, const LogitDynamics& d) {
 TEST(LogitResponse, StationaryDistributionIsTheGibbsMeasureOfThePotential) {
   Rng rng(77);
   int checked = 0;
+  LogitSettings lu_kept;
+  lu_kept.method = LogitMethod::lu;
+  lu_kept.keep_stationary = true;
   for (int trial = 0; trial < 60; ++trial) {
     const Game game(random_small_instance(rng, 5, 6));
     if (testing::profile_count(game) > 3000) continue;
     StopWatch watch = unlimited();
-    const LogitDynamics d = logit_dynamics(game, game.preferred_profile(), {0.0, 0.2, 1.0}, 10'000, true, watch);
+    const LogitDynamics d = logit_dynamics(game, game.preferred_profile(), {0.0, 0.2, 1.0}, lu_kept, watch);
     ASSERT_EQ(d.stop, StopReason::none) << d.message;
     const std::vector<double> phi = potentials(game, d);
     const double top = *std::max_element(phi.begin(), phi.end());
@@ -300,11 +303,45 @@ TEST(LogitResponse, StationaryDistributionIsTheGibbsMeasureOfThePotential) {
   EXPECT_GT(checked, 60);
 }
 
+TEST(LogitResponse, DetailedBalanceAndConjugateGradientsAgreeWithTheSparseLu) {
+  Rng rng(31);
+  LogitSettings lu, reversible;
+  lu.method = LogitMethod::lu;
+  reversible.method = LogitMethod::reversible;
+  lu.keep_stationary = reversible.keep_stationary = true;
+  int compared = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const Game game = trial < 40 ? Game(random_small_instance(rng, 5, 6))
+                                 : paper_game(3 + trial % 4, 300.0 * (trial % 6), static_cast<std::uint64_t>(trial));
+    if (testing::profile_count(game) > 1500) continue;
+    StopWatch watch = unlimited();
+    const std::vector<double> betas{0.3, 1.0, 2.0};
+    const LogitDynamics a = logit_dynamics(game, game.preferred_profile(), betas, lu, watch);
+    const LogitDynamics b = logit_dynamics(game, game.preferred_profile(), betas, reversible, watch);
+    ASSERT_EQ(a.points.size(), 3u);
+    ASSERT_EQ(b.points.size(), 3u);
+    for (std::size_t k = 0; k < 3; ++k) {
+      const LogitPoint &x = a.points[k], &y = b.points[k];
+      EXPECT_EQ(y.method, LogitMethod::reversible);
+      // The vehicle game is a potential game: its logit chain is reversible.
+      EXPECT_TRUE(y.stationary_accurate) << "balance gap " << y.balance_gap;
+      if (x.stationary_accurate) {
+        for (std::size_t s = 0; s < x.stationary.size(); ++s) EXPECT_NEAR(x.stationary[s], y.stationary[s], 1e-10);
+      }
+      if (x.hitting_accurate && y.hitting_accurate) {
+        EXPECT_NEAR(x.hitting_time, y.hitting_time, 1e-7 * x.hitting_time);
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 60);
+}
+
 TEST(LogitResponse, HittingTimeMatchesSimulation) {
   const Game game = paper_game(4, 600, 5);
   const double beta = 0.5;
   StopWatch watch = unlimited();
-  const LogitDynamics d = logit_dynamics(game, game.preferred_profile(), {beta}, 100'000, false, watch);
+  const LogitDynamics d = logit_dynamics(game, game.preferred_profile(), {beta}, LogitSettings{}, watch);
   ASSERT_EQ(d.points.size(), 1u);
   ASSERT_TRUE(d.points[0].hitting_accurate);
   const std::vector<double> phi = potentials(game, d);
@@ -353,10 +390,10 @@ TEST(LogitResponse, HittingTimeMatchesSimulation) {
 TEST(LogitResponse, RefusesAProfileSpaceAboveTheLimit) {
   const Game game = paper_game(10, 1500, 7);
   StopWatch watch = unlimited();
-  const LogitDynamics d = logit_dynamics(game, game.preferred_profile(), {1.0}, 1000, false, watch);
+  const LogitDynamics d = logit_dynamics(game, game.preferred_profile(), {1.0}, LogitSettings{1000}, watch);
   EXPECT_EQ(d.stop, StopReason::size_cap);
   EXPECT_TRUE(d.points.empty());
-  EXPECT_NE(d.message.find("max-profiles"), std::string::npos);
+  EXPECT_NE(d.message.find("(max-profiles)"), std::string::npos);
 }
 
 }  // namespace
