@@ -65,7 +65,8 @@ std::string logit_text(const LogitDynamics& d) {
     if (p.method == LogitMethod::lu) {
       out << "   lu, rcond " << std::setprecision(1) << p.stationary_rcond << ", " << p.hitting_rcond << "\n";
     } else {
-      out << "   reversible, balance " << std::setprecision(1) << p.balance_gap << ", " << p.iterations << " CG steps\n";
+      out << "   reversible, balance " << std::setprecision(1) << p.balance_gap << ", " << p.iterations
+          << " CG steps\n";
     }
   }
   if (d.stop != StopReason::none) out << "stopped: " << d.message << "\n";

@@ -75,7 +75,7 @@ struct AnalyzeArgs {
   std::string rule = "best";  ///< best, better or logit
   std::string start;          ///< a solution file to start from; empty: s = t
   std::vector<double> betas{0.5, 1, 2, 4, 8};
-  std::int64_t max_states = 2'000'000;
+  std::int64_t max_states = 10'000'000;
   std::int64_t max_profiles = 10'000'000;
   std::string method = "auto";  ///< logit: auto, lu or reversible
   double time_seconds = 0;

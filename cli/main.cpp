@@ -135,9 +135,10 @@ CLI::App* add_analyze(CLI::App& app, AnalyzeArgs& an) {
   dynamics->add_option("--max-profiles", an.max_profiles, "logit: most profiles (the chain's states)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000}))
       ->capture_default_str();
-  dynamics->add_option("--method", an.method,
-                       "logit: lu (UMFPACK, any chain), reversible (detailed balance and conjugate gradients, "
-                       "large chains), auto (reversible, lu where detailed balance fails)")
+  dynamics
+      ->add_option("--method", an.method,
+                   "logit: lu (UMFPACK, any chain), reversible (detailed balance and conjugate gradients, "
+                   "large chains), auto (reversible, lu where detailed balance fails)")
       ->check(CLI::IsMember({"auto", "lu", "reversible"}))
       ->capture_default_str();
   dynamics->add_option("--time-limit", an.time_seconds, "wall-clock seconds; 0 for none")->check(seconds());

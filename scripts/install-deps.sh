@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev googletest  # tests
   libbenchmark-dev         # bench/
   coinor-libcbc-dev        # MILP engine of the exact solvers
+  libsuitesparse-dev       # UMFPACK: the Markov chains of the dynamics
   libopenmpi-dev openmpi-bin  # studies over MPI ranks (mpirun)
   clang libclang-rt-14-dev clang-tidy  # fuzzing (libFuzzer) and static analysis in CI
   python3 python3-matplotlib  # plots of the study

@@ -45,14 +45,20 @@ def end_points(out, rows):
     fig.savefig(os.path.join(out, "end_points.png"), dpi=120)
 
 
+def series(rows, column):
+    """(beta, value) of the rows whose cell is not empty: an empty cell is a solve whose
+    figures could not be trusted (see dynamics.json's reasons)."""
+    points = [(float(r["beta"]), float(r[column])) for r in rows if r[column] != ""]
+    return [p[0] for p in points], [p[1] for p in points]
+
+
 def logit(out, rows):
-    beta = [float(r["beta"]) for r in rows]
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
-    left.plot(beta, [float(r["hitting_time"]) for r in rows], marker="o")
+    left.plot(*series(rows, "hitting_time"), marker="o")
     left.set_yscale("log")
     left.set_xlabel("beta (1/$)")
-    left.set_ylabel("expected steps from the start to a potential maximiser")
-    right.plot(beta, [float(r["expected_welfare"]) for r in rows], marker="s", color="tab:green")
+    left.set_ylabel("expected steps to a potential maximiser")
+    right.plot(*series(rows, "expected_welfare"), marker="s", color="tab:green")
     right.set_xlabel("beta (1/$)")
     right.set_ylabel("expected W under the stationary distribution ($)")
     fig.suptitle("Logit-response dynamics")

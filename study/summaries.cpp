@@ -25,9 +25,22 @@ double t95(std::size_t df) {
   return 1.960;
 }
 
-const std::vector<const char*> kFigures = {
-    "welfare", "fuel_saving", "deviation_cost", "potential",         "non_platooning_share",       "equilibrium_count",
-    "poa",     "pos",         "worst_welfare",  "worst_fuel_saving", "worst_non_platooning_share", "seconds"};
+const std::vector<const char*> kFigures = {"welfare",
+                                           "fuel_saving",
+                                           "deviation_cost",
+                                           "potential",
+                                           "non_platooning_share",
+                                           "equilibrium_count",
+                                           "poa",
+                                           "pos",
+                                           "worst_welfare",
+                                           "worst_fuel_saving",
+                                           "worst_non_platooning_share",
+                                           "seconds",
+                                           "expected_welfare",
+                                           "p_potential_max"};
+// Indices into kFigures of the figures the random-order table reads.
+constexpr std::size_t kWelfare = 0, kExpectedWelfare = 12, kPotentialMaxProbability = 13;
 
 using GroupKey = std::tuple<int, double, std::string, std::string>;  // N, alpha (-1 for none), group, solver
 
@@ -112,6 +125,35 @@ std::string figure_cell(std::pair<double, double> s, int digits) {
   return buffer;
 }
 
+/// Random-order play next to Algorithm 1's fixed order, for every group of a solver that
+/// reports the end distribution (`random-order`): empty when the study has none.
+std::string random_order_table(const Groups& groups, bool files) {
+  std::ostringstream md;
+  for (const GroupKey& key : groups.order) {
+    const Group& g = groups.by_key.at(key);
+    if (g.values[kExpectedWelfare].empty()) continue;
+    if (md.tellp() == 0) {
+      md << "\n## Random-order play against Algorithm 1's fixed order\n\nW of the fixed-order NE (solver "
+            "best-response), the exact expected W where random-order play ends, and the probability that it ends "
+            "at a potential maximiser.\n\n| N | "
+         << (files ? "files" : "alpha")
+         << " | solver | rows solved | W fixed order | E[W] random order | P(ends at max Phi) |\n"
+            "|---|---|---|---|---|---|---|\n";
+    }
+    GroupKey fixed = key;
+    std::get<3>(fixed) = "best-response";
+    const auto it = groups.by_key.find(fixed);
+    const std::string fixed_cell =
+        it == groups.by_key.end() ? std::string("–") : figure_cell(mean_ci(it->second.values[kWelfare]), 2);
+    const std::string alpha = std::get<1>(key) < 0 ? "" : format_number(std::get<1>(key));
+    md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << std::get<3>(key) << " | "
+       << g.values[kExpectedWelfare].size() << " | " << fixed_cell << " | "
+       << figure_cell(mean_ci(g.values[kExpectedWelfare]), 2) << " | "
+       << figure_cell(mean_ci(g.values[kPotentialMaxProbability]), 3) << " |\n";
+  }
+  return md.str();
+}
+
 }  // namespace
 
 void write_summaries(const std::string& directory) {
@@ -147,7 +189,8 @@ void write_summaries(const std::string& directory) {
   }
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",
-                   "# Study summary\n\nMean ± 95% confidence half-width (Student t) per group.\n\n" + md.str());
+                   "# Study summary\n\nMean ± 95% confidence half-width (Student t) per group.\n\n" + md.str() +
+                       random_order_table(groups, files));
 }
 
 }  // namespace platoon

@@ -2,6 +2,8 @@
 
 #include "solvers/markov/dynamics_report.hpp"
 
+#include <algorithm>
+
 #include "model/evaluation.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/exact/exact.hpp"
@@ -9,6 +11,8 @@
 
 namespace platoon {
 namespace {
+
+constexpr std::size_t kEndsInText = 10;
 
 std::string optional_number(const std::optional<double>& x) { return x ? format_number(*x) : ""; }
 
@@ -86,9 +90,16 @@ void EndDistributionReport::write_text(const Game& game, std::ostream& out) cons
   if (d.potential_max_probability) {
     out << "P(ends at a potential maximiser) = " << format_number(*d.potential_max_probability) << "\n";
   }
-  for (const EndPoint& e : d.ends) {
-    out << "  p = " << format_number(e.probability) << "  W = " << format_number(e.welfare) << " $\n";
+  // The most likely ends; the rest are in the JSON and in end_points.csv.
+  std::vector<const EndPoint*> order;
+  for (const EndPoint& e : d.ends) order.push_back(&e);
+  std::stable_sort(order.begin(), order.end(),
+                   [](const EndPoint* a, const EndPoint* b) { return a->probability > b->probability; });
+  for (std::size_t k = 0; k < order.size() && k < kEndsInText; ++k) {
+    out << "  p = " << format_number(order[k]->probability) << "  W = " << format_number(order[k]->welfare)
+        << " $  Phi = " << format_number(order[k]->potential) << " $\n";
   }
+  if (order.size() > kEndsInText) out << "  ... and " << order.size() - kEndsInText << " less likely ends\n";
   (void)game;
 }
 

@@ -8,7 +8,7 @@
 namespace platoon {
 
 /// Profiles the solver explores by default (option `max-states`).
-inline constexpr std::int64_t kDefaultMaxStates = 2'000'000;
+inline constexpr std::int64_t kDefaultMaxStates = 10'000'000;
 
 /// What `random-order` reports besides its profile: the whole end distribution.
 class EndDistributionReport : public SolverReport {

@@ -102,7 +102,7 @@ struct LogitPoint {
   double balance_gap = 0;                ///< reversible: worst |log detailed-balance ratio|
   std::int64_t iterations = 0;           ///< reversible: conjugate gradient steps
   double hitting_residual = 0;           ///< reversible: their final relative residual
-  std::vector<double> stationary;  ///< by profile number (kept only when asked)
+  std::vector<double> stationary;        ///< by profile number (kept only when asked)
 };
 
 /// Below this reciprocal condition estimate a solve's figures are not reported.

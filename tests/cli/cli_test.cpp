@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -161,6 +162,74 @@ TEST_F(Cli, LimitReachedExitsThreeAndStillPrintsAProfile) {
       run("solve " + inst.string() + " --solver optimum --engine milp --write-mps " + (dir_ / "m.mps").string());
   EXPECT_EQ(milp.status, 0) << milp.err;
   EXPECT_TRUE(fs::exists(dir_ / "m.mps"));
+}
+
+TEST_F(Cli, AnalyzeDynamicsGivesTheEndDistributionOfRandomOrderPlay) {
+  if (platoon::find_solver("random-order") == nullptr) GTEST_SKIP() << "built without PLATOON_WITH_SUITESPARSE";
+  const std::string inst = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-n10-a600-s3.json").string();
+  CommandRun r = run("analyze dynamics " + inst + " --output " + (dir_ / "out").string() + " --no-plots");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto d = nlohmann::json::parse(r.out);
+  EXPECT_EQ(d["format"], "platoon-dynamics/1");
+  EXPECT_EQ(d["rule"], "best");
+  EXPECT_TRUE(d["complete"].get<bool>());
+  EXPECT_EQ(d["largest_component"], 1);
+  double total = 0, at_max = 0;
+  for (const auto& e : d["end_points"]) {
+    total += e["probability"].get<double>();
+    if (e["potential"].get<double>() >= d["potential_max"].get<double>() - 1e-9)
+      at_max += e["probability"].get<double>();
+    // Every end is a pure NE, by the evaluate command's own check.
+    const fs::path sol =
+        write("end.json", nlohmann::json({{"format", "platoon-solution/1"}, {"departures", e["departures"]}}).dump());
+    const auto ev = nlohmann::json::parse(run("evaluate " + inst + " " + sol.string()).out);
+    EXPECT_TRUE(ev["equilibrium"].get<bool>());
+  }
+  EXPECT_NEAR(total, 1, 1e-12);
+  EXPECT_NEAR(at_max, d["potential_max_probability"].get<double>(), 1e-12);
+  // The solver reports the same distribution; the files hold it too.
+  const auto s = nlohmann::json::parse(run("solve " + inst + " --solver random-order").out);
+  EXPECT_EQ(s["random_order"]["end_points"], d["end_points"]);
+  EXPECT_EQ(s["random_order"]["expected_welfare"], d["expected_welfare"]);
+  EXPECT_EQ(nlohmann::json::parse(slurp((dir_ / "out" / "dynamics.json").string()))["end_points"], d["end_points"]);
+  const std::string csv = slurp((dir_ / "out" / "end_points.csv").string());
+  EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')), d["end_points"].size() + 1);
+
+  // From a given profile: a best-response NE is already an end, with certainty.
+  const fs::path ne = write("ne.json", run("solve " + inst + " --solver best-response").out);
+  const auto from_ne = nlohmann::json::parse(run("analyze dynamics " + inst + " --start " + ne.string()).out);
+  EXPECT_EQ(from_ne["reachable_profiles"], 1);
+  EXPECT_EQ(from_ne["end_points"][0]["probability"], 1.0);
+  EXPECT_EQ(from_ne["start"], nlohmann::json::parse(slurp(ne.string()))["departures"]);
+}
+
+TEST_F(Cli, AnalyzeDynamicsLogitAndItsRefusals) {
+  if (platoon::find_solver("random-order") == nullptr) GTEST_SKIP() << "built without PLATOON_WITH_SUITESPARSE";
+  const std::string inst = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string();
+  CommandRun r = run("analyze dynamics " + inst + " --rule logit --beta 0.5,1");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto d = nlohmann::json::parse(r.out);
+  ASSERT_EQ(d["points"].size(), 2u);
+  for (const auto& p : d["points"]) {
+    EXPECT_LE(p["closed_form_gap"].get<double>(), 1e-10);
+    EXPECT_GT(p["hitting_time"].get<double>(), 1);
+  }
+  // The chain's size is a limit (exit 3, the reason said), not bad input.
+  CommandRun capped = run("analyze dynamics " + inst + " --rule logit --max-profiles 10");
+  EXPECT_EQ(capped.status, 3) << capped.err;
+  EXPECT_NE(nlohmann::json::parse(capped.out)["reason"].get<std::string>().find("max-profiles"), std::string::npos);
+  CommandRun states = run("analyze dynamics " + inst + " --max-states 2");
+  EXPECT_EQ(states.status, 3) << states.err;
+  EXPECT_FALSE(nlohmann::json::parse(states.out)["complete"].get<bool>());
+  // Bad input: exit 2, one message, nothing on stdout.
+  for (const std::string& args :
+       {"analyze dynamics " + inst + " --beta -1", "analyze dynamics " + inst + " --rule worst",
+        std::string("analyze dynamics /nonexistent.json"), "analyze dynamics " + inst + " --start " + inst}) {
+    CommandRun bad = run(args);
+    EXPECT_EQ(bad.status, 2) << args;
+    EXPECT_TRUE(bad.out.empty()) << args;
+    EXPECT_FALSE(bad.err.empty()) << args;
+  }
 }
 
 TEST_F(Cli, EnumerateReportsEquilibriaAndPrices) {

@@ -177,8 +177,8 @@ TEST(SinkEquilibria, HandBuiltChainWithATransientCycleAndACyclingSink) {
   // P(A) = P(B) = 1/2; E[steps] from S: E_S = 2 + E_T, E_T = 4/3 + E_S / 3, so E_T = 3 and
   // E_S = 5; moves M_S = 1 + M_T, M_T = 1 + M_S / 3, so M_T = 2, M_S = 3. In the sink,
   // pi(B1) * 1 = pi(B2) * 1/3, so pi = (1/4, 3/4).
-  TableProcess process({{0, {{1, 0.5}}}, {1, {{0, 0.25}, {2, 0.25}, {3, 0.25}}}, {2, {}}, {3, {{4, 1.0}}},
-                        {4, {{3, 1.0 / 3}}}});
+  TableProcess process(
+      {{0, {{1, 0.5}}}, {1, {{0, 0.25}, {2, 0.25}, {3, 0.25}}}, {2, {}}, {3, {{4, 1.0}}}, {4, {{3, 1.0 / 3}}}});
   StopWatch watch = unlimited();
   const RevisionChain chain = explore(process, {0}, 100, watch);
   ASSERT_TRUE(chain.complete);
@@ -253,8 +253,8 @@ TEST(RandomOrder, StateLimitIsReportedNotGuessed) {
       end_distribution(game, game.preferred_profile(), RevisionRule::best, 1'000'000, std::nullopt, watch);
   ASSERT_TRUE(whole.complete);
   ASSERT_GT(whole.reachable, 10);
-  const EndDistribution d = end_distribution(game, game.preferred_profile(), RevisionRule::best,
-                                             whole.reachable - 1, std::nullopt, watch);
+  const EndDistribution d =
+      end_distribution(game, game.preferred_profile(), RevisionRule::best, whole.reachable - 1, std::nullopt, watch);
   EXPECT_FALSE(d.complete);
   EXPECT_EQ(d.stop, StopReason::size_cap);
   EXPECT_EQ(d.reachable, whole.reachable - 1);
