@@ -25,6 +25,7 @@ double t95(std::size_t df) {
   return 1.960;
 }
 
+// Timing last: readers compare the other columns across runs.
 const std::vector<const char*> kFigures = {"welfare",
                                            "fuel_saving",
                                            "deviation_cost",
@@ -36,11 +37,11 @@ const std::vector<const char*> kFigures = {"welfare",
                                            "worst_welfare",
                                            "worst_fuel_saving",
                                            "worst_non_platooning_share",
-                                           "seconds",
                                            "expected_welfare",
-                                           "p_potential_max"};
-// Indices into kFigures of the figures the random-order table reads.
-constexpr std::size_t kWelfare = 0, kExpectedWelfare = 12, kPotentialMaxProbability = 13;
+                                           "p_potential_max",
+                                           "seconds"};
+// Indices into kFigures of the figures the tables read.
+constexpr std::size_t kWelfare = 0, kExpectedWelfare = 11, kPotentialMaxProbability = 12, kSeconds = 13;
 
 using GroupKey = std::tuple<int, double, std::string, std::string>;  // N, alpha (-1 for none), group, solver
 
@@ -185,7 +186,7 @@ void write_summaries(const std::string& directory) {
     md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << std::get<3>(key) << " | "
        << g.rows << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3)
        << " | " << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3) << " | " << figure_cell(stats[7], 3)
-       << " | " << duration_cell(stats[11]) << " |\n";
+       << " | " << duration_cell(stats[kSeconds]) << " |\n";
   }
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",
