@@ -51,7 +51,11 @@ void BM_RandomOrderPaperStudy(benchmark::State& state) {
   state.counters["max_profiles"] = largest;
   state.counters["mean_ends"] = ends / static_cast<double>(games.size());
 }
-BENCHMARK(BM_RandomOrderPaperStudy)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_RandomOrderPaperStudy)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
 
 /// One instance of N vehicles at alpha 1500 (seed 1), with a 60 s limit.
 void BM_RandomOrderAlpha1500(benchmark::State& state) {

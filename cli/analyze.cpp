@@ -65,8 +65,11 @@ std::string logit_text(const LogitDynamics& d) {
     if (p.method == LogitMethod::lu) {
       out << "   lu, rcond " << std::setprecision(1) << p.stationary_rcond << ", " << p.hitting_rcond << "\n";
     } else {
-      out << "   reversible, balance " << std::setprecision(1) << p.balance_gap << ", " << p.iterations
-          << " CG steps\n";
+      out << "   reversible, balance " << std::setprecision(1) << p.balance_gap << ", " << to_string(p.hitting_solver);
+      if (p.hitting_solver == HittingSolver::conjugate_gradients) {
+        out << " (" << p.iterations << " steps, error " << p.hitting_error << ")";
+      }
+      out << "\n";
     }
   }
   if (d.stop != StopReason::none) out << "stopped: " << d.message << "\n";

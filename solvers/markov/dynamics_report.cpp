@@ -86,8 +86,12 @@ void write_logit_dynamics(const Game& game, const LogitDynamics& d, nlohmann::or
       point["hitting_rcond"] = p.hitting_rcond;
     } else {
       point["balance_gap"] = p.balance_gap;
-      point["iterations"] = p.iterations;
-      point["hitting_residual"] = p.hitting_residual;
+      point["hitting_solver"] = to_string(p.hitting_solver);
+      if (p.hitting_solver == HittingSolver::conjugate_gradients) {
+        point["iterations"] = p.iterations;
+        point["hitting_residual"] = p.hitting_residual;
+        point["hitting_error"] = p.hitting_error;
+      }
     }
     if (!p.stationary_accurate || !p.hitting_accurate) {
       point["reason"] =

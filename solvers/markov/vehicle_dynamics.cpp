@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "model/errors.hpp"
@@ -166,7 +167,47 @@ struct ConjugateGradients {
   std::vector<double> x;
   std::int64_t iterations = 0;
   double residual = 1;  ///< |b - A x| / |b|
+  /// The preconditioned operator's condition number as the Lanczos tridiagonal of the
+  /// steps sees it (its extreme Ritz values; from below, but close once they converge).
+  double condition = 1;
 };
+
+/// Eigenvalues of a symmetric tridiagonal matrix below x (Sturm sequence count).
+std::size_t eigenvalues_below(const std::vector<double>& diagonal, const std::vector<double>& off, double x) {
+  std::size_t count = 0;
+  double d = 1;
+  for (std::size_t k = 0; k < diagonal.size(); ++k) {
+    const double o = k == 0 ? 0 : off[k - 1];
+    d = diagonal[k] - x - (k == 0 ? 0 : o * o / d);
+    if (d == 0) d = 1e-300;
+    if (d < 0) ++count;
+  }
+  return count;
+}
+
+/// The largest over the smallest eigenvalue of the tridiagonal, by bisection.
+double tridiagonal_condition(const std::vector<double>& diagonal, const std::vector<double>& off) {
+  if (diagonal.empty()) return 1;
+  double lo = 0, hi = 0;
+  for (std::size_t k = 0; k < diagonal.size(); ++k) {  // Gershgorin
+    const double radius = (k > 0 ? std::abs(off[k - 1]) : 0) + (k < off.size() ? std::abs(off[k]) : 0);
+    hi = std::max(hi, diagonal[k] + radius);
+  }
+  auto bisect = [&](std::size_t index) {  // the index-th smallest eigenvalue (0-based)
+    double a = lo, b = hi;
+    for (int step = 0; step < 200 && b - a > 1e-17 * b; ++step) {
+      const double mid = 0.5 * (a + b);
+      if (eigenvalues_below(diagonal, off, mid) > index) {
+        b = mid;
+      } else {
+        a = mid;
+      }
+    }
+    return 0.5 * (a + b);
+  };
+  const double smallest = bisect(0), largest = bisect(diagonal.size() - 1);
+  return smallest > 0 ? largest / smallest : std::numeric_limits<double>::infinity();
+}
 
 /// Conjugate gradients with the diagonal as preconditioner, from x = 0, until the relative
 /// residual reaches kConjugateGradientTolerance, kMaxConjugateGradientSteps pass or the
@@ -187,6 +228,8 @@ ConjugateGradients conjugate_gradients(const SymmetricRows& a, const std::vector
     out.residual = 0;
     return out;
   }
+  std::vector<double> lanczos_diagonal, lanczos_off;
+  double previous_step = 0, previous_ratio = 0;
   while (out.iterations < kMaxConjugateGradientSteps) {
     if ((out.iterations & 15) == 0 && watch.should_stop()) break;
     ++out.iterations;
@@ -194,6 +237,9 @@ ConjugateGradients conjugate_gradients(const SymmetricRows& a, const std::vector
     double curvature = 0;
     for (std::size_t r = 0; r < m; ++r) curvature += dir[r] * a_dir[r];
     const double step = rz / curvature;
+    lanczos_diagonal.push_back(1 / step + (previous_step > 0 ? previous_ratio / previous_step : 0));
+    if (previous_step > 0) lanczos_off.push_back(std::sqrt(previous_ratio) / previous_step);
+    previous_step = step;
     double norm = 0;
     for (std::size_t r = 0; r < m; ++r) {
       out.x[r] += step * dir[r];
@@ -208,9 +254,11 @@ ConjugateGradients conjugate_gradients(const SymmetricRows& a, const std::vector
       rz_next += res[r] * z[r];
     }
     const double ratio = rz_next / rz;
+    previous_ratio = ratio;
     rz = rz_next;
     for (std::size_t r = 0; r < m; ++r) dir[r] = z[r] + ratio * dir[r];
   }
+  out.condition = tridiagonal_condition(lanczos_diagonal, lanczos_off);
   return out;
 }
 
@@ -218,7 +266,8 @@ ConjugateGradients conjugate_gradients(const SymmetricRows& a, const std::vector
 /// beta the log choice probabilities and one of two solution methods.
 class LogitChain {
  public:
-  LogitChain(const Game& game, LogitDynamics& out, StopWatch& watch) : game_(game), out_(out), watch_(watch) {}
+  LogitChain(const Game& game, LogitDynamics& out, std::size_t reduction_states, StopWatch& watch)
+      : game_(game), out_(out), watch_(watch), reduction_states_(reduction_states) {}
 
   /// Tabulates u_i(a, s_-i), W and Phi of every profile; false when the watch stopped it.
   bool tabulate();
@@ -246,11 +295,14 @@ class LogitChain {
   double leave(std::size_t k) const;
   void solve_lu(double beta, LogitPoint& point, std::vector<double>& pi);
   void solve_reversible(LogitPoint& point, std::vector<double>& pi);
+  /// The expected steps from the start to a maximiser by state reduction (dense).
+  double reduced_hitting_time(const std::vector<std::size_t>& member, const std::vector<std::int64_t>& index) const;
   void figures(double beta, const std::vector<double>& pi, LogitPoint& point) const;
 
   const Game& game_;
   LogitDynamics& out_;
   StopWatch& watch_;
+  std::size_t reduction_states_;
   int n_ = 0;
   std::vector<std::int64_t> stride_;
   std::vector<std::size_t> offset_;
@@ -405,6 +457,7 @@ void LogitChain::solve_lu(double beta, LogitPoint& point, std::vector<double>& p
     const std::vector<double> h = hitting_system.solve(std::vector<double>(static_cast<std::size_t>(transient), 1.0),
                                                        factorisation_budget(watch_), &point.hitting_rcond);
     point.hitting_time = h[static_cast<std::size_t>(hitting_index[start_])];
+    point.hitting_solver = HittingSolver::lu;
     point.hitting_accurate = point.hitting_rcond >= kMinRcond && point.hitting_time >= 1;
   }
 }
@@ -442,9 +495,6 @@ void LogitChain::solve_reversible(LogitPoint& point, std::vector<double>& pi) {
     point.hitting_accurate = target_[start_] != 0;
     return;
   }
-  // (I - Q) h = 1 off the maximisers, symmetrised by reversibility: S = D^1/2 (I - Q)
-  // D^-1/2 has off-diagonal -sqrt(P(k->k') P(k'->k)); conjugate gradients with the
-  // diagonal as preconditioner, on y = D^1/2 h.
   std::vector<std::int64_t> index(profiles(), -1);
   std::vector<std::size_t> member;
   for (std::size_t k = 0; k < profiles(); ++k) {
@@ -454,6 +504,16 @@ void LogitChain::solve_reversible(LogitPoint& point, std::vector<double>& pi) {
     }
   }
   const std::size_t m = member.size();
+  if (m <= reduction_states_) {
+    point.hitting_solver = HittingSolver::reduction;
+    point.hitting_time = reduced_hitting_time(member, index);
+    point.hitting_accurate = point.hitting_time >= 1;
+    return;
+  }
+  // (I - Q) h = 1 off the maximisers, symmetrised by reversibility: S = D^1/2 (I - Q)
+  // D^-1/2 has off-diagonal -sqrt(P(k->k') P(k'->k)); conjugate gradients with the
+  // diagonal as preconditioner, on y = D^1/2 h.
+  point.hitting_solver = HittingSolver::conjugate_gradients;
   SymmetricRows rows;
   rows.start.assign(m + 1, 0);
   rows.diagonal.resize(m);
@@ -484,7 +544,64 @@ void LogitChain::solve_reversible(LogitPoint& point, std::vector<double>& pi) {
   point.hitting_residual = residual;
   const auto r0 = static_cast<std::size_t>(index[start_]);
   point.hitting_time = x[r0] / std::exp(0.5 * (log_pi[start_] - top));
-  point.hitting_accurate = residual <= kConjugateGradientTolerance && point.hitting_time >= 1;
+  // |error| / |y| <= condition x residual, and the start's entry of y = D^1/2 h may be a
+  // small part of |y|: its own relative error is at most that much larger.
+  double y_norm = 0;
+  for (const double v : x) y_norm += v * v;
+  point.hitting_error = cg.condition * residual * std::sqrt(y_norm) / std::abs(x[r0]);
+  point.hitting_accurate =
+      residual <= kConjugateGradientTolerance && point.hitting_error <= kMaxHittingError && point.hitting_time >= 1;
+}
+
+double LogitChain::reduced_hitting_time(const std::vector<std::size_t>& member,
+                                        const std::vector<std::int64_t>& index) const {
+  // h(x) = (tau(x) + sum_y R(x, y) h(y)) / leave(x) over the non-maximisers, R the
+  // one-step probabilities between them, leave(x) the sum of x's ways out; eliminating z
+  // folds its row into each row that leads to it. leave(x) is always recomputed as the
+  // sum of what remains (Grassmann, Taksar and Heyman): no subtraction, so every figure
+  // keeps its relative accuracy, however rare the ways out.
+  const std::size_t m = member.size();
+  std::vector<double> rate(m * m, 0.0), exit(m, 0.0), tau(m, 1.0);
+  for (std::size_t r = 0; r < m; ++r) {
+    const std::size_t k = member[r];
+    for (int i = 0; i < n_; ++i) {
+      const int own = digit(k, i);
+      for (int a = 0; a < action_count(i); ++a) {
+        if (a == own) continue;
+        const std::size_t to = neighbour(k, i, a);
+        const double q = std::exp(log_step(k, i, a));
+        if (target_[to]) {
+          exit[r] += q;
+        } else {
+          rate[r * m + static_cast<std::size_t>(index[to])] += q;
+        }
+      }
+    }
+  }
+  const auto start = static_cast<std::size_t>(index[start_]);
+  std::vector<char> alive(m, 1);
+  for (std::size_t z = m; z-- > 0;) {
+    if (z == start) continue;
+    double out = exit[z];
+    for (std::size_t y = 0; y < m; ++y) {
+      if (alive[y] && y != z) out += rate[z * m + y];
+    }
+    alive[z] = 0;
+    const double* row_z = rate.data() + z * m;
+    for (std::size_t x = 0; x < m; ++x) {
+      double& into = rate[x * m + z];
+      if (!alive[x] || into == 0) continue;
+      const double f = into / out;
+      into = 0;
+      tau[x] += f * tau[z];
+      exit[x] += f * exit[z];
+      double* row_x = rate.data() + x * m;
+      for (std::size_t y = 0; y < m; ++y) {
+        if (alive[y] && y != x) row_x[y] += f * row_z[y];
+      }
+    }
+  }
+  return tau[start] / exit[start];
 }
 
 void LogitChain::solve(double beta, LogitMethod method, bool keep_stationary, LogitPoint& point) {
@@ -506,6 +623,20 @@ void LogitChain::solve(double beta, LogitMethod method, bool keep_stationary, Lo
 }
 
 }  // namespace
+
+std::string to_string(HittingSolver solver) {
+  switch (solver) {
+    case HittingSolver::none:
+      return "none";
+    case HittingSolver::lu:
+      return "lu";
+    case HittingSolver::reduction:
+      return "state-reduction";
+    case HittingSolver::conjugate_gradients:
+      return "conjugate-gradients";
+  }
+  return "none";
+}
 
 std::string to_string(LogitMethod method) {
   switch (method) {
@@ -534,7 +665,7 @@ LogitDynamics logit_dynamics(const Game& game, const Profile& start, const std::
   }
   out.profiles = *count;
   try {
-    LogitChain chain(game, out, watch);
+    LogitChain chain(game, out, settings.reduction_states, watch);
     if (!chain.tabulate()) return out;
     for (const double beta : betas) {
       LogitPoint point;

@@ -75,10 +75,26 @@ enum class LogitMethod {
   /// symmetrised system. Memory linear in the transitions.
   reversible,
 };
+
+/// How a hitting time was computed.
+enum class HittingSolver {
+  none,       ///< the start is a maximiser
+  lu,         ///< UMFPACK (method lu)
+  reduction,  ///< state reduction, dense, up to kReductionStates non-maximisers: exact to rounding at any beta
+  conjugate_gradients,  ///< beyond that: with an estimate of its error
+};
+/// "none", "lu", "state-reduction", "conjugate-gradients".
+std::string to_string(HittingSolver solver);
+/// Most non-maximisers whose hitting times the reversible method reduces exactly (a dense
+/// m x m table: 50 MB, a few seconds).
+inline constexpr std::size_t kReductionStates = 2'500;
 /// "auto", "lu", "reversible".
 std::string to_string(LogitMethod method);
-/// Conjugate gradients stop at this relative residual, or give up after this many steps.
-inline constexpr double kConjugateGradientTolerance = 1e-11;
+/// Conjugate gradients (the reversible method's hitting times past kReductionStates) stop at this relative residual, or
+/// give up after this many steps.
+inline constexpr double kConjugateGradientTolerance = 1e-14;
+/// Largest estimated relative error of a hitting time that is reported.
+inline constexpr double kMaxHittingError = 1e-6;
 inline constexpr std::int64_t kMaxConjugateGradientSteps = 200'000;
 
 /// Blume's logit-response dynamics at noise beta: a uniformly random vehicle revises and
@@ -99,14 +115,20 @@ struct LogitPoint {
   /// time scales part by more than double precision resolves.
   bool stationary_accurate = true, hitting_accurate = true;
   LogitMethod method = LogitMethod::lu;  ///< the one used
-  double balance_gap = 0;                ///< reversible: worst |log detailed-balance ratio|
-  std::int64_t iterations = 0;           ///< reversible: conjugate gradient steps
-  double hitting_residual = 0;           ///< reversible: their final relative residual
-  std::vector<double> stationary;        ///< by profile number (kept only when asked)
+  HittingSolver hitting_solver = HittingSolver::none;
+  double balance_gap = 0;       ///< reversible: worst |log detailed-balance ratio|
+  std::int64_t iterations = 0;  ///< reversible: conjugate gradient steps
+  double hitting_residual = 0;  ///< reversible: their final relative residual
+  /// reversible: the hitting time's estimated relative error (condition estimate of the
+  /// steps x residual x how small the start's entry is against the whole solution)
+  double hitting_error = 0;
+  std::vector<double> stationary;  ///< by profile number (kept only when asked)
 };
 
-/// Below this reciprocal condition estimate a solve's figures are not reported.
-inline constexpr double kMinRcond = 1e-10;
+/// Below this reciprocal condition estimate an LU solve's figures are not reported. UMFPACK's
+/// estimate (smallest over largest pivot) is optimistic: in the tests an estimate of 4e-8
+/// went with errors of 1e-4.
+inline constexpr double kMinRcond = 1e-5;
 
 struct LogitDynamics {
   std::int64_t profiles = 0;     ///< every profile of the game (the chain's states)
@@ -135,6 +157,8 @@ struct LogitSettings {
   std::int64_t max_profiles = 10'000'000;
   LogitMethod method = LogitMethod::automatic;
   bool keep_stationary = false;  ///< keep each beta's pi in its point
+  /// reversible: most non-maximisers for state reduction (conjugate gradients beyond)
+  std::size_t reduction_states = kReductionStates;
 };
 LogitDynamics logit_dynamics(const Game& game, const Profile& start, const std::vector<double>& betas,
                              const LogitSettings& settings, StopWatch& watch);

@@ -303,38 +303,54 @@ TEST(LogitResponse, StationaryDistributionIsTheGibbsMeasureOfThePotential) {
   EXPECT_GT(checked, 60);
 }
 
-TEST(LogitResponse, DetailedBalanceAndConjugateGradientsAgreeWithTheSparseLu) {
+TEST(LogitResponse, TheThreeSolutionMethodsAgreeWhereEachIsTrusted) {
   Rng rng(31);
-  LogitSettings lu, reversible;
+  LogitSettings lu, reduction, gradients;
   lu.method = LogitMethod::lu;
-  reversible.method = LogitMethod::reversible;
-  lu.keep_stationary = reversible.keep_stationary = true;
-  int compared = 0;
+  reduction.method = gradients.method = LogitMethod::reversible;
+  gradients.reduction_states = 0;  // conjugate gradients on every chain
+  lu.keep_stationary = reduction.keep_stationary = true;
+  int compared_lu = 0, compared_cg = 0;
   for (int trial = 0; trial < 60; ++trial) {
     const Game game = trial < 40 ? Game(random_small_instance(rng, 5, 6))
                                  : paper_game(3 + trial % 4, 300.0 * (trial % 6), static_cast<std::uint64_t>(trial));
-    if (testing::profile_count(game) > 1500) continue;
+    if (testing::profile_count(game) > 800) continue;
     StopWatch watch = unlimited();
-    const std::vector<double> betas{0.3, 1.0, 2.0};
+    const std::vector<double> betas{0.3, 1.0, 2.0, 6.0};
     const LogitDynamics a = logit_dynamics(game, game.preferred_profile(), betas, lu, watch);
-    const LogitDynamics b = logit_dynamics(game, game.preferred_profile(), betas, reversible, watch);
-    ASSERT_EQ(a.points.size(), 3u);
-    ASSERT_EQ(b.points.size(), 3u);
-    for (std::size_t k = 0; k < 3; ++k) {
-      const LogitPoint &x = a.points[k], &y = b.points[k];
+    const LogitDynamics b = logit_dynamics(game, game.preferred_profile(), betas, reduction, watch);
+    const LogitDynamics c = logit_dynamics(game, game.preferred_profile(), betas, gradients, watch);
+    ASSERT_EQ(a.points.size(), betas.size());
+    ASSERT_EQ(b.points.size(), betas.size());
+    ASSERT_EQ(c.points.size(), betas.size());
+    for (std::size_t k = 0; k < betas.size(); ++k) {
+      const LogitPoint &x = a.points[k], &y = b.points[k], &z = c.points[k];
       EXPECT_EQ(y.method, LogitMethod::reversible);
-      // The vehicle game is a potential game: its logit chain is reversible.
+      // The vehicle game is a potential game: its logit chain is reversible, and state
+      // reduction is trusted at any beta.
       EXPECT_TRUE(y.stationary_accurate) << "balance gap " << y.balance_gap;
+      EXPECT_TRUE(y.hitting_accurate);
       if (x.stationary_accurate) {
-        for (std::size_t s = 0; s < x.stationary.size(); ++s) EXPECT_NEAR(x.stationary[s], y.stationary[s], 1e-10);
+        for (std::size_t s = 0; s < x.stationary.size(); ++s) {
+          EXPECT_NEAR(x.stationary[s], y.stationary[s], 1e-10) << "rcond " << x.stationary_rcond;
+        }
       }
-      if (x.hitting_accurate && y.hitting_accurate) {
-        EXPECT_NEAR(x.hitting_time, y.hitting_time, 1e-7 * x.hitting_time);
-        ++compared;
+      if (y.hitting_solver == HittingSolver::none) continue;  // the start is a maximiser
+      EXPECT_EQ(y.hitting_solver, HittingSolver::reduction);
+      EXPECT_EQ(z.hitting_solver, HittingSolver::conjugate_gradients);
+      if (x.hitting_accurate) {
+        EXPECT_NEAR(x.hitting_time, y.hitting_time, 1e-7 * y.hitting_time)
+            << "beta " << betas[k] << " rcond " << x.hitting_rcond;
+        ++compared_lu;
+      }
+      if (z.hitting_accurate) {
+        EXPECT_NEAR(z.hitting_time, y.hitting_time, 1e-6 * y.hitting_time) << "beta " << betas[k];
+        ++compared_cg;
       }
     }
   }
-  EXPECT_GT(compared, 60);
+  EXPECT_GT(compared_lu, 40);
+  EXPECT_GT(compared_cg, 40);
 }
 
 TEST(LogitResponse, HittingTimeMatchesSimulation) {
