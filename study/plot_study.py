@@ -29,6 +29,7 @@ LABELS = {
     "potential-max": "potential maximiser",
     "enumerate": "best NE",
     "enumerate-worst": "worst NE",
+    "random-order": "random-order play: its most likely end",
 }
 # Distinct markers and line styles: the optimum, the best NE and the potential maximiser
 # coincide over much of the range, and each must stay visible.
@@ -39,6 +40,7 @@ STYLES = {
     "enumerate": dict(marker="s", ls="-.", mfc="none", ms=4),
     "potential-max": dict(marker="x", ls="--", ms=5),
     "enumerate-worst": dict(marker="^", ls="--"),
+    "random-order": dict(marker="P", ls="-", ms=5),
 }
 ORDER = ["best-response", "cooperative-local", "optimum", "enumerate", "potential-max"]
 
