@@ -22,6 +22,21 @@ using testing::random_small_instance;
 
 StopWatch unlimited() { return StopWatch(Limits{0, 0, std::size_t{8} << 30}, nullptr); }
 
+/// The mean of simulated figures and its standard error.
+class SampleMean {
+ public:
+  void add(double x) {
+    ++n_;
+    sum_ += x;
+    sum_sq_ += x * x;
+  }
+  double mean() const { return sum_ / n_; }
+  double standard_error() const { return std::sqrt((sum_sq_ / n_ - mean() * mean()) / n_); }
+
+ private:
+  double n_ = 0, sum_ = 0, sum_sq_ = 0;
+};
+
 /// The moves out of a profile by the plain (from-scratch) rules: (vehicle, slot) pairs.
 std::vector<std::pair<int, int>> plain_moves(const Game& game, const Profile& s, RevisionRule rule) {
   std::vector<std::pair<int, int>> out;
@@ -124,7 +139,7 @@ TEST(RandomOrder, MatchesOneHundredThousandSimulatedRuns) {
     std::map<Profile, double> count;
     std::mt19937_64 engine(99);
     const int runs = 100'000;
-    double revisions = 0, revisions_sq = 0;
+    SampleMean revisions;
     for (int run = 0; run < runs; ++run) {
       Profile s = game.preferred_profile();
       double steps = 0;
@@ -142,8 +157,7 @@ TEST(RandomOrder, MatchesOneHundredThousandSimulatedRuns) {
         }
       }
       count[s] += 1;
-      revisions += steps;
-      revisions_sq += steps * steps;
+      revisions.add(steps);
     }
     // Each frequency within its 99.9 % interval (z = 3.29) around the exact probability.
     for (const EndPoint& e : d.ends) {
@@ -152,9 +166,7 @@ TEST(RandomOrder, MatchesOneHundredThousandSimulatedRuns) {
       count.erase(e.profile);
     }
     EXPECT_TRUE(count.empty()) << "simulated play ended where the chain says it cannot";
-    const double mean = revisions / runs;
-    const double se = std::sqrt((revisions_sq / runs - mean * mean) / runs);
-    EXPECT_NEAR(mean, d.expected_revisions, 3.29 * se);
+    EXPECT_NEAR(revisions.mean(), d.expected_revisions, 3.29 * revisions.standard_error());
   }
 }
 
@@ -367,9 +379,8 @@ TEST(LogitResponse, HittingTimeMatchesSimulation) {
   std::map<Profile, double> potential_of;
   std::mt19937_64 engine(5);
   std::uniform_real_distribution<double> unit(0, 1);
-  const int runs = 100'000;
-  double sum = 0, sum_sq = 0;
-  for (int run = 0; run < runs; ++run) {
+  SampleMean hitting;
+  for (int run = 0; run < 100'000; ++run) {
     Profile s = game.preferred_profile();
     double steps = 0;
     for (;;) {
@@ -394,13 +405,10 @@ TEST(LogitResponse, HittingTimeMatchesSimulation) {
       while (a + 1 < it->second.size() && r >= it->second[a]) r -= it->second[a++];
       s[static_cast<std::size_t>(i)] = game.first_slot(i) + static_cast<int>(a);
     }
-    sum += steps;
-    sum_sq += steps * steps;
+    hitting.add(steps);
   }
-  const double mean = sum / runs;
-  const double se = std::sqrt((sum_sq / runs - mean * mean) / runs);
   EXPECT_GT(d.points[0].hitting_time, 1);
-  EXPECT_NEAR(mean, d.points[0].hitting_time, 3.29 * se);
+  EXPECT_NEAR(hitting.mean(), d.points[0].hitting_time, 3.29 * hitting.standard_error());
 }
 
 TEST(LogitResponse, RefusesAProfileSpaceAboveTheLimit) {
