@@ -48,8 +48,16 @@ void write_end_distribution(const Game& game, const EndDistribution& d, nlohmann
   }
   out["end_points"] = std::move(ends);
   Json cycles = Json::array();
-  for (const SinkComponent& c : d.cycles)
-    cycles.push_back({{"probability", c.probability}, {"profiles", c.states.size()}});
+  for (const CyclingSink& c : d.cycles) {
+    Json members = Json::array();
+    for (std::size_t k = 0; k < c.profiles.size(); ++k) {
+      members.push_back({{"probability", c.stationary[k]}, {"departures", departures_json(game, c.profiles[k])}});
+    }
+    cycles.push_back({{"probability", c.probability},
+                      {"welfare", c.welfare},
+                      {"potential", c.potential},
+                      {"profiles", std::move(members)}});
+  }
   out["sink_cycles"] = std::move(cycles);
 }
 

@@ -77,11 +77,16 @@ const EndPoint* EndDistribution::most_likely() const {
 
 EndDistribution end_distribution(const Game& game, const Profile& start, RevisionRule rule, std::int64_t max_states,
                                  std::optional<double> potential_max, StopWatch& watch) {
+  const std::unique_ptr<RevisionProcess> process = revision_process(game, rule);
+  return end_distribution(game, *process, start, rule, max_states, potential_max, watch);
+}
+
+EndDistribution end_distribution(const Game& game, RevisionProcess& process, const Profile& start, RevisionRule rule,
+                                 std::int64_t max_states, std::optional<double> potential_max, StopWatch& watch) {
   EndDistribution out;
   out.rule = rule;
   out.start = start;
-  const std::unique_ptr<RevisionProcess> process = revision_process(game, rule);
-  const RevisionChain chain = explore(*process, start, max_states, watch);
+  const RevisionChain chain = explore(process, start, max_states, watch);
   // Cut short, the chain has stored more profiles than it has expanded: count them all.
   out.reachable = static_cast<std::int64_t>(chain.slots.size() / static_cast<std::size_t>(std::max(1, chain.width)));
   out.complete = chain.complete;
@@ -113,12 +118,18 @@ EndDistribution end_distribution(const Game& game, const Profile& start, Revisio
       out.ends.push_back(std::move(end));
       continue;
     }
+    CyclingSink cycle;
+    cycle.probability = sink.probability;
+    cycle.stationary = sink.stationary;
     for (std::size_t k = 0; k < sink.states.size(); ++k) {
-      const Evaluation e = evaluate(game, chain.profile_copy(sink.states[k]));
-      out.expected_welfare += sink.probability * sink.stationary[k] * e.welfare;
-      out.expected_potential += sink.probability * sink.stationary[k] * e.potential;
+      cycle.profiles.push_back(chain.profile_copy(sink.states[k]));
+      const Evaluation e = evaluate(game, cycle.profiles.back());
+      cycle.welfare += sink.stationary[k] * e.welfare;
+      cycle.potential += sink.stationary[k] * e.potential;
     }
-    out.cycles.push_back(sink);
+    out.expected_welfare += cycle.probability * cycle.welfare;
+    out.expected_potential += cycle.probability * cycle.potential;
+    out.cycles.push_back(std::move(cycle));
   }
   if (potential_max) {
     out.potential_max = potential_max;

@@ -34,6 +34,16 @@ struct EndPoint {
   double potential = 0;
 };
 
+/// A sink of more than one profile: play cycles inside it for ever (never in a potential
+/// game; the fleet game has them).
+struct CyclingSink {
+  std::vector<Profile> profiles;
+  std::vector<double> stationary;  ///< the walk's stationary distribution inside, same order
+  double probability = 0;          ///< of ending up here
+  double welfare = 0;              ///< expected W and Phi under `stationary`
+  double potential = 0;
+};
+
 /// Where random-order play from `start` ends.
 struct EndDistribution {
   RevisionRule rule = RevisionRule::best;
@@ -42,11 +52,11 @@ struct EndDistribution {
   bool complete = false;       ///< false: the state limit or a stop cut the exploration short
   StopReason stop = StopReason::none;
   std::string message;
-  int components = 0;                 ///< strongly connected components of the step graph
-  int largest_component = 0;          ///< 1: every move raises the potential, the graph is acyclic
-  std::vector<EndPoint> ends;         ///< every sink of one profile (a pure NE), by profile order of discovery
-  std::vector<SinkComponent> cycles;  ///< sinks of more than one profile (none in a potential game)
-  double expected_welfare = 0;        ///< at the end
+  int components = 0;               ///< strongly connected components of the step graph
+  int largest_component = 0;        ///< 1: every move raises the potential, the graph is acyclic
+  std::vector<EndPoint> ends;       ///< every sink of one profile (a pure NE), by profile order of discovery
+  std::vector<CyclingSink> cycles;  ///< sinks of more than one profile (none in a potential game)
+  double expected_welfare = 0;      ///< at the end
   double expected_potential = 0;
   double expected_moves = 0;
   double expected_revisions = 0;  ///< steps of the chain: revisions under `best`, moves under `better`
@@ -61,6 +71,10 @@ struct EndDistribution {
 /// `potential_max` is given, also the probability of ending at a maximiser of Phi.
 EndDistribution end_distribution(const Game& game, const Profile& start, RevisionRule rule, std::int64_t max_states,
                                  std::optional<double> potential_max, StopWatch& watch);
+/// The same for any revision process over the game's profiles (players other than single
+/// vehicles revise by their own rule); `rule` is only reported.
+EndDistribution end_distribution(const Game& game, RevisionProcess& process, const Profile& start, RevisionRule rule,
+                                 std::int64_t max_states, std::optional<double> potential_max, StopWatch& watch);
 
 /// How the logit-response chain is solved.
 enum class LogitMethod {

@@ -258,6 +258,45 @@ TEST(SinkEquilibria, MatchingPenniesCyclesUniformlyAfterOneMove) {
   EXPECT_NEAR(a.expected_moves, 1, 1e-12);
 }
 
+/// Vehicle 0 switches between the ends of its window at every step: play never rests.
+class FlipProcess : public RevisionProcess {
+ public:
+  explicit FlipProcess(const Game& game) : game_(game) {}
+  int width() const override { return game_.vehicle_count(); }
+  void steps(std::span<const int> from, StepList& out) override {
+    const int other = from[0] == game_.first_slot(0) ? game_.last_slot(0) : game_.first_slot(0);
+    out.add_move(from, 0, other, 0.25);
+  }
+
+ private:
+  const Game& game_;
+};
+
+TEST(SinkEquilibria, ACyclingSinkOfAGameIsReportedWithItsExpectedWelfare) {
+  const Game game = testing::game_from_json(R"({"format":"platoon-instance/1",
+    "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":1000}]},
+    "saving":{"model":"follower","kp":0.01},"deviation":{"model":"linear","kt":0.1},
+    "vehicles":[{"id":"A","destination":"v2","preferred":0,"window":[0,100]},
+                {"id":"B","destination":"v2","preferred":100,"window":[0,100]}]})");
+  FlipProcess process(game);
+  StopWatch watch = unlimited();
+  const EndDistribution d =
+      end_distribution(game, process, game.preferred_profile(), RevisionRule::best, 100, std::nullopt, watch);
+  ASSERT_TRUE(d.complete);
+  EXPECT_EQ(d.reachable, 2);
+  EXPECT_TRUE(d.ends.empty());
+  ASSERT_EQ(d.cycles.size(), 1u);
+  EXPECT_EQ(d.largest_component, 2);
+  const CyclingSink& c = d.cycles[0];
+  EXPECT_NEAR(c.probability, 1, 1e-12);
+  ASSERT_EQ(c.profiles.size(), 2u);
+  const double w = 0.5 * (evaluate(game, c.profiles[0]).welfare + evaluate(game, c.profiles[1]).welfare);
+  EXPECT_NEAR(c.stationary[0], 0.5, 1e-12);
+  EXPECT_NEAR(c.welfare, w, 1e-12);
+  EXPECT_NEAR(d.expected_welfare, w, 1e-12);
+  EXPECT_NEAR(d.expected_revisions, 0, 1e-12);  // the start is inside the sink already
+}
+
 TEST(RandomOrder, StateLimitIsReportedNotGuessed) {
   const Game game = paper_game(10, 600, 3);
   StopWatch watch = unlimited();
