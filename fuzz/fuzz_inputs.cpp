@@ -1,6 +1,7 @@
 // libFuzzer target for every loader and for the evaluation of whatever loads.
 // The first byte picks the loader: 0 instance (then evaluation, dynamics, exact search
-// under small limits, every registered solver), 1 study config, 2 solution file against a fixed small game.
+// under small limits, every registered solver, the logit chain of small games), 1 study
+// config, 2 solution file against a fixed small game.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -12,6 +13,9 @@
 #include "solvers/registry.hpp"
 #include "solvers/solution_json.hpp"
 #include "study/study.hpp"
+#if PLATOON_HAS_MARKOV
+#include "solvers/markov/dynamics_report.hpp"
+#endif
 
 namespace {
 
@@ -42,6 +46,16 @@ void exercise_instance(const std::string& text) {
     (void)solution_to_json(game, solver.name, r, true).dump();
     if (r.report) (void)r.report->csv_cells(game);
   }
+#if PLATOON_HAS_MARKOV
+  // The logit chain of small games, at a mild and a harsh noise (the accuracy guards).
+  if (profile_count(game, 400)) {
+    StopWatch watch(options.limits, nullptr);
+    const LogitDynamics d = logit_dynamics(game, s, {0.5, 40.0}, LogitSettings{}, watch);
+    nlohmann::ordered_json out;
+    write_logit_dynamics(game, d, out);
+    (void)out.dump();
+  }
+#endif
 }
 
 }  // namespace

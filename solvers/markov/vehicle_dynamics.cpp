@@ -98,6 +98,14 @@ EndDistribution end_distribution(const Game& game, RevisionProcess& process, con
             : watch.message() + " after " + std::to_string(chain.states()) + " reachable profiles";
     return out;
   }
+  // The absorption copies the steps into a graph and keeps a few arrays per profile.
+  const std::size_t absorb_bytes = chain.target.size() * 24 + static_cast<std::size_t>(chain.states()) * 64;
+  if (watch.would_exceed_memory(absorb_bytes)) {
+    out.complete = false;
+    out.stop = StopReason::memory_limit;
+    out.message = "the absorption of " + std::to_string(chain.states()) + " profiles would pass the memory limit";
+    return out;
+  }
   const Absorption absorption = absorb(chain);
   out.components = absorption.components;
   out.largest_component = absorption.largest_component;
