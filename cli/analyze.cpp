@@ -31,12 +31,6 @@ Profile start_profile(const Game& game, const std::string& file) {
   }
 }
 
-void make_directory(const std::string& dir) {
-  std::error_code error;
-  fs::create_directories(dir, error);
-  if (error || !fs::is_directory(dir)) throw InvalidInput("--output", "cannot create the output directory " + dir);
-}
-
 std::string logit_text(const LogitDynamics& d) {
   std::ostringstream out;
   out << "logit-response dynamics: " << d.profiles << " profiles, " << d.transitions << " transitions, "
@@ -122,7 +116,7 @@ int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostrea
   report["seconds"] = watch.seconds();
   const std::string json = report.dump(2) + "\n";
   if (!args.output.empty()) {
-    make_directory(args.output);
+    make_output_directory(args.output);
     write_atomically((fs::path(args.output) / "dynamics.json").string(), json);
     write_atomically((fs::path(args.output) / csv_name).string(), csv);
     if (args.plots) draw_plots(args.output, err, "plot_dynamics.py", "platoon analyze");

@@ -127,12 +127,7 @@ MergeOutcome merge_shards(const std::vector<std::string>& shard_dirs, const std:
   for (const auto& [shard, position] : owner) {
     for (std::size_t k = 0; k < solvers; ++k) runs += shard->rows[position * solvers + k] + "\n";
   }
-  std::error_code error;
-  fs::create_directories(dir, error);
-  if (error || !fs::is_directory(dir)) {
-    throw InvalidInput(output, "cannot create the output directory" +
-                                   (error ? " (" + error.message() + ")" : std::string(" (a file is in the way)")));
-  }
+  make_output_directory(output);
   for (const char* stale : {"INCOMPLETE", "landed.csv", "shard.json", "summary.csv", "summary.md", "evolution.csv"}) {
     fs::remove(dir / stale);
   }

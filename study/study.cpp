@@ -902,6 +902,15 @@ void write_atomically(const std::string& path, const std::string& text) {
   fs::rename(temp, path);
 }
 
+void make_output_directory(const std::string& dir) {
+  std::error_code error;
+  fs::create_directories(dir, error);
+  if (error || !fs::is_directory(dir)) {
+    throw InvalidInput(dir, "cannot create the output directory" +
+                                (error ? " (" + error.message() + ")" : std::string(" (a file is in the way)")));
+  }
+}
+
 StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
   const auto start = std::chrono::steady_clock::now();
   Ranks* ranks = run.ranks != nullptr && run.ranks->distributed() ? run.ranks : nullptr;
@@ -921,13 +930,7 @@ StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
     header = header_line(plan.columns);
     if (!writer) return;
     kept = reusable_rows(plan, earlier_rows(dir, config, shard, header, plan), outcome);
-    std::error_code error;
-    fs::create_directories(dir, error);
-    if (error || !fs::is_directory(dir)) {
-      throw InvalidInput(dir.string(),
-                         "cannot create the output directory" +
-                             (error ? " (" + error.message() + ")" : std::string(" (a file is in the way)")));
-    }
+    make_output_directory(dir.string());
     write_atomically((dir / "config.json").string(), config);
   };
   if (ranks != nullptr) {

@@ -155,4 +155,8 @@ std::string file_bytes(const std::string& path);
 /// Writes `text` to `path` through a temporary file, so a reader never sees half of it.
 void write_atomically(const std::string& path, const std::string& text);
 
+/// Creates `dir` and its parents; InvalidInput at `dir` (with the system's reason) when it
+/// cannot be made or a file is in the way.
+void make_output_directory(const std::string& dir);
+
 }  // namespace platoon

@@ -38,7 +38,6 @@ Result solve_random_order(const Game& game, const Options& options, const Hooks&
     result.status = Status::equilibrium;
     result.message = note;
   }
-  result.stats.moves = 0;
   result.stats.seconds = watch.seconds();
   result.report = std::make_shared<EndDistributionReport>(std::move(d));
   return result;
@@ -76,7 +75,7 @@ std::vector<std::string> EndDistributionReport::csv_cells(const Game&) const {
           format_number(d.expected_revisions)};
 }
 
-void EndDistributionReport::write_text(const Game& game, std::ostream& out) const {
+void EndDistributionReport::write_text(const Game&, std::ostream& out) const {
   const EndDistribution& d = distribution;
   out << "random-order " << to_string(d.rule) << " response: " << d.reachable << " reachable profiles\n";
   if (!d.complete) {
@@ -100,7 +99,6 @@ void EndDistributionReport::write_text(const Game& game, std::ostream& out) cons
         << " $  Phi = " << format_number(order[k]->potential) << " $\n";
   }
   if (order.size() > kEndsInText) out << "  ... and " << order.size() - kEndsInText << " less likely ends\n";
-  (void)game;
 }
 
 std::vector<Profile> EndDistributionReport::claimed_equilibria() const {

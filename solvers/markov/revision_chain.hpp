@@ -66,7 +66,12 @@ struct RevisionChain {
   bool complete = true;
   StopReason stop = StopReason::none;
 
+  /// States expanded (all of them when complete).
   int states() const { return static_cast<int>(leave.size()); }
+  /// States found, expanded or not: more than states() when the exploration was cut short.
+  std::int64_t stored() const {
+    return width > 0 ? static_cast<std::int64_t>(slots.size() / static_cast<std::size_t>(width)) : states();
+  }
   std::span<const int> profile(int s) const {
     return {slots.data() + static_cast<std::size_t>(s) * static_cast<std::size_t>(width),
             static_cast<std::size_t>(width)};

@@ -88,7 +88,7 @@ EndDistribution end_distribution(const Game& game, RevisionProcess& process, con
   out.start = start;
   const RevisionChain chain = explore(process, start, max_states, watch);
   // Cut short, the chain has stored more profiles than it has expanded: count them all.
-  out.reachable = static_cast<std::int64_t>(chain.slots.size() / static_cast<std::size_t>(std::max(1, chain.width)));
+  out.reachable = chain.stored();
   out.complete = chain.complete;
   out.stop = chain.stop;
   if (!chain.complete) {
@@ -310,8 +310,17 @@ class LogitChain {
   double log_step(std::size_t k, int i, int a) const {
     return log_choice_[k * actions_ + offset_[static_cast<std::size_t>(i)] + static_cast<std::size_t>(a)];
   }
-  /// Sum of the ways out of k (the diagonal of I - P, without 1 - P(stay)'s rounding).
-  double leave(std::size_t k) const;
+  /// Calls fn(i, a, own, to) for every step out of profile k: vehicle i from its slot
+  /// index `own` to `a`, reaching profile `to`.
+  template <class Fn>
+  void for_each_step(std::size_t k, Fn&& fn) const {
+    for (int i = 0; i < n_; ++i) {
+      const int own = digit(k, i);
+      for (int a = 0; a < action_count(i); ++a) {
+        if (a != own) fn(i, a, own, neighbour(k, i, a));
+      }
+    }
+  }
   void solve_lu(double beta, LogitPoint& point, std::vector<double>& pi);
   void solve_reversible(LogitPoint& point, std::vector<double>& pi);
   /// The expected steps from the start to a maximiser by state reduction (dense).
@@ -411,17 +420,6 @@ void LogitChain::log_choices(double beta) {
   }
 }
 
-double LogitChain::leave(std::size_t k) const {
-  double out = 0;
-  for (int i = 0; i < n_; ++i) {
-    const int own = digit(k, i);
-    for (int a = 0; a < action_count(i); ++a) {
-      if (a != own) out += std::exp(log_step(k, i, a));
-    }
-  }
-  return out;
-}
-
 void LogitChain::figures(double beta, const std::vector<double>& pi, LogitPoint& point) const {
   const double top = out_.potential_max;
   double z = 0;
@@ -444,18 +442,16 @@ void LogitChain::solve_lu(double beta, LogitPoint& point, std::vector<double>& p
   SparseMatrix stationary_system(static_cast<std::int64_t>(profiles()));
   SparseMatrix hitting_system(transient);
   for (std::size_t k = 0; k < profiles(); ++k) {
-    for (int i = 0; i < n_; ++i) {
-      const int own = digit(k, i);
-      for (int a = 0; a < action_count(i); ++a) {
-        if (a == own) continue;
-        const double q = std::exp(log_step(k, i, a));
-        const std::size_t to = neighbour(k, i, a);
-        // (I - P)^T with row 0 the normalisation; (I - P) on the non-maximisers.
-        if (to != 0) stationary_system.add(static_cast<std::int64_t>(to), static_cast<std::int64_t>(k), -q);
-        if (!target_[k] && !target_[to]) hitting_system.add(hitting_index[k], hitting_index[to], -q);
-      }
-    }
-    const double out = leave(k);
+    // The diagonal of I - P as the sum of the ways out, not 1 - P(stay): at large beta
+    // staying has probability 1 - 1e-17, and the difference would be lost.
+    double out = 0;
+    for_each_step(k, [&](int i, int a, int, std::size_t to) {
+      const double q = std::exp(log_step(k, i, a));
+      out += q;
+      // (I - P)^T with row 0 the normalisation; (I - P) on the non-maximisers.
+      if (to != 0) stationary_system.add(static_cast<std::int64_t>(to), static_cast<std::int64_t>(k), -q);
+      if (!target_[k] && !target_[to]) hitting_system.add(hitting_index[k], hitting_index[to], -q);
+    });
     stationary_system.add(0, static_cast<std::int64_t>(k), 1.0);
     if (k != 0) stationary_system.add(static_cast<std::int64_t>(k), static_cast<std::int64_t>(k), out);
     if (!target_[k]) hitting_system.add(hitting_index[k], hitting_index[k], out);
@@ -495,13 +491,9 @@ void LogitChain::solve_reversible(LogitPoint& point, std::vector<double>& pi) {
   // such pi (Kolmogorov's criterion) and is refused.
   double worst = 0;
   for (std::size_t k = 0; k < profiles(); ++k) {
-    for (int i = 0; i < n_; ++i) {
-      const int own = digit(k, i);
-      for (int a = own + 1; a < action_count(i); ++a) {
-        const std::size_t to = neighbour(k, i, a);
-        worst = std::max(worst, std::abs(log_pi[k] + log_step(k, i, a) - log_pi[to] - log_step(to, i, own)));
-      }
-    }
+    for_each_step(k, [&](int i, int a, int own, std::size_t to) {
+      if (a > own) worst = std::max(worst, std::abs(log_pi[k] + log_step(k, i, a) - log_pi[to] - log_step(to, i, own)));
+    });
   }
   point.balance_gap = worst;
   point.stationary_accurate = worst <= 1e-8;
@@ -541,35 +533,31 @@ void LogitChain::solve_reversible(LogitPoint& point, std::vector<double>& pi) {
   rows.value.reserve(off_diagonal);
   for (std::size_t r = 0; r < m; ++r) {
     const std::size_t k = member[r];
-    rows.diagonal[r] = leave(k);
-    for (int i = 0; i < n_; ++i) {
-      const int own = digit(k, i);
-      for (int a = 0; a < action_count(i); ++a) {
-        const std::size_t to = neighbour(k, i, a);
-        if (a == own || target_[to]) continue;
-        rows.column.push_back(static_cast<std::int32_t>(index[to]));
-        rows.value.push_back(-std::exp(0.5 * (log_step(k, i, a) + log_step(to, i, own))));
-      }
-    }
+    double out = 0;
+    for_each_step(k, [&](int i, int a, int own, std::size_t to) {
+      out += std::exp(log_step(k, i, a));
+      if (target_[to]) return;
+      rows.column.push_back(static_cast<std::int32_t>(index[to]));
+      rows.value.push_back(-std::exp(0.5 * (log_step(k, i, a) + log_step(to, i, own))));
+    });
+    rows.diagonal[r] = out;
     rows.start[r + 1] = static_cast<std::int64_t>(rows.column.size());
   }
   std::vector<double> b(m);
   for (std::size_t r = 0; r < m; ++r) b[r] = std::exp(0.5 * (log_pi[member[r]] - top));
   const ConjugateGradients cg = conjugate_gradients(rows, b, watch_);
   const std::vector<double>& x = cg.x;
-  const std::int64_t iterations = cg.iterations;
-  const double residual = cg.residual;
-  point.iterations = iterations;
-  point.hitting_residual = residual;
+  point.iterations = cg.iterations;
+  point.hitting_residual = cg.residual;
   const auto r0 = static_cast<std::size_t>(index[start_]);
   point.hitting_time = x[r0] / std::exp(0.5 * (log_pi[start_] - top));
   // |error| / |y| <= condition x residual, and the start's entry of y = D^1/2 h may be a
   // small part of |y|: its own relative error is at most that much larger.
   double y_norm = 0;
   for (const double v : x) y_norm += v * v;
-  point.hitting_error = cg.condition * residual * std::sqrt(y_norm) / std::abs(x[r0]);
+  point.hitting_error = cg.condition * cg.residual * std::sqrt(y_norm) / std::abs(x[r0]);
   point.hitting_accurate =
-      residual <= kConjugateGradientTolerance && point.hitting_error <= kMaxHittingError && point.hitting_time >= 1;
+      cg.residual <= kConjugateGradientTolerance && point.hitting_error <= kMaxHittingError && point.hitting_time >= 1;
 }
 
 double LogitChain::reduced_hitting_time(const std::vector<std::size_t>& member,
@@ -583,19 +571,14 @@ double LogitChain::reduced_hitting_time(const std::vector<std::size_t>& member,
   std::vector<double> rate(m * m, 0.0), exit(m, 0.0), tau(m, 1.0);
   for (std::size_t r = 0; r < m; ++r) {
     const std::size_t k = member[r];
-    for (int i = 0; i < n_; ++i) {
-      const int own = digit(k, i);
-      for (int a = 0; a < action_count(i); ++a) {
-        if (a == own) continue;
-        const std::size_t to = neighbour(k, i, a);
-        const double q = std::exp(log_step(k, i, a));
-        if (target_[to]) {
-          exit[r] += q;
-        } else {
-          rate[r * m + static_cast<std::size_t>(index[to])] += q;
-        }
+    for_each_step(k, [&](int i, int a, int, std::size_t to) {
+      const double q = std::exp(log_step(k, i, a));
+      if (target_[to]) {
+        exit[r] += q;
+      } else {
+        rate[r * m + static_cast<std::size_t>(index[to])] += q;
       }
-    }
+    });
   }
   const auto start = static_cast<std::size_t>(index[start_]);
   std::vector<char> alive(m, 1);
