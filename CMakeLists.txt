@@ -75,6 +75,12 @@ function(platoon_solver_family name)
     message(STATUS "platoon: solver family ${name} left out (${F_OPTION} is OFF)")
     return()
   endif()
+  foreach(dependency IN LISTS F_DEPENDS)
+    if(NOT TARGET platoon_family_${dependency})
+      message(STATUS "platoon: solver family ${name} left out (it needs family ${dependency})")
+      return()
+    endif()
+  endforeach()
   add_library(platoon_family_${name} STATIC ${F_SOURCES})
   target_link_libraries(platoon_family_${name} PUBLIC platoon_solver_core)
   foreach(dependency IN LISTS F_DEPENDS)
@@ -104,6 +110,9 @@ platoon_solver_family(markov SOURCES solvers/markov/revision_chain.cpp solvers/m
                       solvers/markov/vehicle_dynamics.cpp solvers/markov/random_order.cpp
                       solvers/markov/dynamics_report.cpp
                       DEPENDS exact best_response OPTION PLATOON_WITH_SUITESPARSE LIBRARIES umfpack)
+# Fleet owners as players; its sink equilibria are the markov family's absorbed chains.
+platoon_solver_family(fleet SOURCES solvers/fleet/fleet_response.cpp solvers/fleet/fleet_dynamics.cpp
+                      solvers/fleet/fleet_enumerate.cpp DEPENDS enumeration markov)
 
 # The study library: experiments over many instances, shared by the command, the fuzz
 # target, the tests and the benchmarks.

@@ -15,6 +15,9 @@
 #if PLATOON_HAS_MARKOV
 #include "solvers/markov/random_order.hpp"
 #endif
+#if PLATOON_HAS_FLEET
+#include "solvers/fleet/fleet.hpp"
+#endif
 
 namespace platoon {
 namespace {
@@ -88,6 +91,10 @@ std::vector<SolverEntry> make_registry() {
                                    potential_max_solver(engines), optimum_solver(engines)};
 #if PLATOON_HAS_MARKOV
   solvers.push_back(random_order_solver());
+#endif
+#if PLATOON_HAS_FLEET
+  solvers.push_back(fleet_best_response_solver());
+  solvers.push_back(fleet_enumerate_solver());
 #endif
   return solvers;
 }

@@ -24,6 +24,9 @@ struct SolverEntry {
   bool exact = false;       ///< proves its answer (its nodes are search nodes; may report a bound)
   Maximises maximises = Maximises::nothing;
   bool profile_is_equilibrium = false;  ///< when it finishes, its profile is a pure NE
+  /// Its players are the instance's fleets (Players::by_fleet): the NE it claims are
+  /// fleet-level ones (no fleet gains by any joint change), not the vehicles'.
+  bool fleet_players = false;
   std::vector<OptionSpec> options;
   std::vector<std::string> csv_columns;
   SolveFunction entry;

@@ -30,6 +30,8 @@ std::string to_string(Status status) {
       return "optimal";
     case Status::limit_reached:
       return "limit-reached";
+    case Status::cycle:
+      return "cycle";
   }
   return "unknown";
 }

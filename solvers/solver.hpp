@@ -20,8 +20,9 @@
 
 namespace platoon {
 
-/// What happened to the problem (SPEC §4 `status`).
-enum class Status { equilibrium, local_optimum, optimal, limit_reached };
+/// What happened to the problem (SPEC §4 `status`); `cycle`: dynamics that revisited a
+/// profile and would go round for ever (the fleet game is not a potential game).
+enum class Status { equilibrium, local_optimum, optimal, limit_reached, cycle };
 std::string to_string(Status status);
 
 /// Why a solver stopped before finishing; `none` when it finished.

@@ -1,5 +1,7 @@
 #include "tests/support.hpp"
 
+#include "model/evaluation.hpp"
+
 #include <algorithm>
 #include <fstream>
 #include <sstream>
@@ -79,6 +81,58 @@ Profile decode_profile(const Game& game, long long code) {
     code /= game.action_count(i);
   }
   return s;
+}
+
+double fleet_utility(const Game& game, const Players& players, int p, const Profile& s) {
+  const Evaluation ev = evaluate(game, s);
+  double total = 0;
+  for (int i : players.members(p)) total += ev.utilities[static_cast<std::size_t>(i)];
+  return total;
+}
+
+double brute_fleet_response(const Game& game, const Players& players, int p, const Profile& s, Profile& chosen) {
+  const std::vector<int>& members = players.members(p);
+  const double now = fleet_utility(game, players, p, s);
+  // Joint actions in lexicographic order, the first truck most significant.
+  std::vector<std::pair<Profile, double>> joint;
+  Profile t = s;
+  for (int i : members) t[static_cast<std::size_t>(i)] = game.first_slot(i);
+  for (;;) {
+    joint.emplace_back(t, fleet_utility(game, players, p, t));
+    std::size_t j = members.size();
+    while (j > 0) {
+      const int i = members[j - 1];
+      int& slot = t[static_cast<std::size_t>(i)];
+      if (slot < game.last_slot(i)) {
+        ++slot;
+        break;
+      }
+      slot = game.first_slot(i);
+      --j;
+    }
+    if (j == 0) break;
+  }
+  double best = now;
+  for (const auto& [profile, value] : joint) best = std::max(best, value);
+  chosen = s;
+  if (!(best > now + kTolerance)) return best;
+  for (const auto& [profile, value] : joint) {
+    if (value >= best - kTolerance) {
+      chosen = profile;
+      break;
+    }
+  }
+  return best;
+}
+
+bool fleet_equilibrium(const Game& game, const Profile& s) {
+  const Players players = Players::by_fleet(game);
+  for (int p = 0; p < players.count(); ++p) {
+    Profile chosen;
+    if (brute_fleet_response(game, players, p, s, chosen) > fleet_utility(game, players, p, s) + kTolerance)
+      return false;
+  }
+  return true;
 }
 
 bool has_engine(const std::string& name) {

@@ -6,6 +6,7 @@
 #include "model/game.hpp"
 #include "model/generator.hpp"
 #include "model/instance.hpp"
+#include "model/players.hpp"
 
 namespace platoon::testing {
 
@@ -32,5 +33,18 @@ std::string slurp(const std::string& path);
 
 /// Number of profiles (product of action counts).
 long long profile_count(const Game& game);
+
+/// Fleet p's utility at `s`: its trucks' utilities summed, from evaluate().
+double fleet_utility(const Game& game, const Players& players, int p, const Profile& s);
+
+/// A brute-force fleet best response: every joint action of fleet p's trucks, the others
+/// fixed. Returns the best value; `chosen` becomes the fleet_response.hpp rule's choice
+/// (the current joint action unless the best gains more than the tolerance, else the
+/// lexicographically earliest within the tolerance of the best, trucks in file order).
+double brute_fleet_response(const Game& game, const Players& players, int p, const Profile& s, Profile& chosen);
+
+/// Whether no fleet of the instance (Players::by_fleet) gains more than the tolerance by
+/// any joint change at `s`, by brute force.
+bool fleet_equilibrium(const Game& game, const Profile& s);
 
 }  // namespace platoon::testing

@@ -12,20 +12,6 @@
 namespace platoon {
 namespace {
 
-/// The NE of one sub-game: members' slots, W and Phi of the sub-game alone.
-struct LocalEquilibrium {
-  std::vector<int> slots;
-  double welfare;
-  double potential;
-};
-
-struct LocalSet {
-  std::vector<LocalEquilibrium> listed;
-  double count = 0;
-  LocalEquilibrium best{{}, -1e308, 0};
-  LocalEquilibrium worst{{}, 1e308, 0};
-};
-
 class SubgameSearch {
  public:
   SubgameSearch(const Game& game, const Subgame& sub, StopWatch& watch, std::size_t max_listed)
@@ -350,17 +336,38 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   const std::vector<std::vector<int>> groups = independent_subgames(game);
   const std::vector<LocalSet> sets = search_subgames(game, groups, watch, max_listed, result);
   auto summary = std::make_shared<EquilibriumSummary>();
-  summary->complete = result.stop == StopReason::none;
-  summary->count = 1;
+  // A sub-game of a potential game has at least one NE: a stopped search still counts 1.
+  const std::optional<Profile> best = join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result, *summary);
+  if (best) {
+    result.profile = *best;
+  } else {
+    // Only reachable when a limit stopped the search: best response still gives an NE.
+    StopWatch unlimited(Limits{0, 0, 0}, nullptr);
+    result.profile = sweep_dynamics(game, Objective::utility, unlimited).profile;
+  }
+  result.status = result.stop == StopReason::none ? Status::optimal : Status::limit_reached;
+  result.report = std::move(summary);
+  result.stats.nodes = watch.nodes();
+  result.stats.seconds = watch.seconds();
+  return result;
+}
+
+}  // namespace
+
+std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::vector<int>>& groups,
+                                       const std::vector<LocalSet>& sets, bool at_least_one, std::size_t max_listed,
+                                       const Hooks& hooks, StopWatch& watch, Result& result,
+                                       EquilibriumSummary& summary) {
+  summary.complete = result.stop == StopReason::none;
+  summary.count = 1;
   bool any_missing = false;
   Profile best = game.preferred_profile();
   Profile worst = best;
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const LocalSet& set = sets[g];
-    // A sub-game of a potential game has at least one NE: a stopped search still counts 1.
-    const double factor = summary->complete ? set.count : std::max(1.0, set.count);
-    summary->count *= factor;
-    summary->exact_count.multiply(static_cast<std::uint64_t>(factor));
+    const double factor = summary.complete || !at_least_one ? set.count : std::max(1.0, set.count);
+    summary.count *= factor;
+    summary.exact_count.multiply(static_cast<std::uint64_t>(factor));
     if (set.count == 0) {
       any_missing = true;
       continue;
@@ -371,40 +378,28 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
     }
   }
   // Products of listed sub-game NE are NE: list the first max_listed of them.
-  if (!any_missing && max_listed > 0) list_products(game, groups, sets, max_listed, hooks, *summary);
-  summary->listed_all = summary->complete && summary->count == static_cast<double>(summary->equilibria.size());
+  if (!any_missing && max_listed > 0) list_products(game, groups, sets, max_listed, hooks, summary);
+  summary.listed_all = summary.complete && summary.count == static_cast<double>(summary.equilibria.size());
 
   // The best NE is within PoS of W*: a far better incumbent than the cooperative sweep.
   const Maximum optimum = maximise(game, ExactObjective::welfare, watch, any_missing ? nullptr : &best);
-  summary->social_optimum = optimum.value;
-  summary->optimum_proven = optimum.proven;
-  if (!any_missing) {
-    // Figures of whole profiles are recomputed from scratch, as every reported figure is.
-    summary->best_welfare = evaluate(game, best).welfare;
-    summary->worst_welfare = evaluate(game, worst).welfare;
-    summary->worst = worst;
-    if (summary->complete && optimum.proven) {
-      summary->price_of_anarchy = welfare_ratio(optimum.value, summary->worst_welfare);
-      summary->price_of_stability = welfare_ratio(optimum.value, summary->best_welfare);
-    }
-    result.profile = best;
-  } else {
-    // Only reachable when a limit stopped the search: best response still gives an NE.
-    StopWatch unlimited(Limits{0, 0, 0}, nullptr);
-    result.profile = sweep_dynamics(game, Objective::utility, unlimited).profile;
-  }
+  summary.social_optimum = optimum.value;
+  summary.optimum_proven = optimum.proven;
   if (result.stop == StopReason::none && !optimum.proven) {
     result.stop = optimum.stop;
     result.message = optimum.message;
   }
-  result.status = result.stop == StopReason::none ? Status::optimal : Status::limit_reached;
-  result.report = std::move(summary);
-  result.stats.nodes = watch.nodes();
-  result.stats.seconds = watch.seconds();
-  return result;
+  if (any_missing) return std::nullopt;
+  // Figures of whole profiles are recomputed from scratch, as every reported figure is.
+  summary.best_welfare = evaluate(game, best).welfare;
+  summary.worst_welfare = evaluate(game, worst).welfare;
+  summary.worst = worst;
+  if (summary.complete && optimum.proven) {
+    summary.price_of_anarchy = welfare_ratio(optimum.value, summary.worst_welfare);
+    summary.price_of_stability = welfare_ratio(optimum.value, summary.best_welfare);
+  }
+  return best;
 }
-
-}  // namespace
 
 std::optional<double> welfare_ratio(double optimum, double welfare) {
   if (welfare > 0) return optimum / welfare;

@@ -40,6 +40,33 @@ class EquilibriumSummary : public SolverReport {
   static std::vector<std::string> csv_columns();
 };
 
+/// The NE of one group of vehicles (an independent sub-game): members' slots, and W and Phi
+/// of the group alone.
+struct LocalEquilibrium {
+  std::vector<int> slots;
+  double welfare;
+  double potential;
+};
+
+/// What a search of one group found: its NE (listed up to a cap), how many, the best and
+/// the worst by welfare.
+struct LocalSet {
+  std::vector<LocalEquilibrium> listed;
+  double count = 0;
+  LocalEquilibrium best{{}, -1e308, 0};
+  LocalEquilibrium worst{{}, 1e308, 0};
+};
+
+/// The whole game's NE from its independent groups' (they multiply): the count, the
+/// listed products, the best and worst, W* (proven by the exact maximiser under `watch`),
+/// PoA and PoS, into `summary`; `result` gets W*'s limit if one stopped it. A stopped group
+/// counts at least 1 when `at_least_one` (true in a potential game). Returns the best NE,
+/// or nullopt when some group has none.
+std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::vector<int>>& groups,
+                                       const std::vector<LocalSet>& sets, bool at_least_one, std::size_t max_listed,
+                                       const Hooks& hooks, StopWatch& watch, Result& result,
+                                       EquilibriumSummary& summary);
+
 /// `enumerate`: splits the game into independent sub-games (their NE sets multiply) and
 /// searches each over its slots in time order: at each slot a subset of the members whose
 /// windows contain it leaves (those whose windows close must). Once a slot is decided its

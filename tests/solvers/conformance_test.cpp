@@ -41,6 +41,14 @@ Truth brute_force(const Game& game) {
   return t;
 }
 
+/// Whether `s` is an NE of the game the solver plays: the vehicles' (every vehicle alone),
+/// or the fleets' (no fleet gains by any joint change of its trucks: brute force over the
+/// joint actions where they are few, the exact fleet response otherwise).
+bool is_equilibrium(const SolverEntry& solver, const Game& game, const Profile& s) {
+  if (!solver.fleet_players) return improvements(game, s).empty();
+  return testing::fleet_equilibrium(game, s);
+}
+
 /// What every solver's result must satisfy, whatever the solver.
 void check_result(const SolverEntry& solver, const Game& game, const Result& r, const std::string& where) {
   SCOPED_TRACE(solver.name + " on " + where);
@@ -53,10 +61,10 @@ void check_result(const SolverEntry& solver, const Game& game, const Result& r, 
     EXPECT_TRUE(solver.exact);
   }
   if (r.status == Status::equilibrium || (solver.profile_is_equilibrium && r.status != Status::limit_reached)) {
-    EXPECT_TRUE(improvements(game, r.profile).empty()) << "the returned profile is not an NE";
+    EXPECT_TRUE(is_equilibrium(solver, game, r.profile)) << "the returned profile is not an NE";
   }
   if (r.report) {
-    for (const Profile& s : r.report->claimed_equilibria()) EXPECT_TRUE(improvements(game, s).empty());
+    for (const Profile& s : r.report->claimed_equilibria()) EXPECT_TRUE(is_equilibrium(solver, game, s));
     EXPECT_EQ(r.report->csv_cells(game).size(), solver.csv_columns.size());
   }
   const Evaluation ev = evaluate(game, r.profile);

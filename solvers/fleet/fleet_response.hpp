@@ -1,0 +1,64 @@
+#pragma once
+/// A fleet's exact best response: the joint choice of slots for all of its trucks that
+/// maximises the sum of their utilities, every other truck fixed. Not an enumeration of
+/// |S|^k joint actions: a program over the slots in time order whose state is the set of
+/// the fleet's trucks still waiting, bounded by what each waiting truck can still add.
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "model/game_state.hpp"
+#include "model/players.hpp"
+#include "solvers/solver.hpp"
+
+namespace platoon {
+
+/// Largest fleet whose joint best response is computed (one bit per truck in the program's
+/// state); a larger fleet is a size-cap limit.
+inline constexpr int kMaxFleetTrucks = 64;
+
+/// The message for a fleet above kMaxFleetTrucks.
+std::string fleet_size_message(const Players& players, int p);
+
+/// A fleet's best response and what it is worth to the fleet.
+struct FleetResponse {
+  std::vector<int> slots;  ///< per member (Players::members order): the joint action taken
+  double value = 0;        ///< the fleet's utility (sum of its trucks' utilities) at `slots`
+  double current = 0;      ///< at its current joint action
+  bool moved = false;      ///< some joint action gains more than kTolerance: `slots` is new
+};
+
+/// The rule (docs/formats.md §2, fleet game): a fleet keeps its joint action unless some
+/// joint action gains it more than kTolerance; it then takes, among the joint actions within
+/// kTolerance of the best, the lexicographically earliest in its trucks' file order (the
+/// first truck's slot as early as possible, then the second's, ...). A fleet of one truck
+/// is SPEC §2's vehicle rule exactly (and is answered by GameState::best_response).
+class FleetResponder {
+ public:
+  FleetResponder(const Game& game, Players players);
+
+  const Players& players() const { return players_; }
+  /// Fleet p's best response to the others in `state`; nullopt when `watch` stopped it.
+  /// Throws InvalidInput never; a fleet above kMaxFleetTrucks must be refused before.
+  std::optional<FleetResponse> respond(const GameState& state, int p, StopWatch& watch);
+  /// The fleet's utility at `state`: the sum of its trucks' utilities.
+  double utility(const GameState& state, int p) const;
+  /// Programs solved so far (the tie rule's passes included), for the reports.
+  std::int64_t programs() const { return programs_; }
+  /// True when some fleet has more than kMaxFleetTrucks trucks.
+  bool oversized() const;
+
+ private:
+  const Game& game_;
+  Players players_;
+  std::int64_t programs_ = 0;
+};
+
+/// Every fleet with an improvement (a joint change gaining it more than kTolerance) at
+/// `profile`, in player order: empty exactly at a fleet-level NE. nullopt when `watch`
+/// stopped the search.
+std::optional<std::vector<int>> fleet_improvements(const Game& game, const Players& players, const Profile& profile,
+                                                   StopWatch& watch);
+
+}  // namespace platoon
