@@ -5,3 +5,7 @@ target_link_libraries(platoon_bench PRIVATE platoon_solvers benchmark::benchmark
 if(TARGET platoon_family_markov)
   target_sources(platoon_bench PRIVATE markov_bench.cpp)
 endif()
+# The fleet game's benchmarks need its family (which needs the markov one).
+if(TARGET platoon_family_fleet)
+  target_sources(platoon_bench PRIVATE fleet_bench.cpp)
+endif()

@@ -116,10 +116,17 @@ double brute_fleet_response(const Game& game, const Players& players, int p, con
   for (const auto& [profile, value] : joint) best = std::max(best, value);
   chosen = s;
   if (!(best > now + kTolerance)) return best;
+  // The rule's order: departures as (slot, truck) pairs in time order, compared
+  // lexicographically.
+  std::vector<std::pair<int, int>> earliest;
   for (const auto& [profile, value] : joint) {
-    if (value >= best - kTolerance) {
+    if (value < best - kTolerance) continue;
+    std::vector<std::pair<int, int>> departures;
+    for (int i : members) departures.emplace_back(profile[static_cast<std::size_t>(i)], i);
+    std::sort(departures.begin(), departures.end());
+    if (earliest.empty() || departures < earliest) {
+      earliest = departures;
       chosen = profile;
-      break;
     }
   }
   return best;

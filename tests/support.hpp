@@ -39,8 +39,9 @@ double fleet_utility(const Game& game, const Players& players, int p, const Prof
 
 /// A brute-force fleet best response: every joint action of fleet p's trucks, the others
 /// fixed. Returns the best value; `chosen` becomes the fleet_response.hpp rule's choice
-/// (the current joint action unless the best gains more than the tolerance, else the
-/// lexicographically earliest within the tolerance of the best, trucks in file order).
+/// (the current joint action unless the best gains more than the tolerance, else, within
+/// the tolerance of the best, the one whose departures listed in time order, one slot's
+/// trucks in file order, come first lexicographically).
 double brute_fleet_response(const Game& game, const Players& players, int p, const Profile& s, Profile& chosen);
 
 /// Whether no fleet of the instance (Players::by_fleet) gains more than the tolerance by

@@ -18,6 +18,11 @@ namespace platoon {
 /// state); a larger fleet is a size-cap limit.
 inline constexpr int kMaxFleetTrucks = 64;
 
+/// Fleet programs with more unbounded transitions than this are also bounded by a
+/// Lagrangian relaxation (prices on "each truck leaves once"); below it the plain bounds
+/// are cheaper.
+inline constexpr double kFleetPricingFrom = 1 << 16;
+
 /// The message for a fleet above kMaxFleetTrucks.
 std::string fleet_size_message(const Players& players, int p);
 
@@ -31,9 +36,11 @@ struct FleetResponse {
 
 /// The rule (docs/formats.md §2, fleet game): a fleet keeps its joint action unless some
 /// joint action gains it more than kTolerance; it then takes, among the joint actions within
-/// kTolerance of the best, the lexicographically earliest in its trucks' file order (the
-/// first truck's slot as early as possible, then the second's, ...). A fleet of one truck
-/// is SPEC §2's vehicle rule exactly (and is answered by GameState::best_response).
+/// kTolerance of the best, the earliest when each is written as its departures in time
+/// order, (slot, truck) pairs with one slot's trucks in file order, compared
+/// lexicographically: the earliest first departure, then the earliest truck in file order
+/// to take it, and so on. A fleet of one truck is SPEC §2's vehicle rule exactly (and is
+/// answered by GameState::best_response).
 class FleetResponder {
  public:
   FleetResponder(const Game& game, Players players);
@@ -48,11 +55,14 @@ class FleetResponder {
   std::int64_t programs() const { return programs_; }
   /// True when some fleet has more than kMaxFleetTrucks trucks.
   bool oversized() const;
+  /// See kFleetPricingFrom; tests set 0 to check the priced bounds where brute force can.
+  void set_pricing_from(double transitions) { pricing_from_ = transitions; }
 
  private:
   const Game& game_;
   Players players_;
   std::int64_t programs_ = 0;
+  double pricing_from_ = kFleetPricingFrom;
 };
 
 /// Every fleet with an improvement (a joint change gaining it more than kTolerance) at

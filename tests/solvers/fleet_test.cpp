@@ -53,13 +53,17 @@ std::set<Profile> listed(const Result& r) {
   return out;
 }
 
-TEST(FleetResponse, MatchesBruteForceOverJointActions) {
+class FleetResponseTest : public ::testing::TestWithParam<bool> {};
+
+// Plain bounds, and (the parameter) the Lagrangian prices forced on every program.
+TEST_P(FleetResponseTest, MatchesBruteForceOverJointActions) {
   Rng rng(41);
   int moved = 0, checked = 0;
   for (int g = 0; g < 150; ++g) {
     const Game game = fleet_game(rng, 7, 1 + static_cast<int>(rng.below(3)));
     const Players players = Players::by_fleet(game);
     FleetResponder responder(game, players);
+    if (GetParam()) responder.set_pricing_from(0);
     for (int trial = 0; trial < 4; ++trial) {
       const Profile s = random_profile(game, rng);
       GameState state(game, s);
@@ -89,6 +93,7 @@ TEST(FleetResponse, MatchesBruteForceOverJointActions) {
   EXPECT_GT(moved, 100);
   EXPECT_GT(checked - moved, 100);
 }
+INSTANTIATE_TEST_SUITE_P(Bounds, FleetResponseTest, ::testing::Values(false, true));
 
 TEST(FleetResponse, OneTruckFleetsAnswerAsVehicles) {
   Rng rng(5);
