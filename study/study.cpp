@@ -93,7 +93,36 @@ struct InstanceSpec {
   double alpha = 0;
   std::uint64_t seed = 0;
   std::string file;
+  int fleets = 0;  ///< owners given to the generated trucks (0: none)
 };
+
+/// Gives the trucks of a generated draw to k owners "F1".."Fk" by the config's split. Its
+/// own random stream (the draw's seed and k), so the trucks are those of the draw without
+/// owners, whatever k.
+void assign_fleets(const StudyConfig& c, int k, std::uint64_t seed, Instance& instance) {
+  Rng rng(seed * 1000003ULL + static_cast<std::uint64_t>(k) * 7919ULL + 17);
+  const auto name = [](std::uint64_t j) { return "F" + std::to_string(j + 1); };
+  if (c.fleet_split == "destination") {
+    std::map<int, std::string> owner;
+    for (Vehicle& v : instance.vehicles) {
+      auto [it, fresh] = owner.try_emplace(v.destination);
+      if (fresh) it->second = name(rng.below(static_cast<std::uint64_t>(k)));
+      v.fleet = it->second;
+    }
+  } else if (c.fleet_split == "shares") {
+    double total = 0;
+    for (double share : c.fleet_shares) total += share;
+    for (Vehicle& v : instance.vehicles) {
+      double u = rng.uniform() * total;
+      std::size_t j = 0;
+      while (j + 1 < c.fleet_shares.size() && u >= c.fleet_shares[j]) u -= c.fleet_shares[j++];
+      v.fleet = name(j);
+    }
+  } else {
+    for (Vehicle& v : instance.vehicles) v.fleet = name(rng.below(static_cast<std::uint64_t>(k)));
+  }
+  instance.name += "-f" + std::to_string(k);
+}
 
 Instance make_instance(const StudyConfig& c, const InstanceSpec& spec) {
   if (!spec.file.empty()) return load_instance(spec.file);
@@ -107,6 +136,7 @@ Instance make_instance(const StudyConfig& c, const InstanceSpec& spec) {
   Instance instance = generate_instance(o);
   instance.saving = c.saving;
   instance.deviation = c.deviation;
+  if (spec.fleets > 0) assign_fleets(c, spec.fleets, spec.seed, instance);
   check_magnitudes(instance);
   return instance;
 }
@@ -147,7 +177,7 @@ std::vector<InstanceSpec> study_instances(const StudyConfig& c) {
     for (const auto& entry : fs::directory_iterator(c.instances_dir)) {
       std::string extension = entry.path().extension().string();
       for (char& ch : extension) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-      if (entry.is_regular_file() && extension == ".json") out.push_back({0, 0, 0, entry.path().string()});
+      if (entry.is_regular_file() && extension == ".json") out.push_back({0, 0, 0, entry.path().string(), 0});
     }
     std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.file < b.file; });
     if (out.empty()) throw InvalidInput("--instances", "no .json files in " + c.instances_dir);
@@ -155,7 +185,11 @@ std::vector<InstanceSpec> study_instances(const StudyConfig& c) {
   }
   for (int n : c.vehicles) {
     for (double alpha : c.alphas) {
-      for (int k = 0; k < c.seeds; ++k) out.push_back({n, alpha, c.first_seed + static_cast<std::uint64_t>(k), ""});
+      for (int k = 0; k < c.seeds; ++k) {
+        const std::uint64_t seed = c.first_seed + static_cast<std::uint64_t>(k);
+        if (c.fleets.empty()) out.push_back({n, alpha, seed, "", 0});
+        for (int owners : c.fleets) out.push_back({n, alpha, seed, "", owners});
+      }
     }
   }
   return out;
@@ -187,7 +221,10 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
   cells["N"] = std::to_string(game.vehicle_count());
   cells["alpha"] = spec.file.empty() ? number(spec.alpha) : "";
   cells["seed"] = spec.file.empty() ? std::to_string(spec.seed) : "";
-  cells["group"] = spec.file.empty() ? "" : file_group(game.instance().name);
+  // Generated draws with owners pool by their number of owners.
+  cells["group"] = !spec.file.empty()  ? file_group(game.instance().name)
+                   : spec.fleets > 0 ? "fleets-" + std::to_string(spec.fleets)
+                                     : "";
   cells["solver"] = solver.label;
   cells["status"] = to_string(r.status);
   cells["stopped_by"] = to_string(r.stop);
@@ -231,7 +268,7 @@ std::string header_line(const std::vector<std::string>& columns) {
 void write_evolution(const StudyConfig& c, const std::string& dir) {
   if (c.example_vehicles <= 0) return;
   // The study's own network and models, so the example is one of its instances.
-  const Game game(make_instance(c, {c.example_vehicles, c.example_alpha, c.example_seed, ""}));
+  const Game game(make_instance(c, {c.example_vehicles, c.example_alpha, c.example_seed, "", 0}));
   Options options;
   options.trace = true;
   const Result r = require_solver("best-response", "example").solve(game, options, Hooks{});

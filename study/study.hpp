@@ -34,6 +34,15 @@ struct StudyConfig {
   std::uint64_t first_seed = 1;
   int seeds = 100;
   double window = 500;
+  /// Fleet owners per instance (`fleets.counts`): each generated draw is studied once per
+  /// count k, its trucks given to k owners by `fleet_split`; empty: no owners (every
+  /// truck its own player, as in the paper).
+  std::vector<int> fleets;
+  /// How trucks go to owners: "uniform" (each truck to one of k owners at random),
+  /// "destination" (each destination node to one of k owners at random, its trucks with
+  /// it) or "shares" (each truck to owner j with probability fleet_shares[j]).
+  std::string fleet_split = "uniform";
+  std::vector<double> fleet_shares;
   std::shared_ptr<const SavingModel> saving;       ///< default follower kp = 5e-5
   std::shared_ptr<const DeviationCost> deviation;  ///< default linear kt = 0.015
   std::vector<StudySolver> solvers;                ///< default the five of the paper's study

@@ -111,6 +111,38 @@ void read_limits(const nlohmann::json& v, Limits& limits) {
   reader.finish();
 }
 
+/// `fleets`: {"counts": [k...], "split": "uniform" | "destination"} or {"shares": [...]}.
+void read_fleets(const nlohmann::json& v, StudyConfig& c) {
+  ObjectReader reader(v, "fleets");
+  if (const auto* shares = reader.optional("shares")) {
+    if (reader.has("counts") || reader.has("split")) {
+      throw InvalidInput("fleets.shares", "gives the owners itself: no \"counts\" or \"split\" beside it");
+    }
+    double total = 0;
+    for (std::size_t k = 0; k < json_array(*shares, "fleets.shares").size(); ++k) {
+      const double share = json_number((*shares)[k], json_path("fleets.shares", k), 0);
+      c.fleet_shares.push_back(share);
+      total += share;
+    }
+    if (c.fleet_shares.size() < 1 || !(total > 0)) throw InvalidInput("fleets.shares", "needs a positive share");
+    c.fleet_split = "shares";
+    c.fleets = {static_cast<int>(c.fleet_shares.size())};
+  } else {
+    const nlohmann::json& counts = reader.required("counts");
+    for (std::size_t k = 0; k < json_array(counts, "fleets.counts").size(); ++k) {
+      const double n = json_number(counts[k], json_path("fleets.counts", k), 1);
+      if (n != std::floor(n) || n > 1e6) throw InvalidInput(json_path("fleets.counts", k), "must be a whole number in [1, 1000000]");
+      c.fleets.push_back(static_cast<int>(n));
+    }
+    if (c.fleets.empty()) throw InvalidInput("fleets.counts", "needs at least one count");
+    c.fleet_split = reader.optional_string("split", "uniform");
+    if (c.fleet_split != "uniform" && c.fleet_split != "destination") {
+      throw InvalidInput("fleets.split", "expected \"uniform\" or \"destination\", got \"" + c.fleet_split + "\"");
+    }
+  }
+  reader.finish();
+}
+
 }  // namespace
 
 StudyConfig::StudyConfig()
@@ -140,6 +172,7 @@ StudyConfig parse_study_config(const std::string& text) {
   c.first_seed = static_cast<std::uint64_t>(top.optional_integer("first_seed", 1, 0, std::int64_t{1} << 53));
   c.seeds = static_cast<int>(top.optional_integer("seeds", c.seeds, 1, 10'000'000));
   c.window = top.optional_number("window", c.window, 0);
+  if (const auto* v = top.optional("fleets")) read_fleets(*v, c);
   // The same readers as the instance files', so the models mean the same in both.
   if (const auto* v = top.optional("saving")) c.saving = parse_saving_model(*v, "saving");
   if (const auto* v = top.optional("deviation")) c.deviation = parse_deviation_cost(*v, "deviation");
@@ -153,6 +186,9 @@ StudyConfig parse_study_config(const std::string& text) {
     ex.finish();
   }
   c.instances_dir = top.optional_string("instances", "");
+  if (!c.instances_dir.empty() && !c.fleets.empty()) {
+    throw InvalidInput("fleets", "applies to generated instances; instance files carry their trucks' own \"fleet\"");
+  }
   c.skip_bad_files = top.optional_bool("skip_bad_files", false);
   c.force = top.optional_bool("force", false);
   top.finish();
@@ -177,6 +213,11 @@ nlohmann::ordered_json study_config_to_json(const StudyConfig& c) {
     j["first_seed"] = c.first_seed;
     j["seeds"] = c.seeds;
     j["window"] = c.window;
+    if (c.fleet_split == "shares") {
+      j["fleets"] = {{"shares", c.fleet_shares}};
+    } else if (!c.fleets.empty()) {
+      j["fleets"] = {{"counts", c.fleets}, {"split", c.fleet_split}};
+    }
     j["saving"] = c.saving->to_json();
     j["deviation"] = c.deviation->to_json();
   }

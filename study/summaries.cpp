@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "solvers/report_format.hpp"
@@ -48,6 +49,8 @@ using GroupKey = std::tuple<int, double, std::string, std::string>;  // N, alpha
 /// The rows of one group and the values of each figure (kFigures order) among them.
 struct Group {
   std::size_t rows = 0, limit_rows = 0;
+  std::size_t cycle_rows = 0;           ///< dynamics that went round (the fleet game)
+  std::size_t no_equilibrium_rows = 0;  ///< complete enumerations that found no NE
   std::vector<std::vector<double>> values;
 };
 
@@ -83,6 +86,9 @@ Groups read_groups(const fs::path& runs) {
     Group& g = it->second;
     ++g.rows;
     if (cell_of(cells, "status") == "limit-reached") ++g.limit_rows;
+    if (cell_of(cells, "status") == "cycle") ++g.cycle_rows;
+    if (cell_of(cells, "equilibrium_count") == "0" && cell_of(cells, "equilibrium_count_exact") == "true")
+      ++g.no_equilibrium_rows;
     for (std::size_t f = 0; f < kFigures.size(); ++f) {
       const std::string& cell = cell_of(cells, kFigures[f]);
       if (!cell.empty()) g.values[f].push_back(std::stod(cell));
@@ -155,6 +161,88 @@ std::string random_order_table(const Groups& groups, bool files) {
   return md.str();
 }
 
+/// "fleets-3" -> 3; 0 for a group that is not a number of owners.
+int owners_of(const std::string& group) {
+  if (group.rfind("fleets-", 0) != 0) return 0;
+  return std::atoi(group.c_str() + 7);
+}
+
+/// Vehicle-level against fleet-level play per N and number of owners k, pooled over alpha:
+/// PoA and PoS (enumerate, fleet-enumerate), the loss of the dynamics' NE against W*
+/// (1 - mean W / mean W*; best-response, fleet-best-response, optimum) and their fuel
+/// saving; fleet dynamics that cycled and draws without a fleet NE. Into fleets.csv and a
+/// table of summary.md; nothing when the study gave no owners.
+std::string fleet_table(const Groups& groups, const fs::path& dir) {
+  std::map<std::tuple<int, int, std::string>, Group> pooled;  // N, k, solver
+  for (const GroupKey& key : groups.order) {
+    const int k = owners_of(std::get<2>(key));
+    if (k == 0) continue;
+    const Group& g = groups.by_key.at(key);
+    Group& p = pooled[{std::get<0>(key), k, std::get<3>(key)}];
+    p.values.resize(kFigures.size());
+    p.rows += g.rows;
+    p.limit_rows += g.limit_rows;
+    p.cycle_rows += g.cycle_rows;
+    p.no_equilibrium_rows += g.no_equilibrium_rows;
+    for (std::size_t f = 0; f < kFigures.size(); ++f) p.values[f].insert(p.values[f].end(), g.values[f].begin(), g.values[f].end());
+  }
+  if (pooled.empty()) return "";
+  std::set<std::pair<int, int>> points;
+  for (const auto& [key, g] : pooled) points.insert({std::get<0>(key), std::get<1>(key)});
+  const auto find = [&](int n, int k, const char* solver) -> const Group* {
+    const auto it = pooled.find({n, k, solver});
+    return it == pooled.end() ? nullptr : &it->second;
+  };
+  const auto mean = [&](const Group* g, std::size_t figure) {
+    return g == nullptr ? std::nan("") : mean_ci(g->values[figure]).first;
+  };
+  const auto loss = [&](const Group* play, const Group* optimum) {
+    const double w = mean(play, kWelfare), best = mean(optimum, kWelfare);
+    return best > 0 ? 1 - w / best : std::nan("");
+  };
+  const auto cell = [](double x) { return std::isnan(x) ? std::string() : format_number(x); };
+  const auto md_cell = [](double x, int digits) {
+    if (std::isnan(x)) return std::string("–");
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.*f", digits, x);
+    return std::string(buffer);
+  };
+  std::ostringstream csv, md;
+  csv << "N,fleets,instances,vehicle_poa,fleet_poa,vehicle_pos,fleet_pos,vehicle_brd_loss,fleet_brd_loss,"
+         "vehicle_fuel_saving,fleet_fuel_saving,fleet_cycles,no_fleet_equilibrium\n";
+  md << "\n## Fleet owners against single trucks\n\nPer number of owners k (pooled over alpha): the price of "
+        "anarchy and of stability of the vehicle game (enumerate) and of the fleet game (fleet-enumerate), the "
+        "loss 1 - mean W / mean W* of Algorithm 1's NE (best-response) and of its fleet form "
+        "(fleet-best-response), their mean fuel saving ($), how often the fleet dynamics cycled, and how many "
+        "draws have no fleet NE at all.\n\n"
+        "| N | k | instances | PoA vehicles | PoA fleets | PoS vehicles | PoS fleets | BRD loss vehicles | "
+        "BRD loss fleets | fuel vehicles | fuel fleets | fleet BRD cycled | no fleet NE |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [n, k] : points) {
+    const Group* en = find(n, k, "enumerate");
+    const Group* fen = find(n, k, "fleet-enumerate");
+    const Group* br = find(n, k, "best-response");
+    const Group* fbr = find(n, k, "fleet-best-response");
+    const Group* opt = find(n, k, "optimum");
+    std::size_t instances = 0;
+    for (const Group* g : {en, fen, br, fbr, opt}) instances = std::max(instances, g == nullptr ? 0 : g->rows);
+    const double row[] = {mean(en, 6),       mean(fen, 6),       mean(en, 7),       mean(fen, 7),
+                          loss(br, opt),     loss(fbr, opt),     mean(br, 1),       mean(fbr, 1)};
+    csv << n << "," << k << "," << instances;
+    for (double x : row) csv << "," << cell(x);
+    csv << "," << (fbr ? std::to_string(fbr->cycle_rows) : "") << "," << (fen ? std::to_string(fen->no_equilibrium_rows) : "")
+        << "\n";
+    md << "| " << n << " | " << k << " | " << instances;
+    for (int c = 0; c < 4; ++c) md << " | " << md_cell(row[c], 4);
+    for (int c = 4; c < 6; ++c) md << " | " << md_cell(row[c], 4);
+    for (int c = 6; c < 8; ++c) md << " | " << md_cell(row[c], 2);
+    md << " | " << (fbr ? std::to_string(fbr->cycle_rows) : "–") << " | "
+       << (fen ? std::to_string(fen->no_equilibrium_rows) : "–") << " |\n";
+  }
+  write_atomically(dir / "fleets.csv", csv.str());
+  return md.str();
+}
+
 }  // namespace
 
 void write_summaries(const std::string& directory) {
@@ -183,7 +271,10 @@ void write_summaries(const std::string& directory) {
       }
     }
     csv << "\n";
-    md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << std::get<3>(key) << " | "
+    // A generated study's groups (its numbers of owners) go with the solver.
+    const std::string solver =
+        files || std::get<2>(key).empty() ? std::get<3>(key) : std::get<3>(key) + " (" + std::get<2>(key) + ")";
+    md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << solver << " | "
        << g.rows << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3)
        << " | " << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3) << " | " << figure_cell(stats[7], 3)
        << " | " << duration_cell(stats[kSeconds]) << " |\n";
@@ -191,7 +282,7 @@ void write_summaries(const std::string& directory) {
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",
                    "# Study summary\n\nMean ± 95% confidence half-width (Student t) per group.\n\n" + md.str() +
-                       random_order_table(groups, files));
+                       random_order_table(groups, files) + fleet_table(groups, dir));
 }
 
 }  // namespace platoon

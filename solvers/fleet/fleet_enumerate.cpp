@@ -44,10 +44,35 @@ class FleetSearch {
     const std::size_t cells = static_cast<std::size_t>(sub.slot_span()) * static_cast<std::size_t>(sub.edge_count);
     counts_.assign(cells, 0);
     mates_.assign(cells * fleets_.size(), 0);
+    // cap_[u][q]: the most f(c + 1) + q' (f(c + 1) - f(c)) can be over c <= u others of
+    // whom q' <= min(c, q) are fleet-mates: what one metre of an edge is worth to a fleet
+    // when its truck joins there.
+    const std::size_t n = static_cast<std::size_t>(sub.size());
+    cap_.assign((n + 1) * (n + 1), -1e308);
+    for (std::size_t u = 0; u <= n; ++u) {
+      for (std::size_t q = 0; q <= n; ++q) {
+        double best = -1e308;
+        for (std::size_t c = 0; c <= u; ++c) {
+          const double joined = game.saving(static_cast<int>(c) + 1);
+          const double more = joined - game.saving(static_cast<int>(c));
+          const double mates = static_cast<double>(std::min(c, q));
+          best = std::max({best, joined, joined + mates * more});
+        }
+        cap_[u * (n + 1) + q] = best;
+      }
+    }
+    for (int m = 0; m < sub.size(); ++m) {
+      std::uint64_t mates = 0;
+      for (int r = 0; r < sub.size(); ++r) {
+        if (r != m && fleet_of_[static_cast<std::size_t>(r)] == fleet_of_[static_cast<std::size_t>(m)]) mates |= std::uint64_t{1} << r;
+      }
+      mates_of_.push_back(mates);
+    }
   }
 
   bool run(LocalSet& out) {
     out_ = &out;
+    undecided_ = sub_.all;
     best_before_.assign(static_cast<std::size_t>(sub_.slot_span()) + 1,
                         std::vector<double>(static_cast<std::size_t>(sub_.size()), -1e308));
     return at_slot(0, 0);
@@ -109,6 +134,38 @@ class FleetSearch {
     return true;
   }
 
+  /// The most member m could be worth to its fleet at a slot after slot index k, with
+  /// `undecided` (a superset of) the members still free to join it there.
+  double ceiling_after(int m, int k, std::uint64_t undecided) const {
+    const int end = game_.last_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot;
+    std::uint64_t rivals = 0;
+    for (std::uint64_t u = undecided & ~(std::uint64_t{1} << m); u != 0; u &= u - 1) {
+      const int r = std::countr_zero(u);
+      if (game_.first_slot(sub_.vehicles[static_cast<std::size_t>(r)]) - sub_.first_slot <= end) rivals |= std::uint64_t{1} << r;
+    }
+    const std::size_t n = static_cast<std::size_t>(sub_.size());
+    double ceiling = 0;
+    const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+    const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+    for (std::size_t j = 0; j < path.size(); ++j) {
+      const std::uint64_t users = sub_.users[static_cast<std::size_t>(path[j])] & rivals;
+      const auto u = static_cast<std::size_t>(std::popcount(users));
+      const auto q = static_cast<std::size_t>(std::popcount(users & mates_of_[static_cast<std::size_t>(m)]));
+      ceiling += cap_[u * (n + 1) + q] * lengths[j];
+    }
+    return ceiling - sub_.least_cost(m, k + 1);
+  }
+
+  /// A member that waits past slot k leaves later at a worth no better than ceiling_after;
+  /// if a decided slot already beats that, its move would certainly gain its fleet.
+  bool waiting_can_stay(int k, std::uint64_t waiting, std::uint64_t undecided, const std::vector<double>& best_now) {
+    for (std::uint64_t w = waiting; w != 0; w &= w - 1) {
+      const int m = std::countr_zero(w);
+      if (best_now[static_cast<std::size_t>(m)] > ceiling_after(m, k, undecided) + kTolerance) return false;
+    }
+    return true;
+  }
+
   bool at_slot(int k, std::uint64_t waiting) {
     if (k == sub_.slot_span()) return record();
     const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
@@ -126,11 +183,20 @@ class FleetSearch {
       if (watch_.count_node()) return false;
       std::vector<double>& best = best_before_[static_cast<std::size_t>(k) + 1];
       if (!consistent(k, group, best)) return true;
-      return at_slot(k + 1, waiting);
+      if (!waiting_can_stay(k, waiting, undecided_ & ~group, best)) return true;
+      const std::uint64_t saved = undecided_;
+      undecided_ &= ~group;
+      const bool ok = at_slot(k + 1, waiting);
+      undecided_ = saved;
+      return ok;
     }
     const int m = free[next];
     const std::uint64_t bit = std::uint64_t{1} << m;
-    if (!choose(k, free, next + 1, group, waiting)) return false;
+    // Letting m wait is hopeless when a decided slot already beats the most it could get
+    // later: the whole subtree of choices below goes at once.
+    const bool may_wait = best_before_[static_cast<std::size_t>(k)][static_cast<std::size_t>(m)] <=
+                          ceiling_after(m, k, undecided_) + kTolerance;
+    if (may_wait && !choose(k, free, next + 1, group, waiting)) return false;
     place(m, k, 1);
     const bool ok = choose(k, free, next + 1, group | bit, waiting & ~bit);
     place(m, k, -1);
@@ -143,9 +209,9 @@ class FleetSearch {
       state_.move(sub_.vehicles[static_cast<std::size_t>(m)], sub_.first_slot + slot_[static_cast<std::size_t>(m)]);
     for (int p : fleets_) {
       if (players_.members(p).size() < 2) continue;
-      const std::optional<FleetResponse> r = responder_.respond(state_, p, watch_);
-      if (!r) return false;
-      if (r->moved) return true;
+      const std::optional<bool> gains = responder_.improvable(state_, p, watch_);
+      if (!gains) return false;
+      if (*gains) return true;
     }
     LocalEquilibrium e;
     e.slots.resize(static_cast<std::size_t>(sub_.size()));
@@ -186,6 +252,9 @@ class FleetSearch {
   std::vector<int> slot_;      // per member: slot index, -1 undecided
   std::vector<double> stay_;   // per decided member: its worth to its fleet where it is
   std::vector<std::vector<double>> best_before_;
+  std::vector<double> cap_;           // see the constructor
+  std::vector<std::uint64_t> mates_of_;  // per member: its fleet-mates in the group
+  std::uint64_t undecided_ = 0;       // members without a slot yet
   LocalSet* out_ = nullptr;
 };
 

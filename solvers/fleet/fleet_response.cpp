@@ -10,6 +10,9 @@
 namespace platoon {
 namespace {
 
+/// Table growths below this many bytes do not ask the watch about memory (reading the
+/// resident size costs more than a small program).
+constexpr std::size_t kAskMemoryFrom = std::size_t{1} << 20;
 /// Subgradient steps for the relaxation's prices.
 constexpr int kPriceIterations = 200;
 
@@ -89,6 +92,14 @@ class FleetProgram {
       for (int e : paths_[j]) --others_[cell(t, e)];
     }
     counts_.assign(static_cast<std::size_t>(edges_), 0);
+    // beta of each member over its window, tabulated: the programs read it in their inner loops.
+    beta_.assign(static_cast<std::size_t>(k_) * static_cast<std::size_t>(span_), 0.0);
+    for (int j = 0; j < k_; ++j) {
+      const Range w = window(j);
+      for (int t = w.first; t <= w.last; ++t)
+        beta_[static_cast<std::size_t>(j) * static_cast<std::size_t>(span_) + static_cast<std::size_t>(t)] =
+            game.deviation(members[static_cast<std::size_t>(j)], slot(t));
+    }
     slot_suffix_.assign(static_cast<std::size_t>(span_) + 1, 0.0);
     prepare_bounds();
   }
@@ -111,10 +122,18 @@ class FleetProgram {
 
   /// The fleet's utility when member j leaves at slot index slots[j].
   double value_of(const std::vector<int>& slots) {
-    std::vector<int> order(slots.size());
-    for (std::size_t j = 0; j < order.size(); ++j) order[j] = static_cast<int>(j);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return slots[static_cast<std::size_t>(a)] < slots[static_cast<std::size_t>(b)]; });
+    // Members by slot, file order within one (insertion sort: fleets are small and the
+    // local search calls this often).
+    std::vector<int>& order = order_;
+    order.clear();
+    for (std::size_t j = 0; j < slots.size(); ++j) {
+      std::size_t at = order.size();
+      order.push_back(static_cast<int>(j));
+      while (at > 0 && slots[static_cast<std::size_t>(order[at - 1])] > slots[j]) {
+        order[at] = order[at - 1];
+        order[--at] = static_cast<int>(j);
+      }
+    }
     double total = 0;
     for (std::size_t begin = 0; begin < order.size();) {
       std::size_t end = begin;
@@ -194,7 +213,9 @@ class FleetProgram {
   double added(int m, int o) const {
     return (m + 1) * game_.saving(m + 1 + o) - (m > 0 ? m * game_.saving(m + o) : 0.0);
   }
-  double beta(int j, int t) const { return game_.deviation(members_[static_cast<std::size_t>(j)], slot(t)); }
+  double beta(int j, int t) const {
+    return beta_[static_cast<std::size_t>(j) * static_cast<std::size_t>(span_) + static_cast<std::size_t>(t)];
+  }
 
  public:
   /// Adds member j to the group forming at slot index t, returning what that adds.
@@ -413,7 +434,10 @@ class FleetProgram {
     if (base_ + group + std::min(rest, priced) < floor_) return true;
     if (next == free_.size()) {
       if ((++visits_ & 255) == 0 && watch_->should_stop()) return false;
-      if (layer_->full() && watch_->would_exceed_memory(layer_->bytes_after_growth())) {
+      // Growing briefly holds the old table and the new one: ask before a large growth (a
+      // small one is covered by the watch's regular look at the memory).
+      if (layer_->full() && layer_->bytes_after_growth() > kAskMemoryFrom &&
+          watch_->would_exceed_memory(layer_->bytes_after_growth())) {
         watch_->should_stop();
         return false;
       }
@@ -450,6 +474,8 @@ class FleetProgram {
   std::vector<int> counts_;  // the group being formed, per local edge
   std::vector<double> bound_;
   std::vector<double> join_bound_;
+  std::vector<double> beta_;  // per member and slot index
+  std::vector<int> order_;    // value_of's scratch
   std::vector<int> parent_;
   std::vector<std::vector<int>> ending_;
   std::vector<std::vector<int>> children_;
@@ -683,15 +709,49 @@ std::optional<FleetResponse> FleetResponder::respond(const GameState& state, int
   return out;
 }
 
+std::optional<bool> FleetResponder::improvable(const GameState& state, int p, StopWatch& watch) {
+  const std::vector<int>& members = players_.members(p);
+  if (members.size() == 1) {
+    const BestResponse br = state.best_response(members.front(), Objective::utility);
+    return br.slot != state.slot_of(members.front());
+  }
+  FleetProgram program(game_, state, members, false);
+  std::vector<int> slots(members.size());
+  for (std::size_t j = 0; j < members.size(); ++j) slots[j] = program.local(state.slot_of(members[j]));
+  const double current = program.value_of(slots);
+  // Two trucks moving together is the commonest joint gain: tried before the program.
+  std::vector<int> trial = slots;
+  const int k = static_cast<int>(members.size());
+  for (int i = 0; i < k; ++i) {
+    for (int j = i + 1; j < k; ++j) {
+      const Range a = program.window(i), b = program.window(j);
+      for (int t = std::max(a.first, b.first); t <= std::min(a.last, b.last); ++t) {
+        trial[static_cast<std::size_t>(i)] = trial[static_cast<std::size_t>(j)] = t;
+        if (program.value_of(trial) > current + kTolerance) return true;
+      }
+      trial[static_cast<std::size_t>(i)] = slots[static_cast<std::size_t>(i)];
+      trial[static_cast<std::size_t>(j)] = slots[static_cast<std::size_t>(j)];
+    }
+  }
+  if (program.transitions_estimate() > pricing_from_) program.price(current + kTolerance, kPriceIterations);
+  std::vector<Range> ranges(members.size());
+  for (std::size_t j = 0; j < members.size(); ++j) ranges[j] = program.window(static_cast<int>(j));
+  double value = 0;
+  ++programs_;
+  const auto outcome = program.solve(ranges, current + kTolerance, slots, value, watch);
+  if (outcome == FleetProgram::Outcome::stopped) return std::nullopt;
+  return outcome == FleetProgram::Outcome::found && value > current + kTolerance;
+}
+
 std::optional<std::vector<int>> fleet_improvements(const Game& game, const Players& players, const Profile& profile,
                                                    StopWatch& watch) {
   GameState state(game, profile);
   FleetResponder responder(game, players);
   std::vector<int> out;
   for (int p = 0; p < players.count(); ++p) {
-    const auto r = responder.respond(state, p, watch);
+    const auto r = responder.improvable(state, p, watch);
     if (!r) return std::nullopt;
-    if (r->moved) out.push_back(p);
+    if (*r) out.push_back(p);
   }
   return out;
 }

@@ -49,6 +49,10 @@ class FleetResponder {
   /// Fleet p's best response to the others in `state`; nullopt when `watch` stopped it.
   /// Throws InvalidInput never; a fleet above kMaxFleetTrucks must be refused before.
   std::optional<FleetResponse> respond(const GameState& state, int p, StopWatch& watch);
+  /// Whether fleet p has a joint change gaining it more than kTolerance: the question of
+  /// an NE check, answered by one program whose floor is the current value plus the
+  /// tolerance (no tie rule, no incumbent). nullopt when `watch` stopped it.
+  std::optional<bool> improvable(const GameState& state, int p, StopWatch& watch);
   /// The fleet's utility at `state`: the sum of its trucks' utilities.
   double utility(const GameState& state, int p) const;
   /// Programs solved so far (the tie rule's passes included), for the reports.
