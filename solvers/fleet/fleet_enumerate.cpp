@@ -67,6 +67,14 @@ class FleetSearch {
         if (r != m && fleet_of_[static_cast<std::size_t>(r)] == fleet_of_[static_cast<std::size_t>(m)]) mates |= std::uint64_t{1} << r;
       }
       mates_of_.push_back(mates);
+      // The others whose windows open before m's closes: who could meet m after a slot.
+      std::uint64_t reach = 0;
+      for (int r = 0; r < sub.size(); ++r) {
+        if (r != m && game.first_slot(sub.vehicles[static_cast<std::size_t>(r)]) <=
+                          game.last_slot(sub.vehicles[static_cast<std::size_t>(m)]))
+          reach |= std::uint64_t{1} << r;
+      }
+      reach_.push_back(reach);
     }
   }
 
@@ -137,12 +145,7 @@ class FleetSearch {
   /// The most member m could be worth to its fleet at a slot after slot index k, with
   /// `undecided` (a superset of) the members still free to join it there.
   double ceiling_after(int m, int k, std::uint64_t undecided) const {
-    const int end = game_.last_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot;
-    std::uint64_t rivals = 0;
-    for (std::uint64_t u = undecided & ~(std::uint64_t{1} << m); u != 0; u &= u - 1) {
-      const int r = std::countr_zero(u);
-      if (game_.first_slot(sub_.vehicles[static_cast<std::size_t>(r)]) - sub_.first_slot <= end) rivals |= std::uint64_t{1} << r;
-    }
+    const std::uint64_t rivals = undecided & reach_[static_cast<std::size_t>(m)];
     const std::size_t n = static_cast<std::size_t>(sub_.size());
     double ceiling = 0;
     const auto& path = sub_.paths[static_cast<std::size_t>(m)];
@@ -254,6 +257,7 @@ class FleetSearch {
   std::vector<std::vector<double>> best_before_;
   std::vector<double> cap_;           // see the constructor
   std::vector<std::uint64_t> mates_of_;  // per member: its fleet-mates in the group
+  std::vector<std::uint64_t> reach_;     // per member: see the constructor
   std::uint64_t undecided_ = 0;       // members without a slot yet
   LocalSet* out_ = nullptr;
 };

@@ -733,6 +733,25 @@ std::optional<bool> FleetResponder::improvable(const GameState& state, int p, St
       trial[static_cast<std::size_t>(j)] = slots[static_cast<std::size_t>(j)];
     }
   }
+  // Then all the trucks of one slot together to another.
+  for (int i = 0; i < k; ++i) {
+    const int from = slots[static_cast<std::size_t>(i)];
+    bool first = true;
+    for (int j = 0; j < i; ++j) first = first && slots[static_cast<std::size_t>(j)] != from;
+    if (!first) continue;
+    for (int to = 0; to < program.span(); ++to) {
+      if (to == from) continue;
+      bool fits = true;
+      for (int j = 0; j < k; ++j) {
+        if (slots[static_cast<std::size_t>(j)] != from) continue;
+        const Range w = program.window(j);
+        fits = fits && w.first <= to && to <= w.last;
+        trial[static_cast<std::size_t>(j)] = to;
+      }
+      if (fits && program.value_of(trial) > current + kTolerance) return true;
+      trial = slots;
+    }
+  }
   if (program.transitions_estimate() > pricing_from_) program.price(current + kTolerance, kPriceIterations);
   std::vector<Range> ranges(members.size());
   for (std::size_t j = 0; j < members.size(); ++j) ranges[j] = program.window(static_cast<int>(j));
