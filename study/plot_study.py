@@ -19,6 +19,7 @@ try:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 except ImportError:  # the study itself does not need the plots
     sys.exit(f"plot_study.py: matplotlib is missing for {sys.executable} (Debian: python3-matplotlib); no plots drawn")
 
@@ -274,6 +275,38 @@ def evolution(rows, out):
     save(fig, out, "evolution", info)
 
 
+def fleets(rows, out):
+    """Vehicle-level against fleet-level play against the number of owners k (fleets.csv)."""
+    panels = [("poa", "price of anarchy", "vehicle_poa", "fleet_poa"),
+              ("pos", "price of stability", "vehicle_pos", "fleet_pos"),
+              ("brd_loss", "loss of the dynamics' NE, 1 - W / W*", "vehicle_brd_loss", "fleet_brd_loss"),
+              ("fuel", "fuel saving of the dynamics' NE ($)", "vehicle_fuel_saving", "fleet_fuel_saving")]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.0), squeeze=False)
+    info = {"panels": []}
+    for ax, (key, title, vehicle, fleet) in zip(axes[0], panels):
+        panel = {"title": title, "series": []}
+        for n in sorted({int(r["N"]) for r in rows}):
+            sel = sorted((r for r in rows if int(r["N"]) == n), key=lambda r: int(r["fleets"]))
+            x = [int(r["fleets"]) for r in sel]
+            for column, label, style in ((vehicle, "trucks as players", dict(marker="o", ls="-")),
+                                         (fleet, "fleets as players", dict(marker="s", ls="--"))):
+                y = [number(r[column]) for r in sel]
+                if all(math.isnan(v) for v in y):
+                    continue
+                ax.plot(x, y, label=f"{label}, N = {n}", **style)
+                panel["series"].append({"label": f"{label}, N = {n}", "x": x, "y": y})
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("owners k (trucks split among them at random)")
+        ax.set_xscale("log")
+        ax.set_xticks(sorted({int(r["fleets"]) for r in rows}))
+        ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.grid(alpha=0.3)
+        if panel["series"]:
+            ax.legend(fontsize=7)
+        info["panels"].append(panel)
+    save(fig, out, "fleets", info)
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
@@ -281,7 +314,11 @@ def main():
     runs = read(os.path.join(out, "runs.csv"))
     summary = read(os.path.join(out, "summary.csv"))
     generated = any(r["alpha"] != "" for r in summary)
-    if generated:
+    fleet_path = os.path.join(out, "fleets.csv")
+    if os.path.exists(fleet_path):
+        # A study of owners: its alpha figures would mix the numbers of owners.
+        fleets(read(fleet_path), out)
+    elif generated:
         alpha_figure(summary, out, "fig4a_fuel_saving", "fuel_saving", "worst_fuel_saving",
                      "average total fuel saving ($)")
         alpha_figure(summary, out, "fig4b_non_platooning", "non_platooning_share", "worst_non_platooning_share",
