@@ -292,14 +292,14 @@ class FleetProgram {
   /// the tree (only how many chosen trucks use each edge matters), solved exactly by a
   /// max-plus knapsack from the leaves up; sum_j lambda_j + sum_t M_t bounds every joint
   /// action. The prices take subgradient steps toward `incumbent` (Polyak's rule).
-  void price(double incumbent, int iterations) {
+  void price(double incumbent, int iterations, StopWatch& watch) {
     lambda_.assign(static_cast<std::size_t>(k_), 0.0);
     for (int j = 0; j < k_; ++j) lambda_[static_cast<std::size_t>(j)] = std::max(0.0, bound(j, 0));
     std::vector<double> best_lambda = lambda_;
     std::vector<int> count(static_cast<std::size_t>(k_));
     double best = 1e308, theta = 1.0;
     int stall = 0;
-    for (int it = 0; it < iterations; ++it) {
+    for (int it = 0; it < iterations && !watch.should_stop(); ++it) {
       std::fill(count.begin(), count.end(), 0);
       double dual = 0;
       for (double l : lambda_) dual += l;
@@ -495,60 +495,89 @@ class FleetProgram {
   int t_ = 0;
 };
 
+/// Calls `visit(trial)` for every joint action that moves two trucks of `slots` together
+/// to a slot of both windows, until it returns true; returns whether it did.
+template <class Visit>
+bool for_each_pair_move(const FleetProgram& program, const std::vector<int>& slots, Visit&& visit) {
+  const int k = static_cast<int>(slots.size());
+  std::vector<int> trial = slots;
+  for (int i = 0; i < k; ++i) {
+    for (int j = i + 1; j < k; ++j) {
+      const Range a = program.window(i), b = program.window(j);
+      for (int t = std::max(a.first, b.first); t <= std::min(a.last, b.last); ++t) {
+        if (t == slots[static_cast<std::size_t>(i)] && t == slots[static_cast<std::size_t>(j)]) continue;
+        trial[static_cast<std::size_t>(i)] = trial[static_cast<std::size_t>(j)] = t;
+        if (visit(trial)) return true;
+      }
+      trial[static_cast<std::size_t>(i)] = slots[static_cast<std::size_t>(i)];
+      trial[static_cast<std::size_t>(j)] = slots[static_cast<std::size_t>(j)];
+    }
+  }
+  return false;
+}
+
+/// The same for every move of all the trucks of one slot together to another slot of all
+/// their windows.
+template <class Visit>
+bool for_each_group_move(const FleetProgram& program, const std::vector<int>& slots, Visit&& visit) {
+  const int k = static_cast<int>(slots.size());
+  std::vector<int> trial = slots;
+  for (int i = 0; i < k; ++i) {
+    const int from = slots[static_cast<std::size_t>(i)];
+    bool first = true;  // each group once, at its first truck
+    for (int j = 0; j < i; ++j) first = first && slots[static_cast<std::size_t>(j)] != from;
+    if (!first) continue;
+    int lo = 0, hi = program.span() - 1;
+    for (int j = 0; j < k; ++j) {
+      if (slots[static_cast<std::size_t>(j)] != from) continue;
+      lo = std::max(lo, program.window(j).first);
+      hi = std::min(hi, program.window(j).last);
+    }
+    for (int to = lo; to <= hi; ++to) {
+      if (to == from) continue;
+      for (int j = 0; j < k; ++j) {
+        if (slots[static_cast<std::size_t>(j)] == from) trial[static_cast<std::size_t>(j)] = to;
+      }
+      if (visit(trial)) return true;
+    }
+    for (int j = 0; j < k; ++j) trial[static_cast<std::size_t>(j)] = slots[static_cast<std::size_t>(j)];
+  }
+  return false;
+}
+
 /// Local search on the fleet's joint action: one truck to another slot, two trucks
 /// together to a slot of both windows (one truck alone seldom gains by leaving to meet
 /// another: the pair does), and all the trucks of one slot to another slot, until none
 /// gains. Returns the value of `slots`, which it improves.
 double improve(FleetProgram& program, std::vector<int>& slots, double value) {
   const int k = static_cast<int>(slots.size());
-  const auto better = [&](double v) { return v > value + 1e-12 * std::max(1.0, std::abs(value)); };
-  // Tries `slots` changed by `change` (which returns false when it changes nothing),
-  // keeping it when it gains; `undo` restores the kept state.
-  std::vector<int> trial;
-  const auto attempt = [&]() {
+  bool moved = false;
+  // Keeps a trial that gains; the moves are tried from the joint action at the start of
+  // each kind, and any trial that beats the best so far is a valid improvement.
+  const auto keep = [&](const std::vector<int>& trial) {
     const double v = program.value_of(trial);
-    if (!better(v)) return false;
-    value = v;
-    slots = trial;
-    return true;
+    if (v > value + 1e-12 * std::max(1.0, std::abs(value))) {
+      value = v;
+      slots = trial;
+      moved = true;
+    }
+    return false;
   };
-  for (bool moved = true; moved;) {
+  for (moved = true; moved;) {
     moved = false;
+    std::vector<int> trial = slots;
     for (int j = 0; j < k; ++j) {
       const Range w = program.window(j);
       for (int t = w.first; t <= w.last; ++t) {
-        if (t == slots[static_cast<std::size_t>(j)]) continue;
         trial = slots;
         trial[static_cast<std::size_t>(j)] = t;
-        moved = attempt() || moved;
+        if (t != slots[static_cast<std::size_t>(j)]) keep(trial);
       }
     }
-    for (int i = 0; i < k; ++i) {
-      for (int j = i + 1; j < k; ++j) {
-        const Range a = program.window(i), b = program.window(j);
-        for (int t = std::max(a.first, b.first); t <= std::min(a.last, b.last); ++t) {
-          if (t == slots[static_cast<std::size_t>(i)] && t == slots[static_cast<std::size_t>(j)]) continue;
-          trial = slots;
-          trial[static_cast<std::size_t>(i)] = trial[static_cast<std::size_t>(j)] = t;
-          moved = attempt() || moved;
-        }
-      }
-    }
-    for (int from = 0; from < program.span(); ++from) {
-      for (int to = 0; to < program.span(); ++to) {
-        if (to == from) continue;
-        trial = slots;
-        bool any = false, fits = true;
-        for (int j = 0; j < k; ++j) {
-          if (slots[static_cast<std::size_t>(j)] != from) continue;
-          any = true;
-          const Range w = program.window(j);
-          fits = fits && w.first <= to && to <= w.last;
-          trial[static_cast<std::size_t>(j)] = to;
-        }
-        if (any && fits) moved = attempt() || moved;
-      }
-    }
+    const std::vector<int> start = slots;
+    for_each_pair_move(program, start, keep);
+    const std::vector<int> again = slots;
+    for_each_group_move(program, again, keep);
   }
   return value;
 }
@@ -680,7 +709,7 @@ std::optional<FleetResponse> FleetResponder::respond(const GameState& state, int
   std::vector<Range> ranges(members.size());
   for (int j = 0; j < k; ++j) ranges[static_cast<std::size_t>(j)] = backward.window(j);
   // Where the program is small, the relaxation would cost more than it saves.
-  if (backward.transitions_estimate() > pricing_from_) backward.price(incumbent, kPriceIterations);
+  if (backward.transitions_estimate() > pricing_from_) backward.price(incumbent, kPriceIterations, watch);
   std::vector<int> found;
   double value = 0;
   ++programs_;
@@ -719,40 +748,11 @@ std::optional<bool> FleetResponder::improvable(const GameState& state, int p, St
   std::vector<int> slots(members.size());
   for (std::size_t j = 0; j < members.size(); ++j) slots[j] = program.local(state.slot_of(members[j]));
   const double current = program.value_of(slots);
-  // Two trucks moving together is the commonest joint gain: tried before the program.
-  std::vector<int> trial = slots;
-  const int k = static_cast<int>(members.size());
-  for (int i = 0; i < k; ++i) {
-    for (int j = i + 1; j < k; ++j) {
-      const Range a = program.window(i), b = program.window(j);
-      for (int t = std::max(a.first, b.first); t <= std::min(a.last, b.last); ++t) {
-        trial[static_cast<std::size_t>(i)] = trial[static_cast<std::size_t>(j)] = t;
-        if (program.value_of(trial) > current + kTolerance) return true;
-      }
-      trial[static_cast<std::size_t>(i)] = slots[static_cast<std::size_t>(i)];
-      trial[static_cast<std::size_t>(j)] = slots[static_cast<std::size_t>(j)];
-    }
-  }
-  // Then all the trucks of one slot together to another.
-  for (int i = 0; i < k; ++i) {
-    const int from = slots[static_cast<std::size_t>(i)];
-    bool first = true;
-    for (int j = 0; j < i; ++j) first = first && slots[static_cast<std::size_t>(j)] != from;
-    if (!first) continue;
-    for (int to = 0; to < program.span(); ++to) {
-      if (to == from) continue;
-      bool fits = true;
-      for (int j = 0; j < k; ++j) {
-        if (slots[static_cast<std::size_t>(j)] != from) continue;
-        const Range w = program.window(j);
-        fits = fits && w.first <= to && to <= w.last;
-        trial[static_cast<std::size_t>(j)] = to;
-      }
-      if (fits && program.value_of(trial) > current + kTolerance) return true;
-      trial = slots;
-    }
-  }
-  if (program.transitions_estimate() > pricing_from_) program.price(current + kTolerance, kPriceIterations);
+  // Two trucks moving together, or all the trucks of one slot, are the commonest joint
+  // gains: tried before the program.
+  const auto gains = [&](const std::vector<int>& trial) { return program.value_of(trial) > current + kTolerance; };
+  if (for_each_pair_move(program, slots, gains) || for_each_group_move(program, slots, gains)) return true;
+  if (program.transitions_estimate() > pricing_from_) program.price(current + kTolerance, kPriceIterations, watch);
   std::vector<Range> ranges(members.size());
   for (std::size_t j = 0; j < members.size(); ++j) ranges[j] = program.window(static_cast<int>(j));
   double value = 0;

@@ -243,6 +243,46 @@ TEST_F(Cli, EnumerateReportsEquilibriaAndPrices) {
   EXPECT_GE(s["social_optimum"].get<double>() + 1e-9, s["welfare"].get<double>());
 }
 
+TEST_F(Cli, FleetSolversReportACycleAndAGameWithoutFleetEquilibria) {
+  if (platoon::find_solver("fleet-enumerate") == nullptr) GTEST_SKIP() << "built without the fleet family";
+  const fs::path instances = fs::path(PLATOON_SOURCE_DIR) / "instances";
+  // The README's worked cycle: A, B, A, B move and play is back at s = t.
+  CommandRun r = run("solve " + (instances / "fleet-cycle.json").string() + " --solver fleet-best-response");
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto s = nlohmann::json::parse(r.out);
+  EXPECT_EQ(s["status"], "cycle");
+  ASSERT_EQ(s["cycle"].size(), 4u);
+  const std::vector<std::string> movers{"A", "B", "A", "B"};
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_EQ(s["cycle"][k]["fleet"], movers[k]);
+    EXPECT_GT(s["cycle"][k]["gain"].get<double>(), 1e-9);
+  }
+  EXPECT_NEAR(s["cycle"][0]["gain"].get<double>(), 8.0 - 7.5, 1e-9);
+  EXPECT_NEAR(s["cycle"][1]["gain"].get<double>(), 160000 * 5e-5 * 2 / 3 - 4.5, 1e-9);
+  EXPECT_EQ(s["departures"], nlohmann::json::parse(R"({"1": 300.0, "2": 0.0, "3": 800.0})"));
+  r = run("solve " + (instances / "fleet-cycle.json").string() + " --solver fleet-enumerate");
+  s = nlohmann::json::parse(r.out);
+  EXPECT_EQ(s["equilibrium_count"], 1);
+  EXPECT_NEAR(s["price_of_anarchy"].get<double>(), 8.0, 1e-9);
+  EXPECT_TRUE(s["sinks"].is_null());
+
+  r = run("solve " + (instances / "fleet-no-equilibrium.json").string() + " --solver fleet-enumerate");
+  ASSERT_EQ(r.status, 0) << r.err;
+  s = nlohmann::json::parse(r.out);
+  EXPECT_EQ(s["status"], "optimal");
+  EXPECT_EQ(s["equilibrium_count"], 0);
+  EXPECT_TRUE(s["price_of_anarchy"].is_null());
+  ASSERT_EQ(s["sinks"]["cycles"].size(), 1u);
+  const auto& sink = s["sinks"]["cycles"][0];
+  EXPECT_NEAR(sink["probability"].get<double>(), 1.0, 1e-12);
+  double total = 0;
+  for (const auto& p : sink["profiles"]) total += p["stationary"].get<double>();
+  EXPECT_NEAR(total, 1.0, 1e-12);
+  EXPECT_GE(sink["profiles"].size(), 2u);
+  r = run("solve " + (instances / "fleet-no-equilibrium.json").string() + " --solver fleet-enumerate --format text");
+  EXPECT_NE(r.out.find("no fleet NE"), std::string::npos) << r.out;
+}
+
 TEST_F(Cli, ExportNfgRefusesLargeGamesWithExitTwo) {
   CommandRun big = run("export-nfg " + (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-n10-a0-s1.json").string());
   EXPECT_EQ(big.status, 0);

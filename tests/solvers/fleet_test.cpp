@@ -240,5 +240,17 @@ TEST(FleetGame, DynamicsAndCyclesMatchBruteForce) {
   RecordProperty("cycles", cycles);
 }
 
+TEST(FleetGame, AFleetAboveTheCapIsALimitNamingIt) {
+  Instance inst = testing::paper_game(70, 3000, 2).instance();
+  for (Vehicle& v : inst.vehicles) v.fleet = "giant";
+  const Game game(std::move(inst));
+  const Result r = solver("fleet-best-response").solve(game, Options{});
+  EXPECT_EQ(r.status, Status::limit_reached);
+  EXPECT_EQ(r.stop, StopReason::size_cap);
+  EXPECT_NE(r.message.find("fleet giant has 70 trucks"), std::string::npos) << r.message;
+  const Result e = solver("fleet-enumerate").solve(game, Options{});
+  EXPECT_EQ(e.stop, StopReason::size_cap);
+}
+
 }  // namespace
 }  // namespace platoon

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -293,9 +294,58 @@ TEST(StudyConfig, RejectsUnknownAndInvalidKeysByName) {
   rejects(R"({"format": "platoon-study/1", "network": "paper", "nodes": 30})", "nodes");
   rejects(R"({"format": "platoon-study/2"})", "format");
   rejects(R"({"format": "platoon-study/1", "saving": {"model": "follower", "kp": -1}})", "saving.kp");
+  rejects(R"({"format": "platoon-study/1", "fleets": {"counts": [0]}})", "fleets.counts[0]");
+  rejects(R"({"format": "platoon-study/1", "fleets": {"counts": [2], "split": "size"}})", "fleets.split");
+  rejects(R"({"format": "platoon-study/1", "fleets": {"count": [2]}})", "fleets.counts");
+  rejects(R"({"format": "platoon-study/1", "fleets": {"shares": [0, 0]}})", "fleets.shares");
+  rejects(R"({"format": "platoon-study/1", "fleets": {"shares": [1], "counts": [2]}})", "fleets.shares");
+  rejects(R"({"format": "platoon-study/1", "instances": "x", "fleets": {"counts": [2]}})", "fleets");
   const StudyConfig c =
       parse_study_config(R"({"format": "platoon-study/1", "alphas": {"from": 0, "to": 1500, "step": 500}})");
   EXPECT_EQ(c.alphas, (std::vector<double>{0, 500, 1000, 1500}));
+}
+
+TEST_F(Study, OwnersSplitTheSameTrucksAndTheSummaryComparesBothGames) {
+  if (find_solver("fleet-enumerate") == nullptr) GTEST_SKIP() << "built without the fleet family";
+  config_ = parse_study_config(R"({"format": "platoon-study/1", "alphas": [600], "seeds": 4,
+    "fleets": {"counts": [1, 3], "split": "destination"},
+    "solvers": ["best-response", "enumerate", "optimum", "fleet-best-response", "fleet-enumerate"],
+    "example": {"vehicles": 0, "alpha": 0, "seed": 1}})");
+  // The saved config reads back to the same owners.
+  const StudyConfig again = parse_study_config(study_config_to_json(config_).dump());
+  EXPECT_EQ(again.fleets, config_.fleets);
+  EXPECT_EQ(again.fleet_split, "destination");
+  run("owners", 2);
+  const auto rows = rows_of(slurp((base_ / "owners" / "runs.csv").string()));
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
+  };
+  ASSERT_EQ(rows.size(), 1u + 4 * 2 * 5);
+  std::map<std::string, std::string> vehicle_departures;  // seed -> best-response's, k = 1
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const auto& row = rows[r];
+    const std::string group = row[column("group")];
+    ASSERT_TRUE(group == "fleets-1" || group == "fleets-3") << group;
+    // The trucks, hence the vehicle game, are the same for every number of owners.
+    if (row[column("solver")] == "best-response") {
+      auto [it, fresh] = vehicle_departures.try_emplace(row[column("seed")], row[column("departures")]);
+      if (!fresh) {
+        EXPECT_EQ(it->second, row[column("departures")]);
+      }
+    }
+    // One owner of everything plays the social optimum.
+    if (group == "fleets-1" && row[column("solver")] == "fleet-enumerate") {
+      EXPECT_EQ(row[column("poa")], "1");
+    }
+  }
+  const auto fleets = rows_of(slurp((base_ / "owners" / "fleets.csv").string()));
+  ASSERT_EQ(fleets.size(), 3u);
+  EXPECT_EQ(fleets[0][1], "fleets");
+  EXPECT_EQ(fleets[1][1], "1");
+  EXPECT_EQ(fleets[0][8], "fleet_brd_loss");
+  EXPECT_EQ(fleets[1][8], "0") << "one owner's dynamics end at W*";
+  EXPECT_NE(slurp((base_ / "owners" / "summary.md").string()).find("Fleet owners against single trucks"),
+            std::string::npos);
 }
 
 TEST_F(Study, SavedConfigRerunsTheSameStudy) {
