@@ -43,9 +43,6 @@ void BM_FleetResponse20of100(benchmark::State& state) {
   }
   state.counters["gain"] = gain;
 }
-BENCHMARK(BM_FleetResponse20of100)
-    ->ArgsProduct({{1, 2, 3}, {0, 1}})
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(3);
+BENCHMARK(BM_FleetResponse20of100)->ArgsProduct({{1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace

@@ -222,9 +222,9 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
   cells["alpha"] = spec.file.empty() ? number(spec.alpha) : "";
   cells["seed"] = spec.file.empty() ? std::to_string(spec.seed) : "";
   // Generated draws with owners pool by their number of owners.
-  cells["group"] = !spec.file.empty()  ? file_group(game.instance().name)
-                   : spec.fleets > 0 ? "fleets-" + std::to_string(spec.fleets)
-                                     : "";
+  cells["group"] = !spec.file.empty() ? file_group(game.instance().name)
+                   : spec.fleets > 0  ? "fleets-" + std::to_string(spec.fleets)
+                                      : "";
   cells["solver"] = solver.label;
   cells["status"] = to_string(r.status);
   cells["stopped_by"] = to_string(r.stop);

@@ -131,7 +131,8 @@ void read_fleets(const nlohmann::json& v, StudyConfig& c) {
     const nlohmann::json& counts = reader.required("counts");
     for (std::size_t k = 0; k < json_array(counts, "fleets.counts").size(); ++k) {
       const double n = json_number(counts[k], json_path("fleets.counts", k), 1);
-      if (n != std::floor(n) || n > 1e6) throw InvalidInput(json_path("fleets.counts", k), "must be a whole number in [1, 1000000]");
+      if (n != std::floor(n) || n > 1e6)
+        throw InvalidInput(json_path("fleets.counts", k), "must be a whole number in [1, 1000000]");
       c.fleets.push_back(static_cast<int>(n));
     }
     if (c.fleets.empty()) throw InvalidInput("fleets.counts", "needs at least one count");

@@ -184,7 +184,8 @@ std::string fleet_table(const Groups& groups, const fs::path& dir) {
     p.limit_rows += g.limit_rows;
     p.cycle_rows += g.cycle_rows;
     p.no_equilibrium_rows += g.no_equilibrium_rows;
-    for (std::size_t f = 0; f < kFigures.size(); ++f) p.values[f].insert(p.values[f].end(), g.values[f].begin(), g.values[f].end());
+    for (std::size_t f = 0; f < kFigures.size(); ++f)
+      p.values[f].insert(p.values[f].end(), g.values[f].begin(), g.values[f].end());
   }
   if (pooled.empty()) return "";
   std::set<std::pair<int, int>> points;
@@ -226,12 +227,12 @@ std::string fleet_table(const Groups& groups, const fs::path& dir) {
     const Group* opt = find(n, k, "optimum");
     std::size_t instances = 0;
     for (const Group* g : {en, fen, br, fbr, opt}) instances = std::max(instances, g == nullptr ? 0 : g->rows);
-    const double row[] = {mean(en, 6),       mean(fen, 6),       mean(en, 7),       mean(fen, 7),
-                          loss(br, opt),     loss(fbr, opt),     mean(br, 1),       mean(fbr, 1)};
+    const double row[] = {mean(en, 6),   mean(fen, 6),   mean(en, 7), mean(fen, 7),
+                          loss(br, opt), loss(fbr, opt), mean(br, 1), mean(fbr, 1)};
     csv << n << "," << k << "," << instances;
     for (double x : row) csv << "," << cell(x);
-    csv << "," << (fbr ? std::to_string(fbr->cycle_rows) : "") << "," << (fen ? std::to_string(fen->no_equilibrium_rows) : "")
-        << "\n";
+    csv << "," << (fbr ? std::to_string(fbr->cycle_rows) : "") << ","
+        << (fen ? std::to_string(fen->no_equilibrium_rows) : "") << "\n";
     md << "| " << n << " | " << k << " | " << instances;
     for (int c = 0; c < 4; ++c) md << " | " << md_cell(row[c], 4);
     for (int c = 4; c < 6; ++c) md << " | " << md_cell(row[c], 4);
@@ -274,10 +275,10 @@ void write_summaries(const std::string& directory) {
     // A generated study's groups (its numbers of owners) go with the solver.
     const std::string solver =
         files || std::get<2>(key).empty() ? std::get<3>(key) : std::get<3>(key) + " (" + std::get<2>(key) + ")";
-    md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << solver << " | "
-       << g.rows << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3)
-       << " | " << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3) << " | " << figure_cell(stats[7], 3)
-       << " | " << duration_cell(stats[kSeconds]) << " |\n";
+    md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << solver << " | " << g.rows
+       << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3) << " | "
+       << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3) << " | " << figure_cell(stats[7], 3) << " | "
+       << duration_cell(stats[kSeconds]) << " |\n";
   }
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",

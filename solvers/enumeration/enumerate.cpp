@@ -337,7 +337,8 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   const std::vector<LocalSet> sets = search_subgames(game, groups, watch, max_listed, result);
   auto summary = std::make_shared<EquilibriumSummary>();
   // A sub-game of a potential game has at least one NE: a stopped search still counts 1.
-  const std::optional<Profile> best = join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result, *summary);
+  const std::optional<Profile> best =
+      join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result, *summary);
   if (best) {
     result.profile = *best;
   } else {

@@ -19,8 +19,8 @@ namespace platoon {
 struct FleetMove {
   int round = 0;
   int fleet = -1;
-  Profile after;     ///< the whole profile after the move
-  double gain = 0;   ///< what the move gained the fleet
+  Profile after;       ///< the whole profile after the move
+  double gain = 0;     ///< what the move gained the fleet
   double welfare = 0;  ///< W after the move
 };
 

@@ -25,7 +25,8 @@ class Visited {
   std::optional<long long> visit(const Profile& profile, int next, long long index) {
     auto& bucket = seen_[profile_hash(profile, next)];
     for (const auto& [at, n] : bucket) {
-      if (n == next && profiles_[static_cast<std::size_t>(at)] == profile) return indices_[static_cast<std::size_t>(at)];
+      if (n == next && profiles_[static_cast<std::size_t>(at)] == profile)
+        return indices_[static_cast<std::size_t>(at)];
     }
     bucket.emplace_back(static_cast<long long>(profiles_.size()), next);
     profiles_.push_back(profile);

@@ -20,8 +20,8 @@ namespace {
 /// fleet's joint best response (a joint change can gain where no single move does).
 class FleetSearch {
  public:
-  FleetSearch(const Game& game, const Subgame& sub, const Players& players, GameState& state,
-              FleetResponder& responder, StopWatch& watch, std::size_t max_listed)
+  FleetSearch(const Game& game, const Subgame& sub, const Players& players, GameState& state, FleetResponder& responder,
+              StopWatch& watch, std::size_t max_listed)
       : game_(game),
         sub_(sub),
         players_(players),
@@ -64,7 +64,8 @@ class FleetSearch {
     for (int m = 0; m < sub.size(); ++m) {
       std::uint64_t mates = 0;
       for (int r = 0; r < sub.size(); ++r) {
-        if (r != m && fleet_of_[static_cast<std::size_t>(r)] == fleet_of_[static_cast<std::size_t>(m)]) mates |= std::uint64_t{1} << r;
+        if (r != m && fleet_of_[static_cast<std::size_t>(r)] == fleet_of_[static_cast<std::size_t>(m)])
+          mates |= std::uint64_t{1} << r;
       }
       mates_of_.push_back(mates);
       // The others whose windows open before m's closes: who could meet m after a slot.
@@ -255,10 +256,10 @@ class FleetSearch {
   std::vector<int> slot_;      // per member: slot index, -1 undecided
   std::vector<double> stay_;   // per decided member: its worth to its fleet where it is
   std::vector<std::vector<double>> best_before_;
-  std::vector<double> cap_;           // see the constructor
+  std::vector<double> cap_;              // see the constructor
   std::vector<std::uint64_t> mates_of_;  // per member: its fleet-mates in the group
   std::vector<std::uint64_t> reach_;     // per member: see the constructor
-  std::uint64_t undecided_ = 0;       // members without a slot yet
+  std::uint64_t undecided_ = 0;          // members without a slot yet
   LocalSet* out_ = nullptr;
 };
 
@@ -319,9 +320,9 @@ Result solve_fleet_enumerate(const Game& game, const Options& options, const Hoo
   if (!best && summary->complete) {
     // No fleet NE: where fleet best-response play ends up instead.
     FleetRevision process(game, responder, watch);
-    summary->sinks = end_distribution(game, process, game.preferred_profile(), RevisionRule::best,
-                                      static_cast<std::int64_t>(options.values.get_integer("max-states")),
-                                      std::nullopt, watch);
+    summary->sinks =
+        end_distribution(game, process, game.preferred_profile(), RevisionRule::best,
+                         static_cast<std::int64_t>(options.values.get_integer("max-states")), std::nullopt, watch);
     const EndDistribution& d = *summary->sinks;
     if (!d.complete && result.stop == StopReason::none) {
       result.stop = d.stop;
@@ -350,7 +351,8 @@ std::vector<std::vector<int>> fleet_groups(const Game& game, const Players& play
   std::vector<int> parent(static_cast<std::size_t>(game.vehicle_count()));
   std::iota(parent.begin(), parent.end(), 0);
   const auto root = [&](int i) {
-    while (parent[static_cast<std::size_t>(i)] != i) i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    while (parent[static_cast<std::size_t>(i)] != i)
+      i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
     return i;
   };
   const auto unite = [&](int a, int b) {

@@ -71,7 +71,8 @@ class FleetProgram {
     ending_.assign(static_cast<std::size_t>(edges_), {});
     children_.assign(static_cast<std::size_t>(edges_), {});
     for (std::size_t j = 0; j < members.size(); ++j) {
-      for (std::size_t q = 1; q < paths_[j].size(); ++q) parent_[static_cast<std::size_t>(paths_[j][q])] = paths_[j][q - 1];
+      for (std::size_t q = 1; q < paths_[j].size(); ++q)
+        parent_[static_cast<std::size_t>(paths_[j][q])] = paths_[j][q - 1];
       ending_[static_cast<std::size_t>(paths_[j].back())].push_back(static_cast<int>(j));
     }
     for (int e = 0; e < edges_; ++e) {
@@ -235,7 +236,6 @@ class FleetProgram {
   }
 
  private:
-
   /// bound_[j][t]: the most member j can add at slot index t or later inside its window:
   /// per edge the most any joiner can add there (whatever number of fleet-mates it joins),
   /// less its deviation. Ranges only narrow windows, so the bound holds for them too.
@@ -246,7 +246,8 @@ class FleetProgram {
     for (int t = 0; t < span_; ++t) {
       for (int e = 0; e < edges_; ++e) {
         double most = -1e308;
-        for (int m = 0; m < users_[static_cast<std::size_t>(e)]; ++m) most = std::max(most, added(m, others_[cell(t, e)]));
+        for (int m = 0; m < users_[static_cast<std::size_t>(e)]; ++m)
+          most = std::max(most, added(m, others_[cell(t, e)]));
         best_add[cell(t, e)] = most;
       }
     }
@@ -258,7 +259,8 @@ class FleetProgram {
         for (std::size_t q = 0; q < paths_[static_cast<std::size_t>(j)].size(); ++q)
           v += best_add[cell(t, paths_[static_cast<std::size_t>(j)][q])] * lengths_[static_cast<std::size_t>(j)][q];
         run = std::max(run, v);
-        join_bound_[static_cast<std::size_t>(j) * (static_cast<std::size_t>(span_) + 1) + static_cast<std::size_t>(t)] = v;
+        join_bound_[static_cast<std::size_t>(j) * (static_cast<std::size_t>(span_) + 1) + static_cast<std::size_t>(t)] =
+            v;
         bound_[static_cast<std::size_t>(j) * (static_cast<std::size_t>(span_) + 1) + static_cast<std::size_t>(t)] = run;
       }
       for (int t = 0; t < w.first; ++t)
@@ -316,7 +318,8 @@ class FleetProgram {
       for (int c : count) norm += static_cast<double>((1 - c) * (1 - c));
       if (norm == 0 || dual - incumbent <= 1e-9 || theta < 1e-6) break;
       const double step = theta * (dual - incumbent) / norm;
-      for (int j = 0; j < k_; ++j) lambda_[static_cast<std::size_t>(j)] -= step * (1 - count[static_cast<std::size_t>(j)]);
+      for (int j = 0; j < k_; ++j)
+        lambda_[static_cast<std::size_t>(j)] -= step * (1 - count[static_cast<std::size_t>(j)]);
     }
     lambda_ = best_lambda;
     slot_suffix_.assign(static_cast<std::size_t>(span_) + 1, 0.0);
@@ -383,7 +386,8 @@ class FleetProgram {
     for (int child : children_[static_cast<std::size_t>(e)]) g = convolve(g, edge_best(child, t), split);
     const int o = others_[cell(t, e)];
     const double d = edge_length_[static_cast<std::size_t>(e)];
-    for (std::size_t m = 1; m < g.size(); ++m) g[m] += d * static_cast<double>(m) * game_.saving(static_cast<int>(m) + o);
+    for (std::size_t m = 1; m < g.size(); ++m)
+      g[m] += d * static_cast<double>(m) * game_.saving(static_cast<int>(m) + o);
     return g;
   }
 
@@ -429,8 +433,7 @@ class FleetProgram {
   /// Free member free_[next] and those after it wait or join; `rest` bounds what the free
   /// members from `next` on and the later ones can still add, and so does `priced` (by the
   /// relaxation: a member that waits is worth its price, the later slots their M_t).
-  bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, double rest,
-              double priced) {
+  bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, double rest, double priced) {
     if (base_ + group + std::min(rest, priced) < floor_) return true;
     if (next == free_.size()) {
       if ((++visits_ & 255) == 0 && watch_->should_stop()) return false;
@@ -590,7 +593,10 @@ double improve(FleetProgram& program, std::vector<int>& slots, double value) {
 class EarliestNearBest {
  public:
   EarliestNearBest(FleetProgram& forward, const FleetProgram& backward, int members, double target)
-      : forward_(forward), backward_(backward), k_(members), target_(target),
+      : forward_(forward),
+        backward_(backward),
+        k_(members),
+        target_(target),
         margin_(1e-12 * std::max(1.0, std::abs(target))) {}
 
   /// Member j's slot index (forward) in `slots`; false if no choice reached the target
@@ -729,7 +735,8 @@ std::optional<FleetResponse> FleetResponder::respond(const GameState& state, int
     // Only rounding beyond the margin can get here: the best joint action known stands.
     chosen = best;
     if (outcome == FleetProgram::Outcome::found && value > incumbent) {
-      for (int j = 0; j < k; ++j) chosen[static_cast<std::size_t>(j)] = forward.local(backward.slot(found[static_cast<std::size_t>(j)]));
+      for (int j = 0; j < k; ++j)
+        chosen[static_cast<std::size_t>(j)] = forward.local(backward.slot(found[static_cast<std::size_t>(j)]));
     }
   }
   for (std::size_t j = 0; j < members.size(); ++j) out.slots[j] = forward.slot(chosen[j]);
