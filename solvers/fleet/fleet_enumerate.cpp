@@ -52,7 +52,9 @@ class FleetSearch {
     for (std::size_t u = 0; u <= n; ++u) {
       for (std::size_t q = 0; q <= n; ++q) {
         double best = -1e308;
-        for (std::size_t c = 0; c <= u; ++c) {
+        // c others and the truck itself: at most the game's vehicles.
+        const std::size_t most = std::min(u, static_cast<std::size_t>(game.vehicle_count()) - 1);
+        for (std::size_t c = 0; c <= most; ++c) {
           const double joined = game.saving(static_cast<int>(c) + 1);
           const double more = joined - game.saving(static_cast<int>(c));
           const double mates = static_cast<double>(std::min(c, q));
