@@ -90,13 +90,14 @@ Result solve_fleet_best_response(const Game& game, const Options& options, const
         }
       }
       ++report->fleet_moves;
-      moves.push_back(FleetMove{static_cast<int>(result.stats.rounds), p, state.profile(), r->value - r->current,
-                                evaluate(game, state.profile()).welfare});
+      // W is evaluated only for the moves of a cycle, once it is known.
+      moves.push_back(FleetMove{static_cast<int>(result.stats.rounds), p, state.profile(), r->value - r->current, 0});
       const long long index = static_cast<long long>(moves.size()) - 1;
       const auto earlier = visited.visit(state.profile(), (p + 1) % players.count(), index);
       if (earlier) {
         result.status = Status::cycle;
         report->cycle.assign(moves.begin() + *earlier + 1, moves.end());
+        for (FleetMove& m : report->cycle) m.welfare = evaluate(game, m.after).welfare;
       }
     }
     if (result.status != Status::equilibrium) break;

@@ -675,13 +675,6 @@ std::string fleet_size_message(const Players& players, int p) {
 
 FleetResponder::FleetResponder(const Game& game, Players players) : game_(game), players_(std::move(players)) {}
 
-bool FleetResponder::oversized() const {
-  for (int p = 0; p < players_.count(); ++p) {
-    if (static_cast<int>(players_.members(p).size()) > kMaxFleetTrucks) return true;
-  }
-  return false;
-}
-
 double FleetResponder::utility(const GameState& state, int p) const {
   double total = 0;
   for (int i : players_.members(p)) total += state.utility(i);
@@ -767,19 +760,6 @@ std::optional<bool> FleetResponder::improvable(const GameState& state, int p, St
   const auto outcome = program.solve(ranges, current + kTolerance, slots, value, watch);
   if (outcome == FleetProgram::Outcome::stopped) return std::nullopt;
   return outcome == FleetProgram::Outcome::found && value > current + kTolerance;
-}
-
-std::optional<std::vector<int>> fleet_improvements(const Game& game, const Players& players, const Profile& profile,
-                                                   StopWatch& watch) {
-  GameState state(game, profile);
-  FleetResponder responder(game, players);
-  std::vector<int> out;
-  for (int p = 0; p < players.count(); ++p) {
-    const auto r = responder.improvable(state, p, watch);
-    if (!r) return std::nullopt;
-    if (*r) out.push_back(p);
-  }
-  return out;
 }
 
 }  // namespace platoon

@@ -57,8 +57,6 @@ class FleetResponder {
   double utility(const GameState& state, int p) const;
   /// Programs solved so far (the tie rule's passes included), for the reports.
   std::int64_t programs() const { return programs_; }
-  /// True when some fleet has more than kMaxFleetTrucks trucks.
-  bool oversized() const;
   /// See kFleetPricingFrom; tests set 0 to check the priced bounds where brute force can.
   void set_pricing_from(double transitions) { pricing_from_ = transitions; }
 
@@ -68,11 +66,5 @@ class FleetResponder {
   std::int64_t programs_ = 0;
   double pricing_from_ = kFleetPricingFrom;
 };
-
-/// Every fleet with an improvement (a joint change gaining it more than kTolerance) at
-/// `profile`, in player order: empty exactly at a fleet-level NE. nullopt when `watch`
-/// stopped the search.
-std::optional<std::vector<int>> fleet_improvements(const Game& game, const Players& players, const Profile& profile,
-                                                   StopWatch& watch);
 
 }  // namespace platoon
