@@ -117,8 +117,19 @@ platoon_solver_family(fleet SOURCES solvers/fleet/fleet_response.cpp solvers/fle
 # The study library: experiments over many instances, shared by the command, the fuzz
 # target, the tests and the benchmarks.
 add_library(platoon_study study/study.cpp study/study_config.cpp study/summaries.cpp study/plots.cpp
-  study/merge.cpp)
+  study/merge.cpp study/worst_case.cpp)
 target_link_libraries(platoon_study PUBLIC platoon_solvers)
+# The worst-case search's global algorithms (`platoon search-worst`): NLopt, behind its own
+# option. Only study/worst_nlopt.cpp sees its header; without it only random sampling runs.
+option(PLATOON_WITH_NLOPT "Build the NLopt algorithms of the worst-case instance search" ON)
+if(PLATOON_WITH_NLOPT)
+  pkg_check_modules(PLATOON_NLOPT REQUIRED IMPORTED_TARGET nlopt_cxx)
+  target_sources(platoon_study PRIVATE study/worst_nlopt.cpp)
+  target_link_libraries(platoon_study PRIVATE PkgConfig::PLATOON_NLOPT)
+  target_compile_definitions(platoon_study PRIVATE PLATOON_HAS_NLOPT=1)
+else()
+  message(STATUS "platoon: NLopt algorithms of search-worst left out (PLATOON_WITH_NLOPT is OFF)")
+endif()
 # Studies over the ranks of an MPI launch (`mpirun -np K platoon study`): on when MPI is
 # found (scripts/install-deps.sh installs Open MPI). Only study/ranks_mpi.cpp sees it;
 # without it every process is rank 0 of 1 and nothing else changes.
@@ -140,6 +151,7 @@ target_compile_definitions(platoon_study PRIVATE PLATOON_PYTHON="${PLATOON_PYTHO
 # installed one: <bin>/../share/platoon (installed) or <bin>/share/platoon (build tree).
 configure_file(study/plot_study.py ${CMAKE_BINARY_DIR}/share/platoon/plot_study.py COPYONLY)
 configure_file(study/plot_dynamics.py ${CMAKE_BINARY_DIR}/share/platoon/plot_dynamics.py COPYONLY)
+configure_file(study/plot_search.py ${CMAKE_BINARY_DIR}/share/platoon/plot_search.py COPYONLY)
 
 add_library(platoon_cli_lib cli/commands.cpp cli/analyze.cpp cli/solver_flags.cpp)
 target_link_libraries(platoon_cli_lib PUBLIC platoon_study CLI11::CLI11)
@@ -151,7 +163,7 @@ add_executable(platoon cli/main.cpp)
 target_link_libraries(platoon PRIVATE platoon_cli_lib)
 include(GNUInstallDirs)
 install(TARGETS platoon RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES study/plot_study.py study/plot_dynamics.py DESTINATION ${CMAKE_INSTALL_DATADIR}/platoon)
+install(FILES study/plot_study.py study/plot_dynamics.py study/plot_search.py DESTINATION ${CMAKE_INSTALL_DATADIR}/platoon)
 
 if(PLATOON_FUZZ)
   add_executable(platoon_fuzz fuzz/fuzz_inputs.cpp)

@@ -16,6 +16,7 @@
 #include "solvers/solution_json.hpp"
 #include "study/ranks.hpp"
 #include "study/study.hpp"
+#include "study/worst_case.hpp"
 
 namespace platoon::cli {
 namespace fs = std::filesystem;
@@ -215,6 +216,33 @@ void print_loads(const StudyOutcome& outcome, const Ranks& ranks, std::ostream& 
 }
 
 }  // namespace
+
+int run_search_command(const SearchArgs& args, std::ostream& err, const std::atomic<bool>* cancel) {
+  SearchConfig config;
+  if (!args.config.empty()) {
+    try {
+      config = parse_search_config(read_text_file(args.config, std::size_t{16} << 20));
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(args.config + ": " + e.path(), e.reason());
+    }
+  } else {
+    config = parse_search_config("{}");
+  }
+  SearchRunOptions run;
+  run.output_dir = args.output;
+  run.threads = args.threads;
+  run.cancel = cancel;
+  run.log = &err;
+  const SearchOutcome outcome = run_search(config, run);
+  if (outcome.interrupted) {
+    err << "platoon search-worst: interrupted; nothing written\n";
+    return 130;
+  }
+  err << "platoon search-worst: " << outcome.runs.size() << " runs in " << outcome.seconds << " s; "
+      << (fs::path(args.output) / "summary.md").string() << "\n";
+  if (args.plots) (void)draw_plots(args.output, err, "plot_search.py", "platoon search-worst");
+  return 0;
+}
 
 int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel) {
   Ranks& ranks = Ranks::world();

@@ -62,6 +62,15 @@ struct MergeArgs {
 /// are not the complete shards of one study.
 int run_merge(const MergeArgs& args, std::ostream& err);
 
+struct SearchArgs {
+  std::string config;  ///< empty: the default search (the paper's box)
+  std::string output = "search-out";
+  int threads = 0;
+  bool plots = true;
+};
+/// `platoon search-worst`: exit 0 when finished, 130 when interrupted (nothing written).
+int run_search_command(const SearchArgs& args, std::ostream& err, const std::atomic<bool>* cancel);
+
 /// Refuses (exit 2, nothing written) when the strategic form exceeds kMaxNfgPayoffs.
 /// With `output`, writes that file (whole or not at all) instead of `out`.
 int run_export_nfg(const std::string& file, const std::string& output, std::ostream& out);

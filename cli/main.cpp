@@ -30,6 +30,7 @@ struct Arguments {
   StudyArgs study;
   MergeArgs merge;
   AnalyzeArgs analyze;
+  SearchArgs search;
   std::string nfg_file;
   std::string nfg_output;
 };
@@ -102,6 +103,18 @@ CLI::App* add_study(CLI::App& app, StudyArgs& st) {
                     "I/K: run shard I of K (a share of the instances balanced by estimated cost); join the K "
                     "directories with `platoon merge`");
   return study;
+}
+
+CLI::App* add_search(CLI::App& app, SearchArgs& se) {
+  auto* search = app.add_subcommand(
+      "search-worst", "search for the instances on which selfishness loses most (NLopt and random sampling)");
+  search->add_option("config", se.config, "search config (platoon-search/1); default: the paper's box, N = 2..8");
+  search->add_option("--output", se.output, "output directory")->capture_default_str();
+  search->add_option("--threads", se.threads, "worker threads; 0 for every core this process may use")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
+  search->add_flag("!--no-plots", se.plots, "skip the matplotlib plot");
+  return search;
 }
 
 CLI::App* add_merge(CLI::App& app, MergeArgs& mg) {
@@ -225,6 +238,7 @@ int run_command(int argc, char** argv) {
   const CLI::App* evaluate = add_evaluate(app, args.evaluate);
   const CLI::App* study = add_study(app, args.study);
   const CLI::App* merge = add_merge(app, args.merge);
+  const CLI::App* search = add_search(app, args.search);
   const CLI::App* dynamics = add_analyze(app, args.analyze);
   auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
   export_nfg->add_option("file", args.nfg_file, "instance file")->required();
@@ -255,6 +269,7 @@ int run_command(int argc, char** argv) {
     if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, std::cout);
     if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);
     if (*merge) return run_merge(args.merge, std::cerr);
+    if (*search) return run_search_command(args.search, std::cerr, &g_interrupted);
     if (*dynamics) return run_analyze_dynamics(args.analyze, std::cout, std::cerr, &g_interrupted);
   } catch (const platoon::RankStopped& e) {
     return e.status();  // rank 0 says why

@@ -13,6 +13,7 @@ packages=(
   coinor-libcbc-dev        # MILP engine of the exact solvers
   libsuitesparse-dev       # UMFPACK: the Markov chains of the dynamics
   libopenmpi-dev openmpi-bin  # studies over MPI ranks (mpirun)
+  libnlopt-cxx-dev         # NLopt: the worst-case instance search's global algorithms
   clang libclang-rt-14-dev clang-tidy  # fuzzing (libFuzzer) and static analysis in CI
   python3 python3-matplotlib  # plots of the study
 )

@@ -109,11 +109,28 @@ bool StopWatch::would_exceed_memory(std::size_t bytes) {
 
 bool StopWatch::memory_above(std::size_t extra) {
   if (limits_.memory_bytes == 0) return false;
-  if (resident_bytes() + extra <= limits_.memory_bytes) return false;
+  // The resident size is the process's, so one reading serves every watch for a poll
+  // interval: a worst-case search solves 10^4 tiny games a second, and reading /proc for
+  // each of them took a third of its time. Passing the limit is always confirmed afresh.
+  static std::atomic<std::size_t> last_resident{0};
+  static std::atomic<std::int64_t> last_read{0};  // steady-clock nanoseconds; 0: never
+  const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::steady_clock::now().time_since_epoch())
+                               .count();
+  const std::int64_t read = last_read.load(std::memory_order_relaxed);
+  std::size_t resident = last_resident.load(std::memory_order_relaxed);
+  if (read == 0 || now - read >= std::chrono::nanoseconds(kMemoryPollInterval).count()) {
+    resident = resident_bytes();
+    last_resident.store(resident, std::memory_order_relaxed);
+    last_read.store(now, std::memory_order_relaxed);
+  }
+  if (resident + extra <= limits_.memory_bytes) return false;
   // Memory freed by an earlier solve may still be held by the allocator: hand it back to
   // the system before concluding that this solve is over its limit.
   ::malloc_trim(0);
-  return resident_bytes() + extra > limits_.memory_bytes;
+  resident = resident_bytes();
+  last_resident.store(resident, std::memory_order_relaxed);
+  return resident + extra > limits_.memory_bytes;
 }
 
 std::string StopWatch::message() const {

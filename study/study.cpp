@@ -632,14 +632,16 @@ class ItemQueue {
   std::mutex mutex_;
 };
 
-/// The cores this process may run on (an MPI launcher or a batch system may bind it to
-/// fewer than the machine has).
+}  // namespace
+
 int usable_cores() {
   cpu_set_t set;
   CPU_ZERO(&set);
   if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
   return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
+
+namespace {
 
 /// The solver threads of one process: each claims an item, solves it and lands its row,
 /// until claims run out, Ctrl-C, or a solve fails (the first failure is kept for join).

@@ -151,6 +151,10 @@ void write_summaries(const std::string& dir);
 bool draw_plots(const std::string& dir, std::ostream& err, const std::string& script_name = "plot_study.py",
                 const std::string& command_name = "platoon study");
 
+/// The cores this process may run on (an MPI launcher or a batch system may bind it to
+/// fewer than the machine has).
+int usable_cores();
+
 /// What identifies the running program's build in runs.csv (`program`): a hash of its
 /// executable, so that any change of code gives rows a new provenance.
 const std::string& program_version();

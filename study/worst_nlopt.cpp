@@ -1,0 +1,114 @@
+// The NLopt engine of the worst-case search (built with PLATOON_WITH_NLOPT).
+#include "study/worst_nlopt.hpp"
+
+#include <exception>
+#include <map>
+#include <nlopt.hpp>
+#include <stdexcept>
+
+namespace platoon {
+namespace {
+
+nlopt::algorithm global_algorithm(const std::string& name) {
+  static const std::map<std::string, nlopt::algorithm> table{{"DIRECT-L", nlopt::GN_DIRECT_L},
+                                                             {"CRS2-LM", nlopt::GN_CRS2_LM},
+                                                             {"ISRES", nlopt::GN_ISRES},
+                                                             {"MLSL", nlopt::G_MLSL_LDS},
+                                                             {"ESCH", nlopt::GN_ESCH}};
+  const auto it = table.find(name);
+  if (it == table.end()) throw std::logic_error("nlopt_maximise: unknown global algorithm " + name);
+  return it->second;
+}
+
+nlopt::algorithm local_algorithm(const std::string& name) {
+  static const std::map<std::string, nlopt::algorithm> table{
+      {"Sbplx", nlopt::LN_SBPLX}, {"COBYLA", nlopt::LN_COBYLA}, {"Nelder-Mead", nlopt::LN_NELDERMEAD}};
+  const auto it = table.find(name);
+  if (it == table.end()) throw std::logic_error("nlopt_maximise: unknown local algorithm " + name);
+  return it->second;
+}
+
+/// What the C callback needs; NLopt's C++ wrapper turns any exception into a bare
+/// "forced stop", so the callback keeps the real one here for the caller.
+struct Callback {
+  const std::function<double(const std::vector<double>&)>* value;
+  const std::function<bool()>* stop;
+  std::vector<double> point;
+  std::exception_ptr failure;
+  bool stopped = false;
+};
+
+double call(unsigned n, const double* x, double* /*gradient*/, void* data) {
+  auto* c = static_cast<Callback*>(data);
+  if (c->stopped || (*c->stop)()) {
+    c->stopped = true;
+    throw nlopt::forced_stop();
+  }
+  try {
+    c->point.assign(x, x + n);
+    return (*c->value)(c->point);
+  } catch (...) {
+    c->failure = std::current_exception();
+    c->stopped = true;
+    throw nlopt::forced_stop();
+  }
+}
+
+void set_unit_box(nlopt::opt& opt, std::size_t n) {
+  opt.set_lower_bounds(std::vector<double>(n, 0.0));
+  opt.set_upper_bounds(std::vector<double>(n, 1.0));
+}
+
+/// Runs `opt` from x; the end of its budget, a forced stop and NLopt's own failures
+/// (roundoff, a degenerate simplex) all simply end the phase: the caller tracks the best.
+void run(nlopt::opt& opt, std::vector<double>& x, Callback& callback) {
+  double best = 0;
+  try {
+    opt.optimize(x, best);
+  } catch (const nlopt::forced_stop&) {
+  } catch (const nlopt::roundoff_limited&) {
+  } catch (const std::runtime_error&) {
+    // "nlopt failure": the phase is over; what it evaluated is already tracked.
+  }
+  if (callback.failure) std::rethrow_exception(callback.failure);
+}
+
+}  // namespace
+
+void nlopt_maximise(const std::string& algorithm, const std::string& local, std::vector<double> start,
+                    std::int64_t budget, double polish_share, std::uint64_t seed,
+                    const std::function<double(const std::vector<double>&)>& value, const std::function<bool()>& stop) {
+  const std::size_t n = start.size();
+  Callback callback{&value, &stop, {}, nullptr, false};
+  nlopt::srand(static_cast<unsigned long>(seed));
+  const auto polish = static_cast<std::int64_t>(static_cast<double>(budget) * polish_share);
+  const std::int64_t global_budget = budget - polish;
+
+  nlopt::opt global(global_algorithm(algorithm), static_cast<unsigned>(n));
+  set_unit_box(global, n);
+  global.set_max_objective(call, &callback);
+  global.set_maxeval(static_cast<int>(global_budget));
+  if (algorithm == "MLSL") {
+    // Each local search of MLSL ends when its simplex is small or after a few hundred
+    // evaluations: the losses are piecewise constant, so a long local run only walks a plateau.
+    nlopt::opt inner(local_algorithm(local), static_cast<unsigned>(n));
+    inner.set_xtol_rel(1e-3);
+    inner.set_maxeval(200);
+    global.set_local_optimizer(inner);
+  }
+  std::vector<double> x = start;
+  if (global_budget > 0) run(global, x, callback);
+  if (callback.stopped || polish <= 0) return;
+
+  // The polish starts from the best point the global phase returned (NLopt's x).
+  nlopt::opt polisher(local_algorithm(local), static_cast<unsigned>(n));
+  set_unit_box(polisher, n);
+  polisher.set_max_objective(call, &callback);
+  polisher.set_maxeval(static_cast<int>(polish));
+  polisher.set_initial_step(0.05);
+  polisher.set_xtol_rel(1e-6);
+  for (double& xi : x) xi = std::min(1.0, std::max(0.0, xi));
+  run(polisher, x, callback);
+}
+
+}  // namespace platoon
