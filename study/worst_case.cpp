@@ -235,9 +235,15 @@ SearchRun merge_starts(std::vector<SearchRun> starts) {
   return out;
 }
 
-std::int64_t start_budget(const SearchConfig& config, int start) {
-  const std::int64_t share = config.evaluations / config.starts;
-  return share + (start < config.evaluations % config.starts ? 1 : 0);
+/// DIRECT-L draws no random numbers: its starts would repeat one search, so it has one.
+int starts_of(const SearchConfig& config, const std::string& algorithm) {
+  return algorithm == "DIRECT-L" ? 1 : config.starts;
+}
+
+std::int64_t start_budget(const SearchConfig& config, const std::string& algorithm, int start) {
+  const int starts = starts_of(config, algorithm);
+  const std::int64_t share = config.evaluations / starts;
+  return share + (start < config.evaluations % starts ? 1 : 0);
 }
 
 /// Each start's own stream: from the config's seed and the cell's names, so adding an
@@ -297,8 +303,10 @@ void write_outputs(const SearchConfig& config, const std::vector<SearchRun>& run
   md << "# Worst-case search: " << config.name << "\n\n"
      << "Each evaluation is exact (enumerate, optimum, potential-max, best-response, cooperative-local); "
      << config.evaluations << " evaluations per algorithm, objective and N";
-  if (config.starts > 1) md << " (" << config.starts << " starts)";
+  if (config.starts > 1) md << " (" << config.starts << " starts each, DIRECT-L one)";
   md << ". Worst = the highest loss found; ties go to the algorithm that needed fewest evaluations.\n";
+  std::ostringstream worst_csv;
+  worst_csv << "objective,N,worst,algorithm,evaluations,seconds,random,file\n";
   std::map<std::string, std::pair<int, int>> beat;  // algorithm -> (cells above random, cells compared)
   const std::size_t per_cell = config.algorithms.size();
   for (std::size_t o = 0; o < config.objectives.size(); ++o) {
@@ -319,6 +327,9 @@ void write_outputs(const SearchConfig& config, const std::vector<SearchRun>& run
         worst_instance.name = config.name + "-" + to_string(any->objective) + "-n" + std::to_string(any->vehicles);
         write_atomically((fs::path(dir) / worst_file(*any)).string(), instance_to_json(worst_instance));
         md << worst_file(*any);
+        worst_csv << to_string(any->objective) << ',' << any->vehicles << ',' << number(any->best) << ','
+                  << any->algorithm << ',' << any->best_evaluation << ',' << number(any->best_seconds) << ','
+                  << (random ? number(random->best) : "") << ',' << worst_file(*any) << '\n';
       }
       md << " |\n";
       for (std::size_t k = first; k < first + per_cell && random != nullptr; ++k) {
@@ -338,6 +349,7 @@ void write_outputs(const SearchConfig& config, const std::vector<SearchRun>& run
     }
   }
   write_atomically((fs::path(dir) / "summary.md").string(), md.str());
+  write_atomically((fs::path(dir) / "worst.csv").string(), worst_csv.str());
 }
 
 }  // namespace
@@ -588,8 +600,8 @@ nlohmann::ordered_json search_config_to_json(const SearchConfig& c) {
 SearchRun search_one(const SearchConfig& config, const InstanceBox& box, LossMeasure objective,
                      const std::string& algorithm, const std::atomic<bool>* cancel) {
   std::vector<SearchRun> starts;
-  for (int s = 0; s < config.starts; ++s) {
-    starts.push_back(search_start(config, box, objective, algorithm, start_budget(config, s),
+  for (int s = 0; s < starts_of(config, algorithm); ++s) {
+    starts.push_back(search_start(config, box, objective, algorithm, start_budget(config, algorithm, s),
                                   start_seed(config, objective, box.vehicles(), algorithm, s), cancel));
   }
   return merge_starts(std::move(starts));
@@ -609,17 +621,22 @@ SearchOutcome run_search(const SearchConfig& config, const SearchRunOptions& opt
   for (LossMeasure o : config.objectives) {
     for (int n : config.vehicles) {
       for (const std::string& a : config.algorithms) {
-        for (int s = 0; s < config.starts; ++s) items.push_back({cells.size(), s});
+        for (int s = 0; s < starts_of(config, a); ++s) items.push_back({cells.size(), s});
         cells.emplace_back(o, n, a);
       }
     }
   }
-  std::vector<std::vector<SearchRun>> starts(cells.size(), std::vector<SearchRun>(config.starts));
+  std::vector<std::vector<SearchRun>> starts;
+  std::vector<int> left;
+  for (const auto& cell : cells) {
+    const int n = starts_of(config, std::get<2>(cell));
+    starts.emplace_back(static_cast<std::size_t>(n));
+    left.push_back(n);
+  }
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr failure;
   std::mutex mutex;
-  std::vector<int> left(cells.size(), config.starts);
   const auto work = [&] {
     for (;;) {
       const std::size_t k = next.fetch_add(1);
@@ -628,7 +645,7 @@ SearchOutcome run_search(const SearchConfig& config, const SearchRunOptions& opt
       try {
         const int start = items[k].start;
         starts[items[k].cell][static_cast<std::size_t>(start)] =
-            search_start(config, boxes.at(n), objective, algorithm, start_budget(config, start),
+            search_start(config, boxes.at(n), objective, algorithm, start_budget(config, algorithm, start),
                          start_seed(config, objective, n, algorithm, start), options.cancel);
       } catch (...) {
         const std::lock_guard lock(mutex);

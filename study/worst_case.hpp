@@ -149,8 +149,10 @@ struct SearchOutcome {
 SearchRun search_one(const SearchConfig& config, const InstanceBox& box, LossMeasure objective,
                      const std::string& algorithm, const std::atomic<bool>* cancel = nullptr);
 
-/// Runs every objective x N x algorithm into options.output_dir: runs.csv, progress.csv,
-/// summary.md, worst/<objective>-n<N>.json (the worst instance found) and config.json.
+/// Runs every objective x N x algorithm into options.output_dir: runs.csv (one row per
+/// cell), progress.csv (each improvement), worst.csv and worst/<objective>-n<N>.json (the
+/// worst instance found per objective and N, by any algorithm), summary.md and config.json.
+/// Written only when the search finished (not when cancelled).
 SearchOutcome run_search(const SearchConfig& config, const SearchRunOptions& options);
 
 }  // namespace platoon

@@ -13,7 +13,7 @@ nlopt::algorithm global_algorithm(const std::string& name) {
   static const std::map<std::string, nlopt::algorithm> table{{"DIRECT-L", nlopt::GN_DIRECT_L},
                                                              {"CRS2-LM", nlopt::GN_CRS2_LM},
                                                              {"ISRES", nlopt::GN_ISRES},
-                                                             {"MLSL", nlopt::G_MLSL_LDS},
+                                                             {"MLSL", nlopt::G_MLSL},
                                                              {"ESCH", nlopt::GN_ESCH}};
   const auto it = table.find(name);
   if (it == table.end()) throw std::logic_error("nlopt_maximise: unknown global algorithm " + name);
@@ -89,11 +89,13 @@ void nlopt_maximise(const std::string& algorithm, const std::string& local, std:
   global.set_max_objective(call, &callback);
   global.set_maxeval(static_cast<int>(global_budget));
   if (algorithm == "MLSL") {
-    // Each local search of MLSL ends when its simplex is small or after a few hundred
-    // evaluations: the losses are piecewise constant, so a long local run only walks a plateau.
+    // MLSL's local searches are kept short (10 (n + 1) evaluations, or a simplex of 1 %):
+    // the losses are piecewise constant, so a long local run only walks a plateau. Its
+    // sample points are pseudo-random (G_MLSL, not the Sobol sequence of G_MLSL_LDS), so
+    // that its starts differ.
     nlopt::opt inner(local_algorithm(local), static_cast<unsigned>(n));
-    inner.set_xtol_rel(1e-3);
-    inner.set_maxeval(200);
+    inner.set_xtol_rel(1e-2);
+    inner.set_maxeval(static_cast<int>(10 * (n + 1)));
     global.set_local_optimizer(inner);
   }
   std::vector<double> x = start;

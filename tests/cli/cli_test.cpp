@@ -293,6 +293,24 @@ TEST_F(Cli, ExportNfgRefusesLargeGamesWithExitTwo) {
   EXPECT_NE(refused.err.find("payoffs"), std::string::npos);
 }
 
+TEST_F(Cli, SearchWorstWritesTheWorstInstancesOrNothing) {
+  const fs::path bad = write("bad.json", R"({"objectives": ["stability-loss"], "evaluation": 10})");
+  CommandRun refused = run("search-worst " + bad.string() + " --output " + (dir_ / "refused").string());
+  EXPECT_EQ(refused.status, 2);
+  EXPECT_NE(refused.err.find(bad.string() + ": evaluation: unknown key"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(dir_ / "refused"));
+
+  const fs::path config = write("search.json", R"({"vehicles": [3], "objectives": ["cooperative-loss"],
+    "algorithms": ["random"], "evaluations": 50})");
+  CommandRun ok = run("search-worst " + config.string() + " --no-plots --output " + (dir_ / "out").string());
+  EXPECT_EQ(ok.status, 0) << ok.err;
+  EXPECT_TRUE(ok.out.empty());
+  const std::string worst = slurp((dir_ / "out" / "worst.csv").string());
+  EXPECT_NE(worst.find("cooperative-loss,3,"), std::string::npos) << worst;
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "worst" / "cooperative-loss-n3.json"));
+  EXPECT_NE(slurp((dir_ / "out" / "summary.md").string()).find("## cooperative-loss"), std::string::npos);
+}
+
 TEST_F(Cli, SolutionsAreByteIdenticalAcrossRunsTimingAside) {
   CommandRun gen = run("generate --network random --nodes 40 --vehicles 14 --alpha 900 --seed 21");
   const fs::path inst = write("inst.json", gen.out);
