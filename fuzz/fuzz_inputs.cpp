@@ -1,7 +1,8 @@
 // libFuzzer target for every loader and for the evaluation of whatever loads.
 // The first byte picks the loader: 0 instance (then evaluation, dynamics, exact search
 // under small limits, every registered solver, the logit chain of small games), 1 study
-// config, 2 solution file against a fixed small game.
+// config, 2 solution file against a fixed small game, 3 worst-case search config (then
+// one evaluation of each objective at the box's centre for small N).
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -13,6 +14,7 @@
 #include "solvers/registry.hpp"
 #include "solvers/solution_json.hpp"
 #include "study/study.hpp"
+#include "study/worst_case.hpp"
 #if PLATOON_HAS_MARKOV
 #include "solvers/markov/dynamics_report.hpp"
 #endif
@@ -58,13 +60,23 @@ void exercise_instance(const std::string& text) {
 #endif
 }
 
+void exercise_search_config(const std::string& text) {
+  const SearchConfig config = parse_search_config(text);
+  for (int n : config.vehicles) {
+    if (n > 8) continue;
+    const InstanceBox box(config, n);
+    const Game game(box.instance(std::vector<double>(static_cast<std::size_t>(box.dimension()), 0.5)));
+    for (LossMeasure m : config.objectives) (void)measure_loss(game, m, Limits{0.05, 1000});
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
   const std::string text(reinterpret_cast<const char*>(data) + 1, size - 1);
   try {
-    switch (data[0] % 3) {
+    switch (data[0] % 4) {
       case 0:
         exercise_instance(text);
         break;
@@ -73,6 +85,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         break;
       case 2:
         (void)evaluate(fixed_game(), parse_solution_profile(fixed_game(), text));
+        break;
+      case 3:
+        exercise_search_config(text);
         break;
     }
   } catch (const InvalidInput&) {

@@ -307,7 +307,11 @@ void write_outputs(const SearchConfig& config, const std::vector<SearchRun>& run
   md << ". Worst = the highest loss found; ties go to the algorithm that needed fewest evaluations.\n";
   std::ostringstream worst_csv;
   worst_csv << "objective,N,worst,algorithm,evaluations,seconds,random,file\n";
-  std::map<std::string, std::pair<int, int>> beat;  // algorithm -> (cells above random, cells compared)
+  struct Against {
+    int above = 0, tied = 0, below = 0;
+    double margin = 0;  // sum of (its worst - random's worst)
+  };
+  std::map<std::string, Against> beat;
   const std::size_t per_cell = config.algorithms.size();
   for (std::size_t o = 0; o < config.objectives.size(); ++o) {
     md << "\n## " << to_string(config.objectives[o]) << "\n\n"
@@ -334,18 +338,22 @@ void write_outputs(const SearchConfig& config, const std::vector<SearchRun>& run
       md << " |\n";
       for (std::size_t k = first; k < first + per_cell && random != nullptr; ++k) {
         if (runs[k].algorithm == "random" || !runs[k].found) continue;
-        auto& b = beat[runs[k].algorithm];
-        ++b.second;
-        if (runs[k].best > random->best) ++b.first;
+        Against& b = beat[runs[k].algorithm];
+        const double d = runs[k].best - random->best;
+        (d > 0 ? b.above : d < 0 ? b.below : b.tied) += 1;
+        b.margin += d;
       }
     }
   }
   if (!beat.empty()) {
-    md << "\n## Against random sampling\n\n| algorithm | cells where it found a worse instance than random "
-          "sampling |\n| --- | --- |\n";
+    md << "\n## Against random sampling\n\nCells (objective x N) where the algorithm's worst loss is above, equal "
+          "to or below random sampling's with the same budget, and the mean difference.\n\n"
+          "| algorithm | above | tied | below | mean difference |\n| --- | --- | --- | --- | --- |\n";
     for (const std::string& a : config.algorithms) {
       if (beat.count(a) == 0) continue;
-      md << "| " << a << " | " << beat[a].first << " of " << beat[a].second << " |\n";
+      const Against& b = beat[a];
+      md << "| " << a << " | " << b.above << " | " << b.tied << " | " << b.below << " | "
+         << number(b.margin / (b.above + b.tied + b.below)) << " |\n";
     }
   }
   write_atomically((fs::path(dir) / "summary.md").string(), md.str());
@@ -497,6 +505,7 @@ SearchConfig parse_search_config(const std::string& text) {
       c.vehicles.push_back(static_cast<int>(n));
     }
     if (c.vehicles.empty()) throw InvalidInput("vehicles", "needs at least one count");
+    if (c.vehicles.size() > 100) throw InvalidInput("vehicles", "at most 100 counts");
   }
   if (const auto* v = top.optional("destinations")) {
     for (std::size_t k = 0; k < json_array(*v, "destinations").size(); ++k)

@@ -1,10 +1,13 @@
 // The NLopt engine of the worst-case search (built with PLATOON_WITH_NLOPT).
 #include "study/worst_nlopt.hpp"
 
+#include <algorithm>
 #include <exception>
 #include <map>
 #include <nlopt.hpp>
 #include <stdexcept>
+
+#include "model/generator.hpp"
 
 namespace platoon {
 namespace {
@@ -36,6 +39,7 @@ struct Callback {
   std::vector<double> point;
   std::exception_ptr failure;
   bool stopped = false;
+  std::int64_t count = 0;  // evaluations made
 };
 
 double call(unsigned n, const double* x, double* /*gradient*/, void* data) {
@@ -44,6 +48,7 @@ double call(unsigned n, const double* x, double* /*gradient*/, void* data) {
     c->stopped = true;
     throw nlopt::forced_stop();
   }
+  ++c->count;
   try {
     c->point.assign(x, x + n);
     return (*c->value)(c->point);
@@ -81,36 +86,47 @@ void nlopt_maximise(const std::string& algorithm, const std::string& local, std:
   const std::size_t n = start.size();
   Callback callback{&value, &stop, {}, nullptr, false};
   nlopt::srand(static_cast<unsigned long>(seed));
-  const auto polish = static_cast<std::int64_t>(static_cast<double>(budget) * polish_share);
-  const std::int64_t global_budget = budget - polish;
-
-  nlopt::opt global(global_algorithm(algorithm), static_cast<unsigned>(n));
-  set_unit_box(global, n);
-  global.set_max_objective(call, &callback);
-  global.set_maxeval(static_cast<int>(global_budget));
-  if (algorithm == "MLSL") {
-    // MLSL's local searches are kept short (10 (n + 1) evaluations, or a simplex of 1 %):
-    // the losses are piecewise constant, so a long local run only walks a plateau. Its
-    // sample points are pseudo-random (G_MLSL, not the Sobol sequence of G_MLSL_LDS), so
-    // that its starts differ.
-    nlopt::opt inner(local_algorithm(local), static_cast<unsigned>(n));
-    inner.set_xtol_rel(1e-2);
-    inner.set_maxeval(static_cast<int>(10 * (n + 1)));
-    global.set_local_optimizer(inner);
+  std::vector<double> x = std::move(start);
+  Rng restarts(seed ^ 0x9e3779b97f4a7c15ULL);
+  // A global algorithm may converge before its budget is spent (CRS2's population
+  // collapses on a plateau, ISRES's and ESCH's steps shrink): it then restarts from a new
+  // random point with what is left, so that every algorithm spends the same
+  // budget as random sampling does.
+  while (!callback.stopped && callback.count < budget) {
+    const std::int64_t before = callback.count;
+    const std::int64_t remaining = budget - callback.count;
+    const auto polish = static_cast<std::int64_t>(static_cast<double>(remaining) * polish_share);
+    if (remaining - polish > 0) {
+      nlopt::opt global(global_algorithm(algorithm), static_cast<unsigned>(n));
+      set_unit_box(global, n);
+      global.set_max_objective(call, &callback);
+      global.set_maxeval(static_cast<int>(remaining - polish));
+      if (algorithm == "MLSL") {
+        // MLSL's local searches are kept short (10 (n + 1) evaluations, or a simplex of 1 %):
+        // the losses are piecewise constant, so a long local run only walks a plateau. Its
+        // sample points are pseudo-random (G_MLSL, not the Sobol sequence of G_MLSL_LDS), so
+        // that its starts differ.
+        nlopt::opt inner(local_algorithm(local), static_cast<unsigned>(n));
+        inner.set_xtol_rel(1e-2);
+        inner.set_maxeval(static_cast<int>(10 * (n + 1)));
+        global.set_local_optimizer(inner);
+      }
+      run(global, x, callback);
+    }
+    if (!callback.stopped && polish > 0 && callback.count < budget) {
+      // The polish starts from the best point the global phase returned (NLopt's x).
+      nlopt::opt polisher(local_algorithm(local), static_cast<unsigned>(n));
+      set_unit_box(polisher, n);
+      polisher.set_max_objective(call, &callback);
+      polisher.set_maxeval(static_cast<int>(budget - callback.count));
+      polisher.set_initial_step(0.05);
+      polisher.set_xtol_rel(1e-6);
+      for (double& xi : x) xi = std::min(1.0, std::max(0.0, xi));
+      run(polisher, x, callback);
+    }
+    if (callback.count == before) break;  // NLopt refused to evaluate anything more
+    for (double& xi : x) xi = restarts.uniform();
   }
-  std::vector<double> x = start;
-  if (global_budget > 0) run(global, x, callback);
-  if (callback.stopped || polish <= 0) return;
-
-  // The polish starts from the best point the global phase returned (NLopt's x).
-  nlopt::opt polisher(local_algorithm(local), static_cast<unsigned>(n));
-  set_unit_box(polisher, n);
-  polisher.set_max_objective(call, &callback);
-  polisher.set_maxeval(static_cast<int>(polish));
-  polisher.set_initial_step(0.05);
-  polisher.set_xtol_rel(1e-6);
-  for (double& xi : x) xi = std::min(1.0, std::max(0.0, xi));
-  run(polisher, x, callback);
 }
 
 }  // namespace platoon

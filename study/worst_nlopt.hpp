@@ -12,7 +12,8 @@ namespace platoon {
 /// Maximises `value` over the unit cube with the global algorithm `algorithm` (an NLopt
 /// name of the search config: DIRECT-L, CRS2-LM, ISRES, MLSL, ESCH), MLSL's local steps and
 /// the final polish of the best point by `local` (Sbplx, COBYLA, Nelder-Mead). The polish
-/// gets `polish_share` of `budget`. `stop` is asked before each evaluation; when it says
+/// gets `polish_share` of `budget`; an algorithm that converges early restarts from a
+/// random point until the budget is spent. `stop` is asked before each evaluation; when it says
 /// so, the run ends there. NLopt's random stream is seeded with `seed` in this thread
 /// (its state is thread-local), so a run is reproducible whatever the other threads do.
 /// An exception thrown by `value` reaches the caller.
