@@ -114,9 +114,8 @@ bool StopWatch::memory_above(std::size_t extra) {
   // each of them took a third of its time. Passing the limit is always confirmed afresh.
   static std::atomic<std::size_t> last_resident{0};
   static std::atomic<std::int64_t> last_read{0};  // steady-clock nanoseconds; 0: never
-  const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                               std::chrono::steady_clock::now().time_since_epoch())
-                               .count();
+  const std::int64_t now =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
   const std::int64_t read = last_read.load(std::memory_order_relaxed);
   std::size_t resident = last_resident.load(std::memory_order_relaxed);
   if (read == 0 || now - read >= std::chrono::nanoseconds(kMemoryPollInterval).count()) {

@@ -268,8 +268,7 @@ const SearchRun* worst_of(const std::vector<SearchRun>& runs, std::size_t first,
   for (std::size_t k = first; k < last; ++k) {
     const SearchRun& r = runs[k];
     if (!r.found || (r.algorithm == "random") != random) continue;
-    if (best == nullptr || r.best > best->best ||
-        (r.best == best->best && r.best_evaluation < best->best_evaluation)) {
+    if (best == nullptr || r.best > best->best || (r.best == best->best && r.best_evaluation < best->best_evaluation)) {
       best = &r;
     }
   }
@@ -287,10 +286,10 @@ void write_outputs(const SearchConfig& config, const std::vector<SearchRun>& run
   std::ostringstream progress;
   progress << "objective,N,algorithm,evaluation,seconds,best\n";
   for (const SearchRun& r : runs) {
-    csv << to_string(r.objective) << ',' << r.vehicles << ',' << r.algorithm << ',' << r.evaluations << ','
-        << r.skipped << ',' << number(r.seconds) << ',' << (r.found ? "true" : "false") << ','
-        << (r.found ? number(r.best) : "") << ',' << (r.found ? std::to_string(r.best_evaluation) : "") << ','
-        << (r.found ? number(r.best_seconds) : "") << ',' << (r.time_limited ? "true" : "false") << '\n';
+    csv << to_string(r.objective) << ',' << r.vehicles << ',' << r.algorithm << ',' << r.evaluations << ',' << r.skipped
+        << ',' << number(r.seconds) << ',' << (r.found ? "true" : "false") << ',' << (r.found ? number(r.best) : "")
+        << ',' << (r.found ? std::to_string(r.best_evaluation) : "") << ',' << (r.found ? number(r.best_seconds) : "")
+        << ',' << (r.time_limited ? "true" : "false") << '\n';
     for (const SearchProgress& p : r.progress) {
       progress << to_string(r.objective) << ',' << r.vehicles << ',' << r.algorithm << ',' << p.evaluation << ','
                << number(p.seconds) << ',' << number(p.best) << '\n';
@@ -427,8 +426,9 @@ InstanceBox::InstanceBox(const SearchConfig& config, int vehicles) : config_(&co
     for (std::size_t k = 0; k < base_.vehicles.size(); ++k) {
       const std::string& name = config.destinations[k % config.destinations.size()];
       const int node = base_.network.find_node(name);
-      if (node <= 0) throw InvalidInput(json_path("destinations", k % config.destinations.size()),
-                                        "\"" + name + "\" is not a node of the network other than its origin");
+      if (node <= 0)
+        throw InvalidInput(json_path("destinations", k % config.destinations.size()),
+                           "\"" + name + "\" is not a node of the network other than its origin");
       base_.vehicles[k].destination = node;
     }
   }
@@ -501,7 +501,8 @@ SearchConfig parse_search_config(const std::string& text) {
     c.vehicles.clear();
     for (std::size_t k = 0; k < json_array(*v, "vehicles").size(); ++k) {
       const double n = json_number((*v)[k], json_path("vehicles", k), 1);
-      if (n != std::floor(n) || n > 1000) throw InvalidInput(json_path("vehicles", k), "must be a whole number in [1, 1000]");
+      if (n != std::floor(n) || n > 1000)
+        throw InvalidInput(json_path("vehicles", k), "must be a whole number in [1, 1000]");
       c.vehicles.push_back(static_cast<int>(n));
     }
     if (c.vehicles.empty()) throw InvalidInput("vehicles", "needs at least one count");
@@ -541,8 +542,9 @@ SearchConfig parse_search_config(const std::string& text) {
         throw InvalidInput(at, "unknown algorithm \"" + name + "\" (known: " + join(kGlobalAlgorithms) + ", random)");
       }
       if (name != "random" && !nlopt_available()) {
-        throw InvalidInput(at, name + " needs NLopt, and this build has none (PLATOON_WITH_NLOPT=OFF); only "
-                                      "\"random\" is available");
+        throw InvalidInput(at, name +
+                                   " needs NLopt, and this build has none (PLATOON_WITH_NLOPT=OFF); only "
+                                   "\"random\" is available");
       }
       if (contains(c.algorithms, name)) throw InvalidInput(at, "\"" + name + "\" is listed twice");
       c.algorithms.push_back(name);
@@ -666,8 +668,7 @@ SearchOutcome run_search(const SearchConfig& config, const SearchRunOptions& opt
       if (--left[items[k].cell] == 0 && options.log != nullptr) {
         const SearchRun run = merge_starts(starts[items[k].cell]);
         *options.log << "platoon search-worst: " << to_string(objective) << " N=" << n << " " << algorithm << ": "
-                     << (run.found ? number(run.best) : "no value") << " after " << run.evaluations
-                     << " evaluations\n";
+                     << (run.found ? number(run.best) : "no value") << " after " << run.evaluations << " evaluations\n";
       }
     }
   };

@@ -70,8 +70,8 @@ struct SearchConfig {
   VariableBox lengths{0, 0};
   /// By NLopt's names (DIRECT-L, CRS2-LM, ISRES, MLSL, ESCH) and "random".
   std::vector<std::string> algorithms = {"DIRECT-L", "CRS2-LM", "ISRES", "MLSL", "ESCH", "random"};
-  std::string local = "Sbplx";  ///< MLSL's local algorithm and the polish: Sbplx, COBYLA, Nelder-Mead
-  double polish_share = 0.1;    ///< of each NLopt run's budget, spent polishing its best point
+  std::string local = "Sbplx";      ///< MLSL's local algorithm and the polish: Sbplx, COBYLA, Nelder-Mead
+  double polish_share = 0.1;        ///< of each NLopt run's budget, spent polishing its best point
   std::int64_t evaluations = 2000;  ///< per algorithm, objective and N (all its starts together)
   int starts = 1;                   ///< independent starts per algorithm, spread over the threads
   double time_limit = 0;            ///< seconds per start; 0: none (then runs are reproducible)
