@@ -46,7 +46,7 @@ bool contains(const std::vector<std::string>& items, const std::string& s) {
 struct Solve {
   const SolverEntry* entry;
   Options options;
-  explicit Solve(const char* name, OptionValues values = {}) : entry(find_solver(name)) {
+  explicit Solve(const char* name, const OptionValues& values = {}) : entry(find_solver(name)) {
     if (entry == nullptr) throw std::logic_error(std::string("the worst-case search needs solver ") + name);
     options.values = entry->resolve(values);
   }
@@ -258,6 +258,13 @@ std::uint64_t start_seed(const SearchConfig& config, LossMeasure objective, int 
 
 std::string number(double x) { return format_number(x); }
 
+/// Free text as one CSV cell: no commas or line breaks.
+std::string csv_text(std::string text) {
+  std::replace(text.begin(), text.end(), ',', ';');
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  return text;
+}
+
 std::string worst_file(const SearchRun& run) {
   return "worst/" + to_string(run.objective) + "-n" + std::to_string(run.vehicles) + ".json";
 }
@@ -282,14 +289,15 @@ void write_outputs(const SearchConfig& config, const std::vector<SearchRun>& run
   write_atomically((fs::path(dir) / "config.json").string(), search_config_to_json(config).dump(2) + "\n");
 
   std::ostringstream csv;
-  csv << "objective,N,algorithm,evaluations,skipped,seconds,found,best,best_evaluation,best_seconds,time_limited\n";
+  csv << "objective,N,algorithm,evaluations,skipped,seconds,found,best,best_evaluation,best_seconds,time_limited,"
+         "skipped_because\n";
   std::ostringstream progress;
   progress << "objective,N,algorithm,evaluation,seconds,best\n";
   for (const SearchRun& r : runs) {
     csv << to_string(r.objective) << ',' << r.vehicles << ',' << r.algorithm << ',' << r.evaluations << ',' << r.skipped
         << ',' << number(r.seconds) << ',' << (r.found ? "true" : "false") << ',' << (r.found ? number(r.best) : "")
         << ',' << (r.found ? std::to_string(r.best_evaluation) : "") << ',' << (r.found ? number(r.best_seconds) : "")
-        << ',' << (r.time_limited ? "true" : "false") << '\n';
+        << ',' << (r.time_limited ? "true" : "false") << ',' << csv_text(r.skip_example) << '\n';
     for (const SearchProgress& p : r.progress) {
       progress << to_string(r.objective) << ',' << r.vehicles << ',' << r.algorithm << ',' << p.evaluation << ','
                << number(p.seconds) << ',' << number(p.best) << '\n';
@@ -611,6 +619,7 @@ nlohmann::ordered_json search_config_to_json(const SearchConfig& c) {
 SearchRun search_one(const SearchConfig& config, const InstanceBox& box, LossMeasure objective,
                      const std::string& algorithm, const std::atomic<bool>* cancel) {
   std::vector<SearchRun> starts;
+  starts.reserve(static_cast<std::size_t>(starts_of(config, algorithm)));
   for (int s = 0; s < starts_of(config, algorithm); ++s) {
     starts.push_back(search_start(config, box, objective, algorithm, start_budget(config, algorithm, s),
                                   start_seed(config, objective, box.vehicles(), algorithm, s), cancel));
@@ -674,6 +683,7 @@ SearchOutcome run_search(const SearchConfig& config, const SearchRunOptions& opt
   };
   const int threads = options.threads > 0 ? options.threads : usable_cores();
   std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t) pool.emplace_back(work);
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
