@@ -16,8 +16,10 @@ using nlohmann::json;
 
 std::string number_text(double x) { return shortest_text(x); }
 
-RoadTree read_network(ObjectReader& top) {
-  ObjectReader net(top.required("network"), "network");
+}  // namespace
+
+RoadTree parse_network(const nlohmann::json& value) {
+  ObjectReader net(value, "network");
   const std::string origin = net.required_string("origin");
   const json& edges = json_array(net.required("edges"), "network.edges");
   std::vector<RoadSegment> segments;
@@ -35,6 +37,10 @@ RoadTree read_network(ObjectReader& top) {
   if (segments.empty()) throw InvalidInput("network.edges", "needs at least one edge");
   return RoadTree::build(origin, segments, "network");
 }
+
+namespace {
+
+RoadTree read_network(ObjectReader& top) { return parse_network(top.required("network")); }
 
 }  // namespace
 

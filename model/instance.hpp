@@ -37,6 +37,10 @@ inline constexpr std::size_t kMaxVehicles = 5'000'000;
 /// `name`. Throws InvalidInput naming the JSON path and the reason.
 Instance parse_instance(const std::string& text, const std::string& default_name);
 
+/// An instance's `network` object (`origin`, `edges`), by the same rules wherever it
+/// appears (instance files, search configs); errors name `network...`.
+RoadTree parse_network(const nlohmann::json& value);
+
 /// The `saving` and `deviation` objects of an instance, read by the same rules wherever
 /// they appear (instance files, study configs); errors name `path`.
 std::shared_ptr<const SavingModel> parse_saving_model(const nlohmann::json& value, const std::string& path);

@@ -422,7 +422,7 @@ bool nlopt_available() {
 
 InstanceBox::InstanceBox(const SearchConfig& config, int vehicles) : config_(&config), vehicles_(vehicles) {
   GeneratorOptions g;
-  g.network = config.network;
+  g.network = config.tree ? "paper" : config.network;
   g.nodes = config.nodes;
   g.vehicles = vehicles;
   g.seed = config.seed;
@@ -430,6 +430,15 @@ InstanceBox::InstanceBox(const SearchConfig& config, int vehicles) : config_(&co
   g.kp = config.kp.min;
   g.kt = config.kt.min;
   base_ = generate_instance(g);
+  if (config.tree) {
+    // The generator's draw on the paper's tree gives the ids and models; the destinations
+    // are drawn again, uniformly on the given tree's nodes other than its origin.
+    base_.network = *config.tree;
+    Rng rng(config.seed);
+    for (Vehicle& v : base_.vehicles) {
+      v.destination = 1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(base_.network.node_count() - 1)));
+    }
+  }
   if (!config.destinations.empty()) {
     for (std::size_t k = 0; k < base_.vehicles.size(); ++k) {
       const std::string& name = config.destinations[k % config.destinations.size()];
@@ -499,9 +508,15 @@ SearchConfig parse_search_config(const std::string& text) {
   if (c.name.empty() || c.name.find_first_of("/\\,\n\"") != std::string::npos) {
     throw InvalidInput("name", "must be non-empty, without slashes, commas, quotes or line breaks");
   }
-  c.network = top.optional_string("network", c.network);
-  if (c.network != "paper" && c.network != "random") {
-    throw InvalidInput("network", "unknown network \"" + c.network + "\" (expected paper or random)");
+  if (const auto* net = top.optional("network"); net != nullptr && net->is_object()) {
+    c.network = "given";
+    c.tree = parse_network(*net);
+  } else {
+    c.network = top.optional_string("network", c.network);
+    if (c.network != "paper" && c.network != "random") {
+      throw InvalidInput("network", "unknown network \"" + c.network +
+                                        "\" (expected paper, random or a tree {\"origin\", \"edges\"})");
+    }
   }
   c.nodes = static_cast<int>(top.optional_integer("nodes", c.nodes, 2, 10000));
   c.seed = static_cast<std::uint64_t>(top.optional_integer("seed", 1, 0, (1LL << 62)));
@@ -591,7 +606,16 @@ nlohmann::ordered_json search_config_to_json(const SearchConfig& c) {
   nlohmann::ordered_json out;
   out["format"] = "platoon-search/1";
   out["name"] = c.name;
-  out["network"] = c.network;
+  if (c.tree) {
+    nlohmann::ordered_json edges = nlohmann::ordered_json::array();
+    for (int e = 0; e < c.tree->edge_count(); ++e) {
+      const RoadSegment& seg = c.tree->segment(e);
+      edges.push_back({{"from", seg.from}, {"to", seg.to}, {"length", seg.length}});
+    }
+    out["network"] = {{"origin", c.tree->node_name(c.tree->root())}, {"edges", edges}};
+  } else {
+    out["network"] = c.network;
+  }
   if (c.network == "random") out["nodes"] = c.nodes;
   out["vehicles"] = c.vehicles;
   out["seed"] = c.seed;

@@ -54,8 +54,9 @@ struct VariableBox {
 /// paper's set-up with the preferred times free in [0, 1500].
 struct SearchConfig {
   std::string name = "worst";
-  std::string network = "paper";  ///< "paper" or "random" (a tree drawn by `seed`)
+  std::string network = "paper";  ///< "paper", "random" (a tree drawn by `seed`) or "given"
   int nodes = 13;                 ///< random trees
+  std::optional<RoadTree> tree;   ///< network "given": the config's own tree
   std::vector<int> vehicles = {2, 3, 4, 5, 6, 7, 8};
   std::uint64_t seed = 1;  ///< destinations, random trees and every algorithm's stream
   /// Destinations by node name, truck k taking destinations[k % size]; empty: drawn by seed.

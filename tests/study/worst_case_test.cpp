@@ -295,6 +295,25 @@ TEST(WorstCase, ShippedWorstInstancesGiveTheirRecordedValues) {
   EXPECT_GE(checked, 28);
 }
 
+TEST(WorstCase, AGivenTreeWithItsLengthsFree) {
+  const SearchConfig c = parse_search_config(R"({"vehicles": [3], "seed": 4,
+    "network": {"origin": "o", "edges": [{"from": "o", "to": "a", "length": 100000},
+                                         {"from": "a", "to": "b", "length": 50000},
+                                         {"from": "a", "to": "c", "length": 70000}]},
+    "variables": {"lengths": {"min": 10000, "max": 200000}}})");
+  const InstanceBox box(c, 3);
+  EXPECT_EQ(box.dimension(), 3 + 3);  // three times, three edge lengths
+  EXPECT_EQ(box.variable_names().back(), "length a-c");
+  const Instance at = box.instance({0, 0.5, 1, 0, 0.5, 1});
+  EXPECT_EQ(at.network.node_name(0), "o");
+  EXPECT_DOUBLE_EQ(at.network.length(0), 10000);
+  EXPECT_DOUBLE_EQ(at.network.length(1), 105000);
+  EXPECT_DOUBLE_EQ(at.network.length(2), 200000);
+  EXPECT_DOUBLE_EQ(at.vehicles[2].preferred, 1500);
+  for (const Vehicle& v : at.vehicles) EXPECT_GT(v.destination, 0);
+  EXPECT_EQ(search_config_to_json(parse_search_config(search_config_to_json(c).dump())), search_config_to_json(c));
+}
+
 TEST(WorstCase, BadConfigsNameTheKey) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {R"({"objective": ["stability-loss"]})", "objective"},
@@ -314,6 +333,8 @@ TEST(WorstCase, BadConfigsNameTheKey) {
       {R"({"evaluations": 0})", "evaluations"},
       {R"({"evaluations": 3, "starts": 4})", "starts"},
       {R"({"format": "platoon-study/1"})", "format"},
+      {R"({"network": "grid"})", "network: unknown network \"grid\""},
+      {R"({"network": {"origin": "o", "edges": [{"from": "o", "to": "a", "length": -5}]}})", "network.edges[0]"},
       {R"([1, 2])", ""},
   };
   for (const auto& [text, expected] : cases) {
