@@ -1,0 +1,132 @@
+#include "model/mixed_profile.hpp"
+
+#include <unordered_map>
+
+namespace platoon {
+namespace {
+
+/// The distribution of a count, times one more independent Bernoulli(q) member.
+void add_member(std::vector<double>& d, double q) {
+  d.push_back(0);
+  for (std::size_t m = d.size() - 1; m > 0; --m) d[m] = (1 - q) * d[m] + q * d[m - 1];
+  d[0] *= 1 - q;
+}
+
+/// The distribution `d` without one of its Bernoulli(q) members (d = out * [1 - q, q]).
+/// Solved from the end whose divisor is the larger of q and 1 - q, so that each step
+/// multiplies the error by at most 1: stable for any q.
+void remove_member(const std::vector<double>& d, double q, std::vector<double>& out) {
+  const std::size_t k = d.size() - 1;  // members left
+  out.assign(k, 0.0);
+  if (k == 0) return;
+  if (q <= 0.5) {
+    out[0] = d[0] / (1 - q);
+    for (std::size_t m = 1; m < k; ++m) out[m] = (d[m] - q * out[m - 1]) / (1 - q);
+  } else {
+    out[k - 1] = d[k] / q;
+    for (std::size_t m = k - 1; m > 0; --m) out[m - 1] = (d[m] - (1 - q) * out[m]) / q;
+  }
+}
+
+}  // namespace
+
+MixedGame::MixedGame(const Game& game) : game_(&game) {
+  const int n = game.vehicle_count();
+  offset_.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    offset_[static_cast<std::size_t>(i)] = size_;
+    size_ += game.action_count(i);
+  }
+  // One cell per (edge, slot) that some vehicle may take, with its members in file order.
+  std::unordered_map<long long, int> cell_of;
+  const long long slots = game.slot_count();
+  for (int i = 0; i < n; ++i) {
+    const auto path = game.path(i);
+    const auto lengths = game.path_lengths(i);
+    for (int s = game.first_slot(i); s <= game.last_slot(i); ++s) {
+      for (std::size_t k = 0; k < path.size(); ++k) {
+        const long long key = static_cast<long long>(path[k]) * slots + s;
+        auto [it, fresh] = cell_of.emplace(key, static_cast<int>(cells_.size()));
+        if (fresh) cells_.push_back({s, lengths[k], {}});
+        cells_[static_cast<std::size_t>(it->second)].members.push_back(i);
+      }
+    }
+  }
+}
+
+std::vector<double> MixedGame::uniform() const {
+  std::vector<double> p(static_cast<std::size_t>(size_));
+  for (int i = 0; i < game_->vehicle_count(); ++i) {
+    const int k = game_->action_count(i);
+    for (int a = 0; a < k; ++a) p[static_cast<std::size_t>(offset(i) + a)] = 1.0 / k;
+  }
+  return p;
+}
+
+std::vector<double> MixedGame::pure(const Profile& profile) const {
+  std::vector<double> p(static_cast<std::size_t>(size_), 0.0);
+  for (int i = 0; i < game_->vehicle_count(); ++i) p[static_cast<std::size_t>(index(i, profile[i]))] = 1;
+  return p;
+}
+
+void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<double>& utilities,
+                                   std::vector<CrossTerm>* cross) const {
+  const Game& g = *game_;
+  utilities.assign(static_cast<std::size_t>(size_), 0.0);
+  if (cross != nullptr) cross->clear();
+  std::vector<double> all, without_i, without_ij;
+  for (const Cell& cell : cells_) {
+    all.assign(1, 1.0);
+    for (int j : cell.members) add_member(all, p[static_cast<std::size_t>(index(j, cell.slot))]);
+    for (int i : cell.members) {
+      const int row = index(i, cell.slot);
+      remove_member(all, p[static_cast<std::size_t>(row)], without_i);
+      // i's saving per metre on this edge: f(1 + the others there).
+      double value = 0;
+      for (std::size_t m = 0; m < without_i.size(); ++m) value += without_i[m] * g.saving(static_cast<int>(m) + 1);
+      utilities[static_cast<std::size_t>(row)] += cell.length * value;
+      if (cross == nullptr) continue;
+      for (int j : cell.members) {
+        if (j == i) continue;
+        const int column = index(j, cell.slot);
+        remove_member(without_i, p[static_cast<std::size_t>(column)], without_ij);
+        double slope = 0;
+        for (std::size_t m = 0; m < without_ij.size(); ++m) {
+          slope += without_ij[m] * (g.saving(static_cast<int>(m) + 2) - g.saving(static_cast<int>(m) + 1));
+        }
+        if (slope != 0) cross->push_back({row, column, cell.length * slope});
+      }
+    }
+  }
+  for (int i = 0; i < g.vehicle_count(); ++i) {
+    for (int s = g.first_slot(i); s <= g.last_slot(i); ++s)
+      utilities[static_cast<std::size_t>(index(i, s))] -= g.deviation(i, s);
+  }
+}
+
+MixedFigures MixedGame::expected_figures(const std::vector<double>& p) const {
+  const Game& g = *game_;
+  MixedFigures out;
+  std::vector<double> all;
+  for (const Cell& cell : cells_) {
+    all.assign(1, 1.0);
+    for (int j : cell.members) add_member(all, p[static_cast<std::size_t>(index(j, cell.slot))]);
+    double fuel = 0, potential = 0;
+    for (std::size_t m = 1; m < all.size(); ++m) {
+      fuel += all[m] * g.welfare_term(static_cast<int>(m));
+      potential += all[m] * g.potential_term(static_cast<int>(m));
+    }
+    out.fuel_saving += cell.length * fuel;
+    out.potential += cell.length * potential;
+  }
+  for (int i = 0; i < g.vehicle_count(); ++i) {
+    for (int s = g.first_slot(i); s <= g.last_slot(i); ++s) {
+      out.deviation_cost += p[static_cast<std::size_t>(index(i, s))] * g.deviation(i, s);
+    }
+  }
+  out.welfare = out.fuel_saving - out.deviation_cost;
+  out.potential -= out.deviation_cost;
+  return out;
+}
+
+}  // namespace platoon

@@ -1,0 +1,68 @@
+#pragma once
+/// Mixed profiles on the compact game: each vehicle plays each slot of S_i with some
+/// probability, independently. Every (edge, slot) count is then a Poisson-binomial
+/// variable, so expected utilities, E[W], E[Phi] and the derivatives of the expected
+/// utilities are exact sums over its distribution: no sampling and no payoff table.
+
+#include <vector>
+
+#include "model/game.hpp"
+
+namespace platoon {
+
+/// d u_i(s) / d p_j(s): vehicle j's probability of slot s moves vehicle i's expected
+/// utility of the same slot (and of no other), when they share an edge.
+struct CrossTerm {
+  int row;     ///< flat index of (i, s)
+  int column;  ///< flat index of (j, s)
+  double value;
+};
+
+/// The expected figures of a mixed profile.
+struct MixedFigures {
+  double welfare = 0;         ///< E[W]
+  double potential = 0;       ///< E[Phi]
+  double fuel_saving = 0;     ///< E[F]
+  double deviation_cost = 0;  ///< E[D]
+};
+
+/// The game's mixed extension. A mixed profile is one flat vector: vehicle i's
+/// probabilities of its slots first_slot(i)..last_slot(i), at offset(i), vehicles in
+/// file order.
+class MixedGame {
+ public:
+  explicit MixedGame(const Game& game);
+
+  const Game& game() const { return *game_; }
+  /// Sum over vehicles of |S_i|: the length of a flat mixed profile.
+  int size() const { return size_; }
+  int offset(int i) const { return offset_[static_cast<std::size_t>(i)]; }
+  /// Flat index of (i, slot); slot must be in S_i.
+  int index(int i, int slot) const { return offset(i) + slot - game_->first_slot(i); }
+  /// Every vehicle uniform on its slots (the logit branch at lambda = 0).
+  std::vector<double> uniform() const;
+  /// The pure profile as a mixed one.
+  std::vector<double> pure(const Profile& profile) const;
+
+  /// u_i(s) against the others' mix, for every (i, s): the expected utility of vehicle i
+  /// playing s for sure. With `cross`, also every nonzero d u_i(s) / d p_j(s) (j != i;
+  /// entries of one (i, j, s) may come several times, once per shared edge: sum them).
+  /// O(sum over (edge, slot) of k^2), k the vehicles that may be there; O(k^3) with cross.
+  void expected_utilities(const std::vector<double>& p, std::vector<double>& utilities,
+                          std::vector<CrossTerm>* cross = nullptr) const;
+  /// E[W], E[Phi], E[F], E[D] of the mixed profile.
+  MixedFigures expected_figures(const std::vector<double>& p) const;
+
+ private:
+  struct Cell {
+    int slot;
+    double length;             ///< d(e)
+    std::vector<int> members;  ///< vehicles whose window holds the slot and whose path has the edge
+  };
+  const Game* game_;
+  std::vector<int> offset_;
+  int size_ = 0;
+  std::vector<Cell> cells_;
+};
+
+}  // namespace platoon

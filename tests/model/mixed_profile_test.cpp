@@ -1,0 +1,151 @@
+// Mixed profiles: expected utilities, E[W], E[Phi] and their derivatives against brute-force
+// expectations over every pure profile, and the potential identity in mixed strategies.
+#include "model/mixed_profile.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "model/evaluation.hpp"
+#include "model/generator.hpp"
+#include "tests/support.hpp"
+
+namespace platoon {
+namespace {
+
+/// A random interior mix: each vehicle's weights uniform on (0.05, 1), normalised; now and
+/// then a vehicle plays one slot for sure, to reach the ends of the deconvolution.
+std::vector<double> random_mix(const MixedGame& mixed, Rng& rng) {
+  const Game& g = mixed.game();
+  std::vector<double> p(static_cast<std::size_t>(mixed.size()));
+  for (int i = 0; i < g.vehicle_count(); ++i) {
+    const int k = g.action_count(i);
+    double total = 0;
+    const bool pure = rng.below(5) == 0;
+    const int sure = static_cast<int>(rng.below(static_cast<std::uint64_t>(k)));
+    for (int a = 0; a < k; ++a) {
+      double& x = p[static_cast<std::size_t>(mixed.offset(i) + a)];
+      x = pure ? (a == sure ? 1.0 : 0.0) : rng.uniform(0.05, 1.0);
+      total += x;
+    }
+    for (int a = 0; a < k; ++a) p[static_cast<std::size_t>(mixed.offset(i) + a)] /= total;
+  }
+  return p;
+}
+
+double probability(const MixedGame& mixed, const std::vector<double>& p, const Profile& s, int skip = -1) {
+  double prob = 1;
+  for (int j = 0; j < mixed.game().vehicle_count(); ++j) {
+    if (j != skip) prob *= p[static_cast<std::size_t>(mixed.index(j, s[j]))];
+  }
+  return prob;
+}
+
+TEST(MixedProfile, ExpectationsEqualBruteForceOverEveryProfile) {
+  Rng rng(314);
+  int games = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Game game(testing::random_small_instance(rng, 4, 6));
+    if (testing::profile_count(game) > 4000) continue;
+    ++games;
+    const MixedGame mixed(game);
+    const std::vector<double> p = random_mix(mixed, rng);
+    std::vector<double> utilities;
+    mixed.expected_utilities(p, utilities);
+    const MixedFigures figures = mixed.expected_figures(p);
+    std::vector<double> brute(static_cast<std::size_t>(mixed.size()), 0.0);
+    double welfare = 0, potential = 0;
+    for (long long code = 0; code < testing::profile_count(game); ++code) {
+      Profile s = testing::decode_profile(game, code);
+      const Evaluation e = evaluate(game, s);
+      const double prob = probability(mixed, p, s);
+      welfare += prob * e.welfare;
+      potential += prob * e.potential;
+      // u_i(a) against the others' mix: every profile of the others, i moved to a.
+      for (int i = 0; i < game.vehicle_count(); ++i) {
+        if (s[i] != game.first_slot(i)) continue;  // each profile of the others once
+        const double others = probability(mixed, p, s, i);
+        for (int a = game.first_slot(i); a <= game.last_slot(i); ++a) {
+          Profile moved = s;
+          moved[i] = a;
+          brute[static_cast<std::size_t>(mixed.index(i, a))] += others * evaluate(game, moved).utilities[i];
+        }
+      }
+    }
+    SCOPED_TRACE(trial);
+    EXPECT_NEAR(figures.welfare, welfare, 1e-9 * (1 + std::abs(welfare)));
+    EXPECT_NEAR(figures.potential, potential, 1e-9 * (1 + std::abs(potential)));
+    for (int k = 0; k < mixed.size(); ++k) EXPECT_NEAR(utilities[k], brute[k], 1e-9 * (1 + std::abs(brute[k])));
+  }
+  EXPECT_GT(games, 100);
+}
+
+TEST(MixedProfile, ThePotentialsSlopesAreTheExpectedUtilities) {
+  // Phi is an exact potential, so E[Phi] (multilinear in the p_i) changes with p_i(a) at
+  // the rate u_i(a): the identity that makes logit equilibria stationary points of
+  // E[Phi] + (1/lambda) sum H(p_i). Checked by exact differences (E[Phi] is linear in
+  // each p_i), up to rounding.
+  Rng rng(2718);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Game game(testing::random_small_instance(rng, 5, 6));
+    const MixedGame mixed(game);
+    std::vector<double> p = random_mix(mixed, rng);
+    std::vector<double> utilities;
+    mixed.expected_utilities(p, utilities);
+    const double base = mixed.expected_figures(p).potential;
+    for (int k = 0; k < mixed.size(); ++k) {
+      const double h = 0.25;
+      p[static_cast<std::size_t>(k)] += h;
+      const double slope = (mixed.expected_figures(p).potential - base) / h;
+      p[static_cast<std::size_t>(k)] -= h;
+      EXPECT_NEAR(slope, utilities[k], 1e-9 * (1 + std::abs(utilities[k]))) << trial << " " << k;
+    }
+  }
+}
+
+TEST(MixedProfile, CrossTermsAreTheUtilitiesSlopes) {
+  Rng rng(1618);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Game game(testing::random_small_instance(rng, 5, 6));
+    const MixedGame mixed(game);
+    std::vector<double> p = random_mix(mixed, rng);
+    std::vector<double> utilities, moved;
+    std::vector<CrossTerm> cross;
+    mixed.expected_utilities(p, utilities, &cross);
+    std::vector<double> jacobian(static_cast<std::size_t>(mixed.size() * mixed.size()), 0.0);
+    for (const CrossTerm& t : cross) jacobian[static_cast<std::size_t>(t.row * mixed.size() + t.column)] += t.value;
+    for (int column = 0; column < mixed.size(); ++column) {
+      const double h = 0.5;  // u_i is linear in each p_j (j != i): exact differences
+      p[static_cast<std::size_t>(column)] += h;
+      mixed.expected_utilities(p, moved);
+      p[static_cast<std::size_t>(column)] -= h;
+      for (int row = 0; row < mixed.size(); ++row) {
+        // Vehicle i's own probabilities do not enter u_i: their column is structurally 0.
+        const double slope = (moved[row] - utilities[row]) / h;
+        EXPECT_NEAR(jacobian[static_cast<std::size_t>(row * mixed.size() + column)], slope,
+                    1e-9 * (1 + std::abs(slope)))
+            << trial << " " << row << " " << column;
+      }
+    }
+  }
+}
+
+TEST(MixedProfile, PureProfilesGiveTheirOwnFigures) {
+  const Game game = testing::paper_game(10, 600, 3);
+  const MixedGame mixed(game);
+  const Profile s = game.preferred_profile();
+  const Evaluation e = evaluate(game, s);
+  const MixedFigures f = mixed.expected_figures(mixed.pure(s));
+  EXPECT_NEAR(f.welfare, e.welfare, 1e-9);
+  EXPECT_NEAR(f.potential, e.potential, 1e-9);
+  std::vector<double> u;
+  mixed.expected_utilities(mixed.pure(s), u);
+  for (int i = 0; i < game.vehicle_count(); ++i) EXPECT_NEAR(u[mixed.index(i, s[i])], e.utilities[i], 1e-9);
+  const std::vector<double> uniform = mixed.uniform();
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    EXPECT_DOUBLE_EQ(uniform[mixed.index(i, game.first_slot(i))], 1.0 / game.action_count(i));
+  }
+}
+
+}  // namespace
+}  // namespace platoon
