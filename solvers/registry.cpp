@@ -18,6 +18,9 @@
 #if PLATOON_HAS_FLEET
 #include "solvers/fleet/fleet.hpp"
 #endif
+#if PLATOON_HAS_LOGIT
+#include "solvers/logit/logit.hpp"
+#endif
 
 namespace platoon {
 namespace {
@@ -95,6 +98,9 @@ std::vector<SolverEntry> make_registry() {
 #if PLATOON_HAS_FLEET
   solvers.push_back(fleet_best_response_solver());
   solvers.push_back(fleet_enumerate_solver());
+#endif
+#if PLATOON_HAS_LOGIT
+  solvers.push_back(logit_solver());
 #endif
   return solvers;
 }

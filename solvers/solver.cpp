@@ -50,6 +50,10 @@ std::string to_string(StopReason reason) {
       return "cancelled";
     case StopReason::size_cap:
       return "size-cap";
+    case StopReason::lambda_limit:
+      return "lambda-limit";
+    case StopReason::path_lost:
+      return "path-lost";
   }
   return "unknown";
 }
@@ -146,6 +150,10 @@ std::string StopWatch::message() const {
       return "interrupted";
     case StopReason::size_cap:
       return "size cap reached";
+    case StopReason::lambda_limit:
+      return "largest lambda reached";
+    case StopReason::path_lost:
+      return "the path was lost";
   }
   return "stopped";
 }

@@ -25,9 +25,12 @@ namespace platoon {
 enum class Status { equilibrium, local_optimum, optimal, limit_reached, cycle };
 std::string to_string(Status status);
 
-/// Why a solver stopped before finishing; `none` when it finished.
-enum class StopReason { none, time_limit, node_limit, memory_limit, cancelled, size_cap };
-/// "time-limit", "node-limit", "memory-limit", "cancelled", "size-cap" ("" for none).
+/// Why a solver stopped before finishing; `none` when it finished. `lambda_limit`: a
+/// logit branch reached its largest lambda before its end; `path_lost`: a path follower
+/// could not continue (a singular system, or steps shrunk below the smallest allowed).
+enum class StopReason { none, time_limit, node_limit, memory_limit, cancelled, size_cap, lambda_limit, path_lost };
+/// "time-limit", "node-limit", "memory-limit", "cancelled", "size-cap", "lambda-limit",
+/// "path-lost" ("" for none).
 std::string to_string(StopReason reason);
 
 /// Stopping rules shared by every solver. Zero means no limit.

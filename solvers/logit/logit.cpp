@@ -1,0 +1,215 @@
+// The `logit` solver: its options, its report and the entry point.
+#include "solvers/logit/logit.hpp"
+
+#include <cerrno>
+#include <cstdlib>
+#include <sstream>
+
+#include "model/errors.hpp"
+#include "model/game_state.hpp"
+#include "solvers/best_response/best_response.hpp"
+#include "solvers/report_format.hpp"
+
+namespace platoon {
+namespace {
+
+/// Points whose probabilities the JSON lists in full beyond the requested ones and the
+/// end: all of them while their total stays under this many numbers.
+constexpr double kListedProbabilities = 1e6;
+
+class LogitReport : public SolverReport {
+ public:
+  LogitReport(QreBranch branch, const MixedGame& mixed, bool settled_by_sweeps)
+      : branch_(std::move(branch)), size_(mixed.size()), settled_by_sweeps_(settled_by_sweeps) {
+    for (int i = 0; i < mixed.game().vehicle_count(); ++i) offsets_.push_back(mixed.offset(i));
+  }
+
+  void write_json(const Game& game, nlohmann::ordered_json& solution) const override {
+    const QreBranch& b = branch_;
+    nlohmann::ordered_json out;
+    out["engine"] = "path";
+    out["ended"] = b.ended;
+    out["limit"] = b.end_is_equilibrium ? "pure" : "mixed";
+    out["selected_by"] = settled_by_sweeps_ ? "best-response sweeps from the most likely profile" : "the branch";
+    out["end_lambda"] = b.points.empty() ? 0.0 : b.points.back().lambda;
+    out["payoff_range"] = b.payoff_range;
+    out["steps"] = b.steps;
+    out["turning_points"] = b.turning_points;
+    out["newton_iterations"] = b.newton_iterations;
+    nlohmann::ordered_json settled = nlohmann::ordered_json::object();
+    for (std::size_t i = 0; i < b.settled.size(); ++i) settled[game.vehicle(static_cast<int>(i)).id] = b.settled[i];
+    out["settled"] = settled;
+    const bool all = static_cast<double>(size_) * static_cast<double>(b.points.size()) <= kListedProbabilities;
+    nlohmann::ordered_json points = nlohmann::ordered_json::array();
+    for (std::size_t k = 0; k < b.points.size(); ++k) {
+      const QrePoint& p = b.points[k];
+      nlohmann::ordered_json point{
+          {"lambda", p.lambda}, {"expected_welfare", p.welfare}, {"expected_potential", p.potential},
+          {"regret", p.regret}, {"residual", p.residual},        {"requested", p.requested}};
+      if (all || p.requested || k + 1 == b.points.size()) {
+        nlohmann::ordered_json probabilities = nlohmann::ordered_json::object();
+        for (int i = 0; i < game.vehicle_count(); ++i) {
+          const auto first = static_cast<std::size_t>(offsets_[static_cast<std::size_t>(i)]);
+          probabilities[game.vehicle(i).id] =
+              std::vector<double>(p.p.begin() + static_cast<std::ptrdiff_t>(first),
+                                  p.p.begin() + static_cast<std::ptrdiff_t>(first) + game.action_count(i));
+        }
+        point["probabilities"] = probabilities;
+      }
+      points.push_back(point);
+    }
+    out["points"] = points;
+    if (!b.message.empty()) out["message"] = b.message;
+    solution["logit"] = out;
+  }
+
+  std::vector<std::string> csv_cells(const Game&) const override {
+    const QreBranch& b = branch_;
+    return {b.points.empty() ? "" : format_number(b.points.back().lambda), std::to_string(b.steps),
+            std::to_string(b.turning_points)};
+  }
+
+  void write_text(const Game&, std::ostream& out) const override {
+    const QreBranch& b = branch_;
+    out << "logit branch  " << b.steps << " steps, " << b.turning_points << " turning points, " << b.newton_iterations
+        << " Newton iterations\n";
+    if (b.points.empty()) return;
+    const QrePoint& end = b.points.back();
+    out << "end           lambda = " << format_number(end.lambda) << " 1/$, regret " << format_number(end.regret)
+        << " $ (" << format_number(b.payoff_range) << " $ payoff range), E[W] = " << format_number(end.welfare)
+        << " $\n";
+    out << "selected      "
+        << (b.end_is_equilibrium ? "the most likely profile, a pure NE (checked exactly)"
+                                 : "the branch ends at a mixed NE; departures: best-response sweeps from its most "
+                                   "likely profile")
+        << "\n";
+    for (const QrePoint& p : b.points) {
+      if (!p.requested) continue;
+      out << "lambda " << format_number(p.lambda) << ": E[W] = " << format_number(p.welfare)
+          << " $, E[Phi] = " << format_number(p.potential) << " $, regret " << format_number(p.regret) << " $\n";
+    }
+  }
+
+  std::vector<Profile> claimed_equilibria() const override {
+    if (branch_.ended && branch_.end_is_equilibrium) return {branch_.end_profile};
+    return {};
+  }
+
+  static std::vector<std::string> csv_columns() { return {"logit_lambda", "logit_steps", "logit_turning_points"}; }
+
+ private:
+  QreBranch branch_;
+  std::vector<int> offsets_;
+  int size_;
+  bool settled_by_sweeps_;
+};
+
+/// Best-response sweeps (SPEC §2's order and tie rule) from `s` until none moves: an NE,
+/// since every move raises the potential.
+Profile sweep_from(const Game& game, const Profile& s, StopWatch& watch) {
+  GameState state(game, s);
+  for (bool moved = true; moved && !watch.count_node();) {
+    moved = false;
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      const BestResponse r = state.best_response(i, Objective::utility);
+      if (r.slot != state.slot_of(i)) {
+        state.move(i, r.slot);
+        moved = true;
+      }
+    }
+  }
+  return state.profile();
+}
+
+std::vector<double> parse_lambdas(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    errno = 0;
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0' || errno != 0 || !(x >= 0) || !std::isfinite(x)) {
+      throw InvalidInput("lambdas", "must be comma-separated finite numbers >= 0, got \"" + item + "\"");
+    }
+    out.push_back(x);
+  }
+  return out;
+}
+
+Result solve_logit(const Game& game, const Options& options, const Hooks& hooks) {
+  StopWatch watch(options.limits, hooks.cancel);
+  QreSettings settings;
+  settings.lambdas = parse_lambdas(options.values.get_string("lambdas"));
+  settings.max_lambda = options.values.get_real("max-lambda");
+  settings.end_regret = options.values.get_real("end-regret");
+  settings.first_step = options.values.get_real("first-step");
+  settings.max_step = options.values.get_real("max-step");
+  const MixedGame mixed(game);
+  QreBranch branch = trace_qre_branch(mixed, settings, watch);
+  Result result;
+  bool swept = false;
+  if (branch.ended && branch.end_is_equilibrium) {
+    result.status = Status::equilibrium;
+    result.profile = branch.end_profile;
+  } else if (branch.ended) {
+    result.profile = sweep_from(game, branch.end_profile, watch);
+    swept = true;
+    if (watch.reason() != StopReason::none) {
+      mark_stopped(result, watch, " (in the sweeps from the branch's end)");
+    } else {
+      result.status = Status::equilibrium;
+    }
+  } else {
+    result.status = Status::limit_reached;
+    result.stop = branch.stop == StopReason::none ? StopReason::path_lost : branch.stop;
+    result.message = branch.message;
+    result.profile = branch.end_profile.empty() ? game.preferred_profile() : branch.end_profile;
+  }
+  result.stats.nodes = watch.nodes();
+  result.stats.rounds = branch.steps;
+  result.stats.seconds = watch.seconds();
+  result.report = std::make_shared<LogitReport>(std::move(branch), mixed, swept);
+  return result;
+}
+
+}  // namespace
+
+SolverEntry logit_solver() {
+  SolverEntry entry;
+  entry.name = "logit";
+  entry.description = "the principal branch of logit (quantal response) equilibria and the pure NE it selects";
+  entry.profile_is_equilibrium = true;
+  using Type = OptionSpec::Type;
+  entry.options = {
+      {"engine",
+       "path: predictor-corrector continuation, linear systems by UMFPACK",
+       Type::choice,
+       std::string("path"),
+       0,
+       0,
+       {"path"}},
+      {"lambdas",
+       "report the branch exactly at these lambdas (1/$, comma-separated)",
+       Type::text,
+       std::string(""),
+       0,
+       0,
+       {}},
+      {"max-lambda", "stop (lambda-limit) when lambda passes this before the end", Type::real, 1e12, 0, 1e300, {}},
+      {"end-regret",
+       "end when the mixed regret is below this share of the payoff range and the most likely "
+       "profile is a pure NE",
+       Type::real,
+       1e-8,
+       0,
+       1,
+       {}},
+      {"first-step", "the first step's arclength", Type::real, 0.03, 1e-9, 1e6, {}},
+      {"max-step", "the longest step's arclength", Type::real, 1e6, 1e-9, 1e300, {}}};
+  entry.csv_columns = LogitReport::csv_columns();
+  entry.entry = solve_logit;
+  return entry;
+}
+
+}  // namespace platoon

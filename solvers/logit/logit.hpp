@@ -1,0 +1,67 @@
+#pragma once
+/// Logit (quantal response) equilibria on the compact game: each vehicle plays slot a with
+/// probability proportional to exp(lambda u_i(a, p_-i)). The principal branch from
+/// lambda = 0 (everyone uniform) is traced by predictor-corrector continuation and selects
+/// a pure NE as lambda grows.
+
+#include <string>
+#include <vector>
+
+#include "model/mixed_profile.hpp"
+#include "solvers/registry.hpp"
+
+namespace platoon {
+
+/// One point of the branch.
+struct QrePoint {
+  double lambda = 0;       ///< 1/$
+  std::vector<double> p;   ///< the mixed profile, flat (MixedGame's layout)
+  double welfare = 0;      ///< E[W], $
+  double potential = 0;    ///< E[Phi], $
+  double regret = 0;       ///< max over vehicles of max_a u_i(a) - sum_a p_i(a) u_i(a), $
+  double residual = 0;     ///< max |p_i(a) - softmax(lambda u_i)(a)|
+  bool requested = false;  ///< a lambda of the `lambdas` option, solved exactly there
+};
+
+struct QreSettings {
+  std::vector<double> lambdas;  ///< report the branch exactly at these
+  double max_lambda = 1e12;
+  double end_regret = 1e-8;  ///< of the payoff range
+  double first_step = 0.03;  ///< arclength
+  double max_step = 1e6;
+  double min_step = 1e-10;
+  int max_newton = 8;
+};
+
+/// The traced branch.
+struct QreBranch {
+  std::vector<QrePoint> points;  ///< every accepted step, requested lambdas among them, in path order
+  bool ended = false;            ///< the end criterion held (and every requested lambda was passed)
+  Profile end_profile;           ///< each vehicle's most likely slot at the last point
+  /// end_profile is a pure NE (checked exactly, SPEC's tolerance). When not, the branch
+  /// ends at a mixed NE: some vehicles stay indifferent between slots as lambda grows.
+  bool end_is_equilibrium = false;
+  double payoff_range = 0;      ///< $, what end_regret is relative to
+  std::vector<double> settled;  ///< per vehicle: the lambda from which its most likely slot no longer changes
+  int steps = 0;
+  int turning_points = 0;  ///< where lambda turned back (and forward again)
+  int newton_iterations = 0;
+  StopReason stop = StopReason::none;
+  std::string message;
+};
+
+/// Traces the principal branch in log-probabilities (Turocy's formulation) by arclength
+/// continuation, every tangent and Newton system solved by UMFPACK; turning points are
+/// followed, not jumped. Ends when the mixed regret is below end_regret times the payoff
+/// range (as Gambit's logit does), after the largest requested lambda. Each step counts
+/// one node of `watch`.
+QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch);
+
+/// `logit`: the branch, its points in the solution's payload, `departures` the pure NE it
+/// selects (status `equilibrium`): its end's most likely profile when that is a pure NE;
+/// when the branch ends at a mixed NE, the NE that best-response sweeps reach from that
+/// profile (the report says which). Options `engine`, `lambdas`, `max-lambda`,
+/// `end-regret`, `first-step`, `max-step`.
+SolverEntry logit_solver();
+
+}  // namespace platoon

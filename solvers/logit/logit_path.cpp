@@ -1,0 +1,389 @@
+// The engine `path`: the principal logit branch by arclength continuation in
+// log-probabilities, each linear system solved by UMFPACK.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "model/game_state.hpp"
+#include "solvers/logit/logit.hpp"
+#include "solvers/markov/sparse_lu.hpp"
+
+namespace platoon {
+namespace {
+
+// Step control (Allgower and Georg's tests): the corrector's first move at most this share
+// of the step, each of its moves at most this share of the one before, and consecutive
+// tangents at most acos(kMinCosine) = 8 degrees apart.
+constexpr double kMaxFirstMove = 0.25;
+constexpr double kMaxContraction = 0.5;
+constexpr double kMinCosine = 0.99;
+constexpr double kMaxProbabilityMove = 0.05;
+
+/// The logit equations H(y, c, lambda) = 0 in the unknowns y (log-probabilities, flat),
+/// c (one normaliser per vehicle) and lambda:
+///   y_i(a) - lambda u_i(a, p_-i) + c_i = 0   for every (i, a),
+///   sum_a exp(y_i(a)) - 1 = 0                for every i,
+/// m = n + N equations in m + 1 unknowns. The utilities' slopes in the others' slot
+/// probabilities are sparse (same slot, shared edge), and so is the Jacobian.
+class LogitSystem {
+ public:
+  explicit LogitSystem(const MixedGame& mixed)
+      : mixed_(mixed), n_(mixed.size()), players_(mixed.game().vehicle_count()), m_(n_ + players_) {
+    owner_.resize(static_cast<std::size_t>(n_));
+    for (int i = 0; i < players_; ++i) {
+      for (int a = 0; a < mixed.game().action_count(i); ++a) owner_[static_cast<std::size_t>(mixed.offset(i) + a)] = i;
+    }
+  }
+  int equations() const { return m_; }
+  int lambda_index() const { return m_; }
+
+  /// The start of the branch: everyone uniform at lambda = 0.
+  std::vector<double> start() const {
+    std::vector<double> x(static_cast<std::size_t>(m_ + 1), 0.0);
+    for (int k = 0; k < n_; ++k) {
+      const double count = mixed_.game().action_count(owner_[static_cast<std::size_t>(k)]);
+      x[static_cast<std::size_t>(k)] = -std::log(count);
+      x[static_cast<std::size_t>(n_ + owner_[static_cast<std::size_t>(k)])] = std::log(count);
+    }
+    return x;
+  }
+
+  /// p, u, the slopes and H at x; returns whether every row is within its tolerance.
+  bool evaluate(const std::vector<double>& x) {
+    const double lambda = x[static_cast<std::size_t>(m_)];
+    p_.resize(static_cast<std::size_t>(n_));
+    for (int k = 0; k < n_; ++k) p_[static_cast<std::size_t>(k)] = std::exp(x[static_cast<std::size_t>(k)]);
+    mixed_.expected_utilities(p_, u_, &cross_);
+    h_.assign(static_cast<std::size_t>(m_), 0.0);
+    bool within = true;
+    for (int k = 0; k < n_; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      const double y = x[kk];
+      const double lu = lambda * u_[kk];
+      h_[kk] = y - lu + x[static_cast<std::size_t>(n_ + owner_[kk])];
+      // Rounding of the terms themselves: at large lambda, y and lambda u are large.
+      within = within && std::abs(h_[kk]) <= 1e-12 * (1 + std::abs(y) + std::abs(lu));
+      h_[static_cast<std::size_t>(n_ + owner_[kk])] += p_[kk];
+    }
+    for (int i = 0; i < players_; ++i) {
+      double& row = h_[static_cast<std::size_t>(n_ + i)];
+      row -= 1;
+      within = within && std::abs(row) <= 1e-13;
+    }
+    return within;
+  }
+
+  /// J at the last evaluated point into `a` (rows 0..m-1), with its lambda column when
+  /// `lambda_column`.
+  void add_jacobian(SparseMatrix& a, double lambda, bool lambda_column) const {
+    for (int k = 0; k < n_; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      a.add(k, k, 1.0);
+      a.add(k, n_ + owner_[kk], 1.0);
+      if (lambda_column) a.add(k, m_, -u_[kk]);
+      a.add(n_ + owner_[kk], k, p_[kk]);
+    }
+    for (const CrossTerm& t : cross_)
+      a.add(t.row, t.column, -lambda * t.value * p_[static_cast<std::size_t>(t.column)]);
+  }
+
+  const std::vector<double>& residuals() const { return h_; }
+  const std::vector<double>& probabilities() const { return p_; }
+  const std::vector<double>& utilities() const { return u_; }
+
+ private:
+  const MixedGame& mixed_;
+  int n_, players_, m_;
+  std::vector<int> owner_;
+  std::vector<double> p_, u_, h_;
+  std::vector<CrossTerm> cross_;
+};
+
+double norm2(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s);
+}
+
+/// What UMFPACK may use: the process's limit (it estimates its peak before allocating).
+std::size_t solver_bytes(const StopWatch& watch) {
+  return watch.limits().memory_bytes == 0 ? std::numeric_limits<std::size_t>::max() : watch.limits().memory_bytes;
+}
+
+/// The augmented system [J; t^T] z = b.
+std::vector<double> solve_augmented(const LogitSystem& system, double lambda, const std::vector<double>& t,
+                                    const std::vector<double>& b, const StopWatch& watch) {
+  const int m = system.equations();
+  SparseMatrix a(m + 1);
+  system.add_jacobian(a, lambda, true);
+  for (int k = 0; k <= m; ++k) {
+    if (t[static_cast<std::size_t>(k)] != 0) a.add(m, k, t[static_cast<std::size_t>(k)]);
+  }
+  return a.solve(b, solver_bytes(watch));
+}
+
+/// The unit tangent at the last evaluated point, oriented along `previous`.
+std::vector<double> tangent(const LogitSystem& system, double lambda, const std::vector<double>& previous,
+                            const StopWatch& watch) {
+  std::vector<double> e(previous.size(), 0.0);
+  e.back() = 1;
+  std::vector<double> z = solve_augmented(system, lambda, previous, e, watch);
+  const double length = norm2(z);
+  for (double& x : z) x /= length;
+  return z;
+}
+
+/// Figures of the point at the last evaluation of `system`.
+QrePoint point_of(const MixedGame& mixed, const LogitSystem& system, double lambda, bool requested) {
+  const Game& g = mixed.game();
+  QrePoint out;
+  out.lambda = lambda;
+  out.p = system.probabilities();
+  out.requested = requested;
+  const MixedFigures f = mixed.expected_figures(out.p);
+  out.welfare = f.welfare;
+  out.potential = f.potential;
+  const std::vector<double>& u = system.utilities();
+  for (int i = 0; i < g.vehicle_count(); ++i) {
+    const int first = mixed.offset(i);
+    const int k = g.action_count(i);
+    double best = -1e300, mean = 0, top = -1e300;
+    for (int a = 0; a < k; ++a) {
+      const auto idx = static_cast<std::size_t>(first + a);
+      best = std::max(best, u[idx]);
+      mean += out.p[idx] * u[idx];
+      top = std::max(top, lambda * u[idx]);
+    }
+    out.regret = std::max(out.regret, best - mean);
+    double z = 0;
+    for (int a = 0; a < k; ++a) z += std::exp(lambda * u[static_cast<std::size_t>(first + a)] - top);
+    for (int a = 0; a < k; ++a) {
+      const auto idx = static_cast<std::size_t>(first + a);
+      out.residual = std::max(out.residual, std::abs(out.p[idx] - std::exp(lambda * u[idx] - top) / z));
+    }
+  }
+  return out;
+}
+
+Profile most_likely(const MixedGame& mixed, const std::vector<double>& p) {
+  const Game& g = mixed.game();
+  Profile s(static_cast<std::size_t>(g.vehicle_count()));
+  for (int i = 0; i < g.vehicle_count(); ++i) {
+    int best = g.first_slot(i);
+    for (int a = g.first_slot(i); a <= g.last_slot(i); ++a) {
+      // Exact ties (a vehicle indifferent for ever, e.g. between two slots it values the
+      // same) go to the earliest slot, whatever the rounding of 0.5 against 0.5.
+      if (p[static_cast<std::size_t>(mixed.index(i, a))] > p[static_cast<std::size_t>(mixed.index(i, best))] + 1e-9) {
+        best = a;
+      }
+    }
+    s[static_cast<std::size_t>(i)] = best;
+  }
+  return s;
+}
+
+bool is_equilibrium(const Game& game, const Profile& s) {
+  const GameState state(game, s);
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    if (state.best_response(i, Objective::utility).slot != s[static_cast<std::size_t>(i)]) return false;
+  }
+  return true;
+}
+
+/// The largest utility any vehicle can make minus the smallest: what regrets are relative to.
+double payoff_range(const Game& g) {
+  double save = 0, cost = 0;
+  for (int i = 0; i < g.vehicle_count(); ++i) {
+    save = std::max(save, g.best_share(g.vehicle_count()) * g.path_length(i));
+    cost = std::max({cost, g.deviation(i, g.first_slot(i)), g.deviation(i, g.last_slot(i))});
+  }
+  return save + cost;
+}
+
+/// Newton at fixed lambda from x (the square system without the lambda column).
+bool solve_at_lambda(LogitSystem& system, std::vector<double>& x, const StopWatch& watch) {
+  const int m = system.equations();
+  const double lambda = x[static_cast<std::size_t>(m)];
+  for (int it = 0; it < 30; ++it) {
+    if (system.evaluate(x)) return true;
+    SparseMatrix a(m);
+    system.add_jacobian(a, lambda, false);
+    std::vector<double> b = system.residuals();
+    for (double& v : b) v = -v;
+    std::vector<double> step;
+    try {
+      step = a.solve(b, solver_bytes(watch));
+    } catch (const SparseTooLarge&) {
+      throw;
+    } catch (const std::runtime_error&) {
+      return false;
+    }
+    for (int k = 0; k < m; ++k) x[static_cast<std::size_t>(k)] += step[static_cast<std::size_t>(k)];
+  }
+  return system.evaluate(x);
+}
+
+}  // namespace
+
+QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch) {
+  const Game& game = mixed.game();
+  QreBranch branch;
+  branch.payoff_range = payoff_range(game);
+  const double range = branch.payoff_range > 0 ? branch.payoff_range : 1.0;
+  std::vector<double> targets = settings.lambdas;
+  std::sort(targets.begin(), targets.end());
+  const double last_target = targets.empty() ? 0 : targets.back();
+
+  LogitSystem system(mixed);
+  const int m = system.equations();
+  const auto lam = static_cast<std::size_t>(m);
+  // Unknowns, the Jacobian's entries and UMFPACK's factors: refuse before allocating.
+  const std::size_t estimate = static_cast<std::size_t>(mixed.size()) * 400 + 4096;
+  if (watch.would_exceed_memory(estimate) || watch.should_stop()) {
+    branch.stop = watch.reason();
+    branch.message = watch.message();
+    return branch;
+  }
+  std::vector<double> x = system.start();
+  (void)system.evaluate(x);
+  std::vector<double> t(x.size(), 0.0);
+  t[lam] = 1;
+  std::vector<int> last_argmax;
+  std::vector<double> changed_at(static_cast<std::size_t>(game.vehicle_count()), 0.0);
+  const auto record = [&](QrePoint point) {
+    const Profile s = most_likely(mixed, point.p);
+    if (last_argmax.empty()) last_argmax.assign(s.begin(), s.end());
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      if (s[static_cast<std::size_t>(i)] != last_argmax[static_cast<std::size_t>(i)]) {
+        last_argmax[static_cast<std::size_t>(i)] = s[static_cast<std::size_t>(i)];
+        changed_at[static_cast<std::size_t>(i)] = point.lambda;
+      }
+    }
+    branch.points.push_back(std::move(point));
+  };
+  const auto finish = [&](StopReason stop, const std::string& message) {
+    branch.stop = stop;
+    branch.message = message;
+    branch.end_profile = most_likely(mixed, branch.points.back().p);
+    branch.end_is_equilibrium = is_equilibrium(game, branch.end_profile);
+    branch.settled = changed_at;
+    return branch;
+  };
+
+  try {
+    t = tangent(system, 0.0, t, watch);
+    record(point_of(mixed, system, 0.0, !targets.empty() && targets.front() == 0));
+    double h = settings.first_step;
+    for (;;) {
+      if (watch.count_node() || watch.should_stop()) return finish(watch.reason(), watch.message());
+      // Predictor along the tangent, corrector by Newton on [H; t.(x - predicted)] = 0.
+      std::vector<double> predicted(x.size());
+      for (std::size_t k = 0; k < x.size(); ++k) predicted[k] = x[k] + h * t[k];
+      std::vector<double> corrected = predicted;
+      bool converged = false;
+      int iterations = 0;
+      double previous_move = 0;
+      for (; iterations < settings.max_newton; ++iterations) {
+        const bool within = system.evaluate(corrected);
+        double offset = 0;
+        for (std::size_t k = 0; k < x.size(); ++k) offset += t[k] * (corrected[k] - predicted[k]);
+        if (within && std::abs(offset) <= 1e-12 * (1 + h)) {
+          converged = true;
+          break;
+        }
+        std::vector<double> b = system.residuals();
+        b.push_back(offset);
+        for (double& v : b) v = -v;
+        std::vector<double> step;
+        try {
+          step = solve_augmented(system, corrected[lam], t, b, watch);
+        } catch (const SparseTooLarge&) {
+          throw;
+        } catch (const std::runtime_error&) {
+          break;  // singular here: a shorter step
+        }
+        const double move = norm2(step);
+        // A corrector that moves far against the step, or contracts slowly, may be
+        // converging to another branch near by: the step is retried shorter.
+        if ((iterations == 0 && move > std::max(kMaxFirstMove * h, 1e-10)) ||
+            (iterations > 0 && move > kMaxContraction * previous_move)) {
+          break;
+        }
+        previous_move = move;
+        for (std::size_t k = 0; k < x.size(); ++k) corrected[k] += step[k];
+      }
+      branch.newton_iterations += iterations;
+      if (!converged || !std::isfinite(corrected[lam])) {
+        h /= 2;
+        if (h < settings.min_step) {
+          return finish(StopReason::path_lost, "the path was lost at lambda " + std::to_string(x[lam]) +
+                                                   ": the corrector failed down to the smallest step");
+        }
+        continue;
+      }
+      const std::vector<double> next_t = tangent(system, corrected[lam], t, watch);
+      double cosine = 0;
+      for (std::size_t k = 0; k < t.size(); ++k) cosine += t[k] * next_t[k];
+      // Where the branch bends sharply (near a turning point, or where another branch
+      // passes close), a long step could cut the corner onto the other branch.
+      // In log-probabilities a jump to a nearby branch can look smooth (the dominated
+      // slots' coordinates swamp the norm), but the probabilities themselves jump: no step
+      // may move any probability by more than kMaxProbabilityMove.
+      double p_move = 0;
+      for (std::size_t k = 0; k < static_cast<std::size_t>(mixed.size()); ++k) {
+        p_move = std::max(p_move, std::abs(std::exp(corrected[k]) - std::exp(x[k])));
+      }
+      if ((cosine < kMinCosine || p_move > kMaxProbabilityMove) && h > settings.min_step) {
+        h /= 2;
+        continue;
+      }
+      ++branch.steps;
+      if ((next_t[lam] > 0) != (t[lam] > 0)) ++branch.turning_points;
+      // Requested lambdas crossed by this step, solved exactly there, in path order.
+      const double from = x[lam], to = corrected[lam];
+      std::vector<double> crossed;
+      for (double target : targets) {
+        if ((from < target && target <= to) || (to <= target && target < from)) crossed.push_back(target);
+      }
+      if (to < from) std::reverse(crossed.begin(), crossed.end());
+      for (double target : crossed) {
+        std::vector<double> at(x.size());
+        const double w = (target - from) / (to - from);
+        for (std::size_t k = 0; k < x.size(); ++k) at[k] = x[k] + w * (corrected[k] - x[k]);
+        at[lam] = target;
+        if (solve_at_lambda(system, at, watch)) record(point_of(mixed, system, target, true));
+      }
+      (void)system.evaluate(corrected);
+      x = corrected;
+      t = next_t;
+      record(point_of(mixed, system, x[lam], false));
+      const QrePoint& here = branch.points.back();
+      if (x[lam] >= last_target && here.regret <= settings.end_regret * range) {
+        branch.ended = true;
+        return finish(StopReason::none, "");
+      }
+      if (x[lam] >= settings.max_lambda) {
+        return finish(StopReason::lambda_limit,
+                      "lambda reached max-lambda " + std::to_string(settings.max_lambda) + " before the end regret");
+      }
+      h = std::min(settings.max_step, iterations <= 2 ? 2 * h : iterations <= 4 ? 1.25 * h : 0.75 * h);
+    }
+  } catch (const SparseTooLarge& e) {
+    if (branch.points.empty()) {
+      branch.stop = StopReason::memory_limit;
+      branch.message = e.what();
+      return branch;
+    }
+    return finish(StopReason::memory_limit, e.what());
+  } catch (const std::runtime_error& e) {
+    // A singular tangent system: the branch bifurcates or the game is degenerate here.
+    if (branch.points.empty()) {
+      branch.stop = StopReason::path_lost;
+      branch.message = e.what();
+      return branch;
+    }
+    return finish(StopReason::path_lost, std::string("the path was lost: ") + e.what());
+  }
+}
+
+}  // namespace platoon
