@@ -5,6 +5,9 @@
 namespace platoon {
 namespace {
 
+/// A flat index (int, as MixedGame hands them out) as a vector subscript.
+std::size_t slot_index(int k) { return static_cast<std::size_t>(k); }
+
 /// The distribution of a count, times one more independent Bernoulli(q) member.
 void add_member(std::vector<double>& d, double q) {
   d.push_back(0);
@@ -58,7 +61,7 @@ std::vector<double> MixedGame::uniform() const {
   std::vector<double> p(static_cast<std::size_t>(size_));
   for (int i = 0; i < game_->vehicle_count(); ++i) {
     const int k = game_->action_count(i);
-    for (int a = 0; a < k; ++a) p[static_cast<std::size_t>(offset(i) + a)] = 1.0 / k;
+    for (int a = 0; a < k; ++a) p[slot_index(offset(i) + a)] = 1.0 / k;
   }
   return p;
 }

@@ -78,6 +78,10 @@ class LogitReport : public SolverReport {
     out << "end           lambda = " << format_number(end.lambda) << " 1/$, regret " << format_number(end.regret)
         << " $ (" << format_number(b.payoff_range) << " $ payoff range), E[W] = " << format_number(end.welfare)
         << " $\n";
+    if (!b.ended) {
+      out << "not ended     " << b.message << "\n";
+      return;
+    }
     out << "selected      "
         << (b.end_is_equilibrium ? "the most likely profile, a pure NE (checked exactly)"
                                  : "the branch ends at a mixed NE; departures: best-response sweeps from its most "

@@ -11,6 +11,9 @@
 namespace platoon {
 namespace {
 
+/// A flat index (int, as MixedGame hands them out) as a vector subscript.
+std::size_t slot_index(int k) { return static_cast<std::size_t>(k); }
+
 // Step control (Allgower and Georg's tests): the corrector's first move at most this share
 // of the step, each of its moves at most this share of the one before, and consecutive
 // tangents at most acos(kMinCosine) = 8 degrees apart.
@@ -31,7 +34,7 @@ class LogitSystem {
       : mixed_(mixed), n_(mixed.size()), players_(mixed.game().vehicle_count()), m_(n_ + players_) {
     owner_.resize(static_cast<std::size_t>(n_));
     for (int i = 0; i < players_; ++i) {
-      for (int a = 0; a < mixed.game().action_count(i); ++a) owner_[static_cast<std::size_t>(mixed.offset(i) + a)] = i;
+      for (int a = 0; a < mixed.game().action_count(i); ++a) owner_[slot_index(mixed.offset(i) + a)] = i;
     }
   }
   int equations() const { return m_; }
@@ -43,7 +46,7 @@ class LogitSystem {
     for (int k = 0; k < n_; ++k) {
       const double count = mixed_.game().action_count(owner_[static_cast<std::size_t>(k)]);
       x[static_cast<std::size_t>(k)] = -std::log(count);
-      x[static_cast<std::size_t>(n_ + owner_[static_cast<std::size_t>(k)])] = std::log(count);
+      x[slot_index(n_ + owner_[slot_index(k)])] = std::log(count);
     }
     return x;
   }
@@ -60,13 +63,13 @@ class LogitSystem {
       const auto kk = static_cast<std::size_t>(k);
       const double y = x[kk];
       const double lu = lambda * u_[kk];
-      h_[kk] = y - lu + x[static_cast<std::size_t>(n_ + owner_[kk])];
+      h_[kk] = y - lu + x[slot_index(n_ + owner_[kk])];
       // Rounding of the terms themselves: at large lambda, y and lambda u are large.
       within = within && std::abs(h_[kk]) <= 1e-12 * (1 + std::abs(y) + std::abs(lu));
-      h_[static_cast<std::size_t>(n_ + owner_[kk])] += p_[kk];
+      h_[slot_index(n_ + owner_[kk])] += p_[kk];
     }
     for (int i = 0; i < players_; ++i) {
-      double& row = h_[static_cast<std::size_t>(n_ + i)];
+      double& row = h_[slot_index(n_ + i)];
       row -= 1;
       within = within && std::abs(row) <= 1e-13;
     }
@@ -149,16 +152,16 @@ QrePoint point_of(const MixedGame& mixed, const LogitSystem& system, double lamb
     const int k = g.action_count(i);
     double best = -1e300, mean = 0, top = -1e300;
     for (int a = 0; a < k; ++a) {
-      const auto idx = static_cast<std::size_t>(first + a);
+      const auto idx = slot_index(first + a);
       best = std::max(best, u[idx]);
       mean += out.p[idx] * u[idx];
       top = std::max(top, lambda * u[idx]);
     }
     out.regret = std::max(out.regret, best - mean);
     double z = 0;
-    for (int a = 0; a < k; ++a) z += std::exp(lambda * u[static_cast<std::size_t>(first + a)] - top);
+    for (int a = 0; a < k; ++a) z += std::exp(lambda * u[slot_index(first + a)] - top);
     for (int a = 0; a < k; ++a) {
-      const auto idx = static_cast<std::size_t>(first + a);
+      const auto idx = slot_index(first + a);
       out.residual = std::max(out.residual, std::abs(out.p[idx] - std::exp(lambda * u[idx] - top) / z));
     }
   }
