@@ -115,8 +115,10 @@ platoon_solver_family(markov SOURCES solvers/markov/revision_chain.cpp solvers/m
 platoon_solver_family(fleet SOURCES solvers/fleet/fleet_response.cpp solvers/fleet/fleet_dynamics.cpp
                       solvers/fleet/fleet_enumerate.cpp DEPENDS enumeration markov)
 
-# Logit equilibria: the path follower solves its systems with the markov family's UMFPACK.
-platoon_solver_family(logit SOURCES solvers/logit/logit.cpp solvers/logit/logit_path.cpp DEPENDS markov)
+# Logit equilibria: the path follower solves its systems with the markov family's UMFPACK;
+# a mixed limit is settled by the best-response family's sweeps.
+platoon_solver_family(logit SOURCES solvers/logit/logit.cpp solvers/logit/logit_path.cpp
+                      DEPENDS markov best_response)
 
 # The study library: experiments over many instances, shared by the command, the fuzz
 # target, the tests and the benchmarks.

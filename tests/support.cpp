@@ -19,6 +19,21 @@ std::string slurp(const std::string& path) {
   return buffer.str();
 }
 
+std::vector<std::vector<std::string>> csv_rows(const std::string& text) {
+  std::vector<std::vector<std::string>> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream l(line);
+    while (std::getline(l, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    out.push_back(cells);
+  }
+  return out;
+}
+
 Instance random_small_instance(Rng& rng, int max_vehicles, int max_nodes) {
   const int nodes = 2 + static_cast<int>(rng.below(static_cast<std::uint64_t>(max_nodes - 1)));
   std::vector<RoadSegment> segments;

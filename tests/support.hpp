@@ -2,6 +2,7 @@
 // Helpers shared by the tests: small random games of every kind the model allows.
 
 #include <string>
+#include <vector>
 
 #include "model/game.hpp"
 #include "model/generator.hpp"
@@ -30,6 +31,9 @@ bool has_engine(const std::string& name);
 
 /// A file's bytes ("" when it cannot be read).
 std::string slurp(const std::string& path);
+/// The rows of a CSV text, each split at its commas (no cell holds one; an empty last
+/// cell is kept).
+std::vector<std::vector<std::string>> csv_rows(const std::string& text);
 
 /// Number of profiles (product of action counts).
 long long profile_count(const Game& game);

@@ -58,8 +58,8 @@ int next_slot(const Game& game, GameState& state, int i, Objective objective, co
 
 /// Sweeps until one changes nothing or `watch` says stop. Each sweep is one node.
 Result run_sweeps(const Game& game, const SweepSettings& settings, const Hooks& hooks, Objective objective,
-                  Status converged, StopWatch& watch) {
-  GameState state(game, game.preferred_profile());
+                  Status converged, StopWatch& watch, const Profile& start) {
+  GameState state(game, start);
   Result result;
   const bool record = settings.trace || hooks.on_move;
   double potential = record ? evaluate(game, state.profile()).potential : 0.0;
@@ -124,7 +124,7 @@ SolverEntry sweep_solver(std::string name, std::string description, Objective ob
   entry.entry = [objective, converged](const Game& game, const Options& options, const Hooks& hooks) {
     StopWatch watch(options.limits, hooks.cancel);
     const SweepSettings settings{options.values.get_bool("incremental"), options.trace};
-    Result r = run_sweeps(game, settings, hooks, objective, converged, watch);
+    Result r = run_sweeps(game, settings, hooks, objective, converged, watch, game.preferred_profile());
     r.stats.nodes = watch.nodes();
     return r;
   };
@@ -143,9 +143,10 @@ SolverEntry cooperative_local_solver() {
                       Status::local_optimum);
 }
 
-Result sweep_dynamics(const Game& game, Objective objective, StopWatch& watch) {
+Result sweep_dynamics(const Game& game, Objective objective, StopWatch& watch, const Profile* start) {
   return run_sweeps(game, SweepSettings{}, Hooks{}, objective,
-                    objective == Objective::utility ? Status::equilibrium : Status::local_optimum, watch);
+                    objective == Objective::utility ? Status::equilibrium : Status::local_optimum, watch,
+                    start != nullptr ? *start : game.preferred_profile());
 }
 
 }  // namespace platoon

@@ -18,7 +18,7 @@ SolverEntry cooperative_local_solver();
 
 /// The same sweeps run inside another solver, under that solver's watch (its limits and
 /// cancel flag hold; each sweep counts one node). `objective` utility is Algorithm 1,
-/// welfare the cooperative search.
-Result sweep_dynamics(const Game& game, Objective objective, StopWatch& watch);
+/// welfare the cooperative search. They start from `start` when given (s = t otherwise).
+Result sweep_dynamics(const Game& game, Objective objective, StopWatch& watch, const Profile* start = nullptr);
 
 }  // namespace platoon

@@ -6,7 +6,6 @@
 #include <sstream>
 
 #include "model/errors.hpp"
-#include "model/game_state.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/report_format.hpp"
 
@@ -108,23 +107,6 @@ class LogitReport : public SolverReport {
   bool settled_by_sweeps_;
 };
 
-/// Best-response sweeps (SPEC §2's order and tie rule) from `s` until none moves: an NE,
-/// since every move raises the potential.
-Profile sweep_from(const Game& game, const Profile& s, StopWatch& watch) {
-  GameState state(game, s);
-  for (bool moved = true; moved && !watch.count_node();) {
-    moved = false;
-    for (int i = 0; i < game.vehicle_count(); ++i) {
-      const BestResponse r = state.best_response(i, Objective::utility);
-      if (r.slot != state.slot_of(i)) {
-        state.move(i, r.slot);
-        moved = true;
-      }
-    }
-  }
-  return state.profile();
-}
-
 std::vector<double> parse_lambdas(const std::string& text) {
   std::vector<double> out;
   std::stringstream in(text);
@@ -157,9 +139,10 @@ Result solve_logit(const Game& game, const Options& options, const Hooks& hooks)
     result.status = Status::equilibrium;
     result.profile = branch.end_profile;
   } else if (branch.ended) {
-    result.profile = sweep_from(game, branch.end_profile, watch);
+    const Result swept_to = sweep_dynamics(game, Objective::utility, watch, &branch.end_profile);
+    result.profile = swept_to.profile;
     swept = true;
-    if (watch.reason() != StopReason::none) {
+    if (swept_to.status == Status::limit_reached) {
       mark_stopped(result, watch, " (in the sweeps from the branch's end)");
     } else {
       result.status = Status::equilibrium;

@@ -21,24 +21,9 @@ namespace fs = std::filesystem;
 
 using testing::slurp;
 
-std::vector<std::vector<std::string>> rows_of(const std::string& text) {
-  std::vector<std::vector<std::string>> out;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream l(line);
-    while (std::getline(l, cell, ',')) cells.push_back(cell);
-    if (!line.empty() && line.back() == ',') cells.emplace_back();
-    out.push_back(cells);
-  }
-  return out;
-}
-
 /// runs.csv without the timing column, for byte comparisons.
 std::string without_timing(const std::string& text) {
-  const auto rows = rows_of(text);
+  const auto rows = testing::csv_rows(text);
   const std::size_t seconds =
       static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), "seconds") - rows[0].begin());
   std::string out;
@@ -74,7 +59,7 @@ class Study : public ::testing::Test {
 TEST_F(Study, WritesTheHeaderAndOneRowPerInstanceAndSolver) {
   const StudyOutcome o = run("a", 2);
   EXPECT_FALSE(o.interrupted);
-  const auto rows = rows_of(slurp(base_ / "a" / "runs.csv"));
+  const auto rows = testing::csv_rows(slurp(base_ / "a" / "runs.csv"));
   ASSERT_EQ(rows.size(), 1 + 2 * 3 * 5u);
   EXPECT_EQ(rows[0], runs_columns(config_));
   for (std::size_t k = 1; k < rows.size(); ++k) EXPECT_EQ(rows[k].size(), runs_columns(config_).size()) << k;
@@ -83,12 +68,12 @@ TEST_F(Study, WritesTheHeaderAndOneRowPerInstanceAndSolver) {
   EXPECT_TRUE(fs::exists(base_ / "a" / "evolution.csv"));
   EXPECT_FALSE(fs::exists(base_ / "a" / "INCOMPLETE"));
   // summary: one line per alpha x solver, plus the header
-  EXPECT_EQ(rows_of(slurp(base_ / "a" / "summary.csv")).size(), 1 + 2 * 5u);
+  EXPECT_EQ(testing::csv_rows(slurp(base_ / "a" / "summary.csv")).size(), 1 + 2 * 5u);
 }
 
 TEST_F(Study, EveryEquilibriumRowIsAnEquilibrium) {
   run("a", 2);
-  const auto rows = rows_of(slurp(base_ / "a" / "runs.csv"));
+  const auto rows = testing::csv_rows(slurp(base_ / "a" / "runs.csv"));
   auto col = [&](const char* name) {
     return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
   };
@@ -116,8 +101,8 @@ TEST_F(Study, SameBytesWhateverTheThreadCount) {
   EXPECT_EQ(without_timing(slurp(base_ / "one" / "runs.csv")), without_timing(slurp(base_ / "two" / "runs.csv")));
   EXPECT_EQ(slurp(base_ / "one" / "evolution.csv"), slurp(base_ / "two" / "evolution.csv"));
   // The summaries too, but for the timing columns (the last two).
-  const auto a = rows_of(slurp(base_ / "one" / "summary.csv"));
-  const auto b = rows_of(slurp(base_ / "two" / "summary.csv"));
+  const auto a = testing::csv_rows(slurp(base_ / "one" / "summary.csv"));
+  const auto b = testing::csv_rows(slurp(base_ / "two" / "summary.csv"));
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
     ASSERT_EQ(a[k].size(), b[k].size());
@@ -139,7 +124,7 @@ TEST_F(Study, InterruptedRunResumesToTheSameRows) {
   EXPECT_FALSE(fs::exists(base_ / "resumed" / "summary.csv"));
 
   // Simulate a stop in the middle of writing a row: 7 rows and half of the 8th.
-  const auto lines = rows_of(full);
+  const auto lines = testing::csv_rows(full);
   std::string partial;
   std::istringstream in(full);
   std::string line;
@@ -169,7 +154,7 @@ TEST_F(Study, ResumeRecomputesRowsWhoseInstanceOrProgramChanged) {
   config_ = parse_study_config(R"({"format": "platoon-study/1", "solvers": ["best-response", "optimum"]})");
   config_.instances_dir = files.string();
   EXPECT_EQ(run("out", 1).resumed, 0u);
-  const auto before = rows_of(slurp(base_ / "out" / "runs.csv"));
+  const auto before = testing::csv_rows(slurp(base_ / "out" / "runs.csv"));
   const auto col = [&](const char* name) {
     return static_cast<std::size_t>(std::find(before[0].begin(), before[0].end(), name) - before[0].begin());
   };
@@ -186,7 +171,7 @@ TEST_F(Study, ResumeRecomputesRowsWhoseInstanceOrProgramChanged) {
   const StudyOutcome edited = run("out", 1);
   EXPECT_EQ(edited.resumed, 2u);
   EXPECT_EQ(edited.changed, 2u);
-  const auto after = rows_of(slurp(base_ / "out" / "runs.csv"));
+  const auto after = testing::csv_rows(slurp(base_ / "out" / "runs.csv"));
   ASSERT_EQ(after.size(), before.size());
   EXPECT_EQ(after[1][col("welfare")], before[1][col("welfare")]);  // g1 untouched
   EXPECT_NE(after[3][col("fingerprint")], before[3][col("fingerprint")]);
@@ -259,7 +244,7 @@ TEST_F(Study, InstanceFilesAreCheckedUpFrontAndGroupedByName) {
   EXPECT_NE(warnings.str().find("left out 1 files"), std::string::npos) << warnings.str();
   EXPECT_FALSE(fs::exists(base_ / "skipped" / "evolution.csv")) << "the paper's example has nothing to do with files";
   // Two groups of two files each, not one pool of four.
-  const auto summary = rows_of(slurp(base_ / "skipped" / "summary.csv"));
+  const auto summary = testing::csv_rows(slurp(base_ / "skipped" / "summary.csv"));
   ASSERT_EQ(summary.size(), 3u);
   EXPECT_EQ(summary[1][2], "high");
   EXPECT_EQ(summary[1][4], "2");
@@ -316,7 +301,7 @@ TEST_F(Study, OwnersSplitTheSameTrucksAndTheSummaryComparesBothGames) {
   EXPECT_EQ(again.fleets, config_.fleets);
   EXPECT_EQ(again.fleet_split, "destination");
   run("owners", 2);
-  const auto rows = rows_of(slurp((base_ / "owners" / "runs.csv").string()));
+  const auto rows = testing::csv_rows(slurp((base_ / "owners" / "runs.csv").string()));
   const auto column = [&](const char* name) {
     return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
   };
@@ -338,7 +323,7 @@ TEST_F(Study, OwnersSplitTheSameTrucksAndTheSummaryComparesBothGames) {
       EXPECT_EQ(row[column("poa")], "1");
     }
   }
-  const auto fleets = rows_of(slurp((base_ / "owners" / "fleets.csv").string()));
+  const auto fleets = testing::csv_rows(slurp((base_ / "owners" / "fleets.csv").string()));
   ASSERT_EQ(fleets.size(), 3u);
   EXPECT_EQ(fleets[0][1], "fleets");
   EXPECT_EQ(fleets[1][1], "1");
@@ -365,7 +350,7 @@ TEST_F(Study, SolverOptionsAndLabelsGiveTheirOwnRowsAndLimitsAreCountedByStatus)
                 {"solver": "optimum", "label": "optimum-milp", "options": {"engine": "milp"}}],
     "limits": {"nodes": 3}})");
   const StudyOutcome o = run("opts", 1);
-  const auto rows = rows_of(slurp(base_ / "opts" / "runs.csv"));
+  const auto rows = testing::csv_rows(slurp(base_ / "opts" / "runs.csv"));
   ASSERT_EQ(rows.size(), 1 + 2 * 3u);
   auto col = [&](const char* name) {
     return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());

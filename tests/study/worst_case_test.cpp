@@ -217,23 +217,9 @@ fs::path temp_dir(const std::string& name) {
   return d;
 }
 
-std::vector<std::vector<std::string>> csv_rows(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream l(line);
-    while (std::getline(l, cell, ',')) cells.push_back(cell);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
 /// Every worst.csv row of `dir`: its instance file, re-solved, gives exactly its value.
 int check_worst_files(const fs::path& dir) {
-  const auto rows = csv_rows(testing::slurp((dir / "worst.csv").string()));
+  const auto rows = testing::csv_rows(testing::slurp((dir / "worst.csv").string()));
   EXPECT_GE(rows.size(), 2u) << dir;
   int checked = 0;
   for (std::size_t k = 1; k < rows.size(); ++k) {
@@ -277,8 +263,8 @@ TEST(WorstCase, WorstInstancesReSolvedFromTheirFilesGiveTheReportedValue) {
   run.output_dir = one.string();
   run.threads = 1;
   (void)run_search(c, run);
-  const auto a = csv_rows(testing::slurp((out / "runs.csv").string()));
-  const auto b = csv_rows(testing::slurp((one / "runs.csv").string()));
+  const auto a = testing::csv_rows(testing::slurp((out / "runs.csv").string()));
+  const auto b = testing::csv_rows(testing::slurp((one / "runs.csv").string()));
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
     for (std::size_t col : {0, 1, 2, 3, 4, 6, 7, 8}) EXPECT_EQ(a[k][col], b[k][col]) << k << "," << col;
