@@ -1,5 +1,7 @@
 #include "model/mixed_profile.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <unordered_map>
 
 namespace platoon {
@@ -50,8 +52,23 @@ MixedGame::MixedGame(const Game& game) : game_(&game) {
       for (std::size_t k = 0; k < path.size(); ++k) {
         const long long key = static_cast<long long>(path[k]) * slots + s;
         auto [it, fresh] = cell_of.emplace(key, static_cast<int>(cells_.size()));
-        if (fresh) cells_.push_back({s, lengths[k], {}});
+        if (fresh) cells_.push_back({s, lengths[k], {}, {}});
         cells_[static_cast<std::size_t>(it->second)].members.push_back(i);
+      }
+    }
+  }
+  // The pairs that meet in some cell, each once however many edges they share.
+  std::unordered_map<long long, int> pair_of;
+  for (Cell& cell : cells_) {
+    const std::size_t k = cell.members.size();
+    cell.pairs.reserve(k * (k - 1) / 2);
+    for (std::size_t a = 0; a < k; ++a) {
+      for (std::size_t b = a + 1; b < k; ++b) {
+        const int first = index(cell.members[a], cell.slot), second = index(cell.members[b], cell.slot);
+        const long long key = static_cast<long long>(first) * size_ + second;
+        auto [it, fresh] = pair_of.emplace(key, static_cast<int>(pairs_.size()));
+        if (fresh) pairs_.push_back({first, second});
+        cell.pairs.push_back(it->second);
       }
     }
   }
@@ -73,31 +90,56 @@ std::vector<double> MixedGame::pure(const Profile& profile) const {
 }
 
 void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<double>& utilities,
-                                   std::vector<CrossTerm>* cross) const {
+                                   std::vector<double>* slopes) const {
   const Game& g = *game_;
   utilities.assign(static_cast<std::size_t>(size_), 0.0);
-  if (cross != nullptr) cross->clear();
-  std::vector<double> all, without_i, without_ij;
+  if (slopes != nullptr) slopes->assign(pairs_.size(), 0.0);
+  std::vector<double> all, without, without_two, weight;
   for (const Cell& cell : cells_) {
+    const std::size_t k = cell.members.size();
     all.assign(1, 1.0);
     for (int j : cell.members) add_member(all, p[static_cast<std::size_t>(index(j, cell.slot))]);
-    for (int i : cell.members) {
-      const int row = index(i, cell.slot);
-      remove_member(all, p[static_cast<std::size_t>(row)], without_i);
-      // i's saving per metre on this edge: f(1 + the others there).
-      double value = 0;
-      for (std::size_t m = 0; m < without_i.size(); ++m) value += without_i[m] * g.saving(static_cast<int>(m) + 1);
-      utilities[static_cast<std::size_t>(row)] += cell.length * value;
-      if (cross == nullptr) continue;
-      for (int j : cell.members) {
-        if (j == i) continue;
-        const int column = index(j, cell.slot);
-        remove_member(without_i, p[static_cast<std::size_t>(column)], without_ij);
+    // Row a of `without`: the count of the others without member a (k entries, 0..k-1).
+    without.resize(k * k);
+    weight.resize(k);
+    std::vector<double> row;
+    for (std::size_t a = 0; a < k; ++a) {
+      const auto flat = static_cast<std::size_t>(index(cell.members[a], cell.slot));
+      remove_member(all, p[flat], row);
+      std::copy(row.begin(), row.end(), without.begin() + static_cast<std::ptrdiff_t>(a * k));
+      // a's saving per metre on this edge: f(1 + the others there).
+      double value = 0, step = 0;
+      for (std::size_t m = 0; m < k; ++m) value += row[m] * g.saving(static_cast<int>(m) + 1);
+      // The last term (all k there) is the one the partial fractions cancel: left out.
+      for (std::size_t m = 0; m + 1 < k; ++m) {
+        step += row[m] * (g.saving(static_cast<int>(m) + 2) - g.saving(static_cast<int>(m) + 1));
+      }
+      utilities[flat] += cell.length * value;
+      weight[a] = step;
+    }
+    if (slopes == nullptr) continue;
+    // The slope of pair (a, b) is E[f(2 + X) - f(1 + X)], X the count without both. Since
+    // the count without a is (without both) * [1 - p_b, p_b], the partial fractions of
+    // 1 / ((1 - p_a + p_a z)(1 - p_b + p_b z)) give it from the two single removals:
+    // (p_a w_a - p_b w_b) / (p_a - p_b), O(1) per pair. Where p_a and p_b are close that
+    // difference cancels, and the pair is removed directly instead (O(k)).
+    std::size_t next = 0;
+    for (std::size_t a = 0; a < k; ++a) {
+      const double pa = p[static_cast<std::size_t>(index(cell.members[a], cell.slot))];
+      for (std::size_t b = a + 1; b < k; ++b) {
+        const double pb = p[static_cast<std::size_t>(index(cell.members[b], cell.slot))];
         double slope = 0;
-        for (std::size_t m = 0; m < without_ij.size(); ++m) {
-          slope += without_ij[m] * (g.saving(static_cast<int>(m) + 2) - g.saving(static_cast<int>(m) + 1));
+        if (std::abs(pa - pb) > 1e-3 * std::max(pa, pb)) {
+          slope = (pa * weight[a] - pb * weight[b]) / (pa - pb);
+        } else {
+          row.assign(without.begin() + static_cast<std::ptrdiff_t>(a * k),
+                     without.begin() + static_cast<std::ptrdiff_t>((a + 1) * k));
+          remove_member(row, pb, without_two);
+          for (std::size_t m = 0; m < without_two.size(); ++m) {
+            slope += without_two[m] * (g.saving(static_cast<int>(m) + 2) - g.saving(static_cast<int>(m) + 1));
+          }
         }
-        if (slope != 0) cross->push_back({row, column, cell.length * slope});
+        (*slopes)[static_cast<std::size_t>(cell.pairs[next++])] += cell.length * slope;
       }
     }
   }

@@ -10,12 +10,13 @@
 
 namespace platoon {
 
-/// d u_i(s) / d p_j(s): vehicle j's probability of slot s moves vehicle i's expected
-/// utility of the same slot (and of no other), when they share an edge.
-struct CrossTerm {
-  int row;     ///< flat index of (i, s)
-  int column;  ///< flat index of (j, s)
-  double value;
+/// Two vehicles that may meet at one slot on a shared edge: the flat indices of (i, s) and
+/// (j, s), i before j in file order. Vehicle j's probability of slot s moves vehicle i's
+/// expected utility of the same slot (and of no other), and by the exact potential
+/// d u_i(s) / d p_j(s) = d u_j(s) / d p_i(s): one slope per pair.
+struct SlotPair {
+  int first;
+  int second;
 };
 
 /// The expected figures of a mixed profile.
@@ -44,12 +45,14 @@ class MixedGame {
   /// The pure profile as a mixed one.
   std::vector<double> pure(const Profile& profile) const;
 
+  /// Every pair whose slope can be nonzero, fixed by the game (the Jacobian's pattern).
+  const std::vector<SlotPair>& slot_pairs() const { return pairs_; }
   /// u_i(s) against the others' mix, for every (i, s): the expected utility of vehicle i
-  /// playing s for sure. With `cross`, also every nonzero d u_i(s) / d p_j(s) (j != i;
-  /// entries of one (i, j, s) may come several times, once per shared edge: sum them).
-  /// O(sum over (edge, slot) of k^2), k the vehicles that may be there; O(k^3) with cross.
+  /// playing s for sure. With `slopes`, also d u_i(s) / d p_j(s) for each of slot_pairs().
+  /// O(sum over (edge, slot) of k^2), k the vehicles that may be there, with or without
+  /// slopes (up to O(k^3) where many of them play the slot with nearly equal probability).
   void expected_utilities(const std::vector<double>& p, std::vector<double>& utilities,
-                          std::vector<CrossTerm>* cross = nullptr) const;
+                          std::vector<double>* slopes = nullptr) const;
   /// E[W], E[Phi], E[F], E[D] of the mixed profile.
   MixedFigures expected_figures(const std::vector<double>& p) const;
 
@@ -58,11 +61,13 @@ class MixedGame {
     int slot;
     double length;             ///< d(e)
     std::vector<int> members;  ///< vehicles whose window holds the slot and whose path has the edge
+    std::vector<int> pairs;    ///< members a < b (positions) in row order: the index into pairs_
   };
   const Game* game_;
   std::vector<int> offset_;
   int size_ = 0;
   std::vector<Cell> cells_;
+  std::vector<SlotPair> pairs_;
 };
 
 }  // namespace platoon

@@ -56,7 +56,7 @@ class LogitSystem {
     const double lambda = x[static_cast<std::size_t>(m_)];
     p_.resize(static_cast<std::size_t>(n_));
     for (int k = 0; k < n_; ++k) p_[static_cast<std::size_t>(k)] = std::exp(x[static_cast<std::size_t>(k)]);
-    mixed_.expected_utilities(p_, u_, &cross_);
+    mixed_.expected_utilities(p_, u_, &slopes_);
     h_.assign(static_cast<std::size_t>(m_), 0.0);
     bool within = true;
     for (int k = 0; k < n_; ++k) {
@@ -86,9 +86,19 @@ class LogitSystem {
       if (lambda_column) a.add(k, m_, -u_[kk]);
       a.add(n_ + owner_[kk], k, p_[kk]);
     }
-    for (const CrossTerm& t : cross_)
-      a.add(t.row, t.column, -lambda * t.value * p_[static_cast<std::size_t>(t.column)]);
+    const std::vector<SlotPair>& pairs = mixed_.slot_pairs();
+    for (std::size_t e = 0; e < pairs.size(); ++e) {
+      const SlotPair pair = pairs[e];
+      a.add(pair.first, pair.second, -lambda * slopes_[e] * p_[slot_index(pair.second)]);
+      a.add(pair.second, pair.first, -lambda * slopes_[e] * p_[slot_index(pair.first)]);
+    }
   }
+
+  /// The orderings of the bordered system and of the square one at fixed lambda: their
+  /// patterns stay put along the path (the tangent row's zeros aside), so each is
+  /// analysed once.
+  SymbolicCache& bordered_analysis() const { return bordered_analysis_; }
+  SymbolicCache& square_analysis() const { return square_analysis_; }
 
   const std::vector<double>& residuals() const { return h_; }
   const std::vector<double>& probabilities() const { return p_; }
@@ -99,7 +109,8 @@ class LogitSystem {
   int n_, players_, m_;
   std::vector<int> owner_;
   std::vector<double> p_, u_, h_;
-  std::vector<CrossTerm> cross_;
+  std::vector<double> slopes_;
+  mutable SymbolicCache bordered_analysis_, square_analysis_;
 };
 
 double norm2(const std::vector<double>& v) {
@@ -122,7 +133,7 @@ std::vector<double> solve_augmented(const LogitSystem& system, double lambda, co
   for (int k = 0; k <= m; ++k) {
     if (t[static_cast<std::size_t>(k)] != 0) a.add(m, k, t[static_cast<std::size_t>(k)]);
   }
-  return a.solve(b, solver_bytes(watch));
+  return a.solve(b, solver_bytes(watch), nullptr, &system.bordered_analysis());
 }
 
 /// The unit tangent at the last evaluated point, oriented along `previous`.
@@ -215,7 +226,7 @@ bool solve_at_lambda(LogitSystem& system, std::vector<double>& x, const StopWatc
     for (double& v : b) v = -v;
     std::vector<double> step;
     try {
-      step = a.solve(b, solver_bytes(watch));
+      step = a.solve(b, solver_bytes(watch), nullptr, &system.square_analysis());
     } catch (const SparseTooLarge&) {
       throw;
     } catch (const std::runtime_error&) {

@@ -17,6 +17,25 @@ class SparseTooLarge : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// UMFPACK's symbolic analysis (the fill-reducing ordering) of the last pattern solved
+/// with it: a sequence of systems with one pattern and new values (Newton's, along a
+/// path) analyses it once. Not shared between threads.
+class SymbolicCache {
+ public:
+  SymbolicCache() = default;
+  SymbolicCache(const SymbolicCache&) = delete;
+  SymbolicCache& operator=(const SymbolicCache&) = delete;
+  ~SymbolicCache();
+  int analyses() const { return analyses_; }
+
+ private:
+  friend class SparseMatrix;
+  std::vector<std::int64_t> columns_, rows_;  ///< the pattern analysed, compressed columns
+  void* symbolic_ = nullptr;
+  double peak_bytes_ = 0;
+  int analyses_ = 0;
+};
+
 /// A square matrix as (row, column, value) entries; duplicates are summed.
 class SparseMatrix {
  public:
@@ -32,7 +51,9 @@ class SparseMatrix {
   /// std::runtime_error when the matrix is singular or UMFPACK fails otherwise. `rcond`,
   /// when given, receives UMFPACK's estimate of the reciprocal condition number (smallest
   /// over largest pivot magnitude): near 1e-16, the answer has no correct digit left.
-  std::vector<double> solve(const std::vector<double>& b, std::size_t max_bytes, double* rcond = nullptr) const;
+  /// With `cache`, the analysis is reused when the pattern is the cached one.
+  std::vector<double> solve(const std::vector<double>& b, std::size_t max_bytes, double* rcond = nullptr,
+                            SymbolicCache* cache = nullptr) const;
 
  private:
   std::int64_t n_;

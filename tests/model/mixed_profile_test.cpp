@@ -103,17 +103,43 @@ TEST(MixedProfile, ThePotentialsSlopesAreTheExpectedUtilities) {
   }
 }
 
-TEST(MixedProfile, CrossTermsAreTheUtilitiesSlopes) {
+/// Each vehicle's slots weighted 1, 1 + 1e-6, 1 + 1e-4 or 1 + 1e-2 at random: pairs whose
+/// probabilities are equal or nearly so, where the slopes' partial fractions would cancel.
+std::vector<double> nearly_tied_mix(const MixedGame& mixed, Rng& rng) {
+  const Game& g = mixed.game();
+  std::vector<double> p(static_cast<std::size_t>(mixed.size()));
+  const double weights[] = {1, 1 + 1e-6, 1 + 1e-4, 1 + 1e-2};
+  for (int i = 0; i < g.vehicle_count(); ++i) {
+    const int k = g.action_count(i);
+    double total = 0;
+    for (int a = 0; a < k; ++a) {
+      double& x = p[static_cast<std::size_t>(mixed.offset(i) + a)];
+      x = weights[rng.below(4)];
+      total += x;
+    }
+    for (int a = 0; a < k; ++a) p[static_cast<std::size_t>(mixed.offset(i) + a)] /= total;
+  }
+  return p;
+}
+
+TEST(MixedProfile, SlopesAreTheUtilitiesSlopes) {
   Rng rng(1618);
-  for (int trial = 0; trial < 100; ++trial) {
-    const Game game(testing::random_small_instance(rng, 5, 6));
+  for (int trial = 0; trial < 150; ++trial) {
+    const Game game(testing::random_small_instance(rng, 7, 6));
     const MixedGame mixed(game);
-    std::vector<double> p = random_mix(mixed, rng);
+    // Interior and partly pure mixes; uniform ones (every pair tied); nearly tied ones.
+    std::vector<double> p = trial % 3 == 0   ? random_mix(mixed, rng)
+                            : trial % 3 == 1 ? mixed.uniform()
+                                             : nearly_tied_mix(mixed, rng);
     std::vector<double> utilities, moved;
-    std::vector<CrossTerm> cross;
-    mixed.expected_utilities(p, utilities, &cross);
+    std::vector<double> slopes;
+    mixed.expected_utilities(p, utilities, &slopes);
     std::vector<double> jacobian(static_cast<std::size_t>(mixed.size() * mixed.size()), 0.0);
-    for (const CrossTerm& t : cross) jacobian[static_cast<std::size_t>(t.row * mixed.size() + t.column)] += t.value;
+    for (std::size_t e = 0; e < slopes.size(); ++e) {
+      const SlotPair pair = mixed.slot_pairs()[e];
+      jacobian[static_cast<std::size_t>(pair.first * mixed.size() + pair.second)] += slopes[e];
+      jacobian[static_cast<std::size_t>(pair.second * mixed.size() + pair.first)] += slopes[e];
+    }
     for (int column = 0; column < mixed.size(); ++column) {
       const double h = 0.5;  // u_i is linear in each p_j (j != i): exact differences
       p[static_cast<std::size_t>(column)] += h;
