@@ -117,8 +117,26 @@ platoon_solver_family(fleet SOURCES solvers/fleet/fleet_response.cpp solvers/fle
 
 # Logit equilibria: the path follower solves its systems with the markov family's UMFPACK;
 # a mixed limit is settled by the best-response family's sweeps.
-platoon_solver_family(logit SOURCES solvers/logit/logit.cpp solvers/logit/logit_path.cpp
+platoon_solver_family(logit SOURCES solvers/logit/logit.cpp solvers/logit/logit_path.cpp solvers/logit/qre_points.cpp
                       DEPENDS markov best_response)
+# Its engine ipopt (Debian coinor-libipopt-dev) behind its own option; only
+# solvers/logit/logit_ipopt.cpp sees Ipopt's headers.
+option(PLATOON_WITH_IPOPT "Build the logit solver's engine ipopt (Ipopt)" ON)
+if(PLATOON_WITH_IPOPT AND TARGET platoon_family_logit)
+  # Linked as libipopt alone, not with pkg-config's list: that names Debian's sequential
+  # MUMPS directly, whose libdmumps_seq exports dummy MPI_Init, MPI_Comm_rank, MPI_Finalize
+  # and MPI_Wtime. Ahead of libmpi among the program's own libraries they took the study's
+  # MPI calls (mpirun runs hung). Loaded through libipopt, MUMPS comes after libmpi.
+  pkg_check_modules(PLATOON_IPOPT REQUIRED ipopt)
+  find_library(PLATOON_LIB_ipopt ipopt REQUIRED HINTS ${PLATOON_IPOPT_LIBRARY_DIRS})
+  target_sources(platoon_family_logit PRIVATE solvers/logit/logit_ipopt.cpp)
+  target_include_directories(platoon_family_logit SYSTEM PRIVATE ${PLATOON_IPOPT_INCLUDE_DIRS})
+  target_compile_options(platoon_family_logit PRIVATE ${PLATOON_IPOPT_CFLAGS_OTHER})
+  target_link_libraries(platoon_family_logit PRIVATE ${PLATOON_LIB_ipopt})
+  target_compile_definitions(platoon_family_logit PRIVATE PLATOON_WITH_IPOPT=1)
+elseif(TARGET platoon_family_logit)
+  message(STATUS "platoon: the logit engine ipopt left out (PLATOON_WITH_IPOPT is OFF)")
+endif()
 
 # The study library: experiments over many instances, shared by the command, the fuzz
 # target, the tests and the benchmarks.

@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev googletest  # tests
   libbenchmark-dev         # bench/
   coinor-libcbc-dev        # MILP engine of the exact solvers
+  coinor-libipopt-dev      # Ipopt: the logit solver's engine ipopt
   libsuitesparse-dev       # UMFPACK: the Markov chains of the dynamics
   libopenmpi-dev openmpi-bin  # studies over MPI ranks (mpirun)
   libnlopt-cxx-dev         # NLopt: the worst-case instance search's global algorithms

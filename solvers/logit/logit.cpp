@@ -18,15 +18,18 @@ constexpr double kListedProbabilities = 1e6;
 
 class LogitReport : public SolverReport {
  public:
-  LogitReport(QreBranch branch, const MixedGame& mixed, bool settled_by_sweeps)
-      : branch_(std::move(branch)), size_(mixed.size()), settled_by_sweeps_(settled_by_sweeps) {
+  LogitReport(std::string engine, QreBranch branch, const MixedGame& mixed, bool settled_by_sweeps)
+      : engine_(std::move(engine)),
+        branch_(std::move(branch)),
+        size_(mixed.size()),
+        settled_by_sweeps_(settled_by_sweeps) {
     for (int i = 0; i < mixed.game().vehicle_count(); ++i) offsets_.push_back(mixed.offset(i));
   }
 
   void write_json(const Game& game, nlohmann::ordered_json& solution) const override {
     const QreBranch& b = branch_;
     nlohmann::ordered_json out;
-    out["engine"] = "path";
+    out["engine"] = engine_;
     out["ended"] = b.ended;
     out["limit"] = b.end_is_equilibrium ? "pure" : "mixed";
     out["selected_by"] = settled_by_sweeps_ ? "best-response sweeps from the most likely profile" : "the branch";
@@ -34,7 +37,13 @@ class LogitReport : public SolverReport {
     out["payoff_range"] = b.payoff_range;
     out["steps"] = b.steps;
     out["turning_points"] = b.turning_points;
-    out["newton_iterations"] = b.newton_iterations;
+    if (engine_ == "path") {
+      out["newton_iterations"] = b.newton_iterations;
+    } else {
+      out["ipopt_iterations"] = b.newton_iterations;
+      out["polished"] = b.polished;
+      out["jumps"] = b.jumps;
+    }
     nlohmann::ordered_json settled = nlohmann::ordered_json::object();
     for (std::size_t i = 0; i < b.settled.size(); ++i) settled[game.vehicle(static_cast<int>(i)).id] = b.settled[i];
     out["settled"] = settled;
@@ -70,8 +79,13 @@ class LogitReport : public SolverReport {
 
   void write_text(const Game&, std::ostream& out) const override {
     const QreBranch& b = branch_;
-    out << "logit branch  " << b.steps << " steps, " << b.turning_points << " turning points, " << b.newton_iterations
-        << " Newton iterations\n";
+    if (engine_ == "path") {
+      out << "logit branch  " << b.steps << " steps, " << b.turning_points << " turning points, " << b.newton_iterations
+          << " Newton iterations\n";
+    } else {
+      out << "logit grid    " << b.steps << " lambdas by Ipopt, " << b.newton_iterations << " Ipopt iterations, "
+          << b.polished << " answers polished by Newton, " << b.jumps << " jumps\n";
+    }
     if (b.points.empty()) return;
     const QrePoint& end = b.points.back();
     out << "end           lambda = " << format_number(end.lambda) << " 1/$, regret " << format_number(end.regret)
@@ -101,6 +115,7 @@ class LogitReport : public SolverReport {
   static std::vector<std::string> csv_columns() { return {"logit_lambda", "logit_steps", "logit_turning_points"}; }
 
  private:
+  std::string engine_;
   QreBranch branch_;
   std::vector<int> offsets_;
   int size_;
@@ -131,8 +146,16 @@ Result solve_logit(const Game& game, const Options& options, const Hooks& hooks)
   settings.end_regret = options.values.get_real("end-regret");
   settings.first_step = options.values.get_real("first-step");
   settings.max_step = options.values.get_real("max-step");
+  settings.grid_first = options.values.get_real("grid-first");
+  settings.grid_ratio = options.values.get_real("grid-ratio");
+  const std::string engine = options.values.get_string("engine");
   const MixedGame mixed(game);
+#ifdef PLATOON_WITH_IPOPT
+  QreBranch branch =
+      engine == "ipopt" ? maximise_qre_grid(mixed, settings, watch) : trace_qre_branch(mixed, settings, watch);
+#else
   QreBranch branch = trace_qre_branch(mixed, settings, watch);
+#endif
   Result result;
   bool swept = false;
   if (branch.ended && branch.end_is_equilibrium) {
@@ -156,7 +179,7 @@ Result solve_logit(const Game& game, const Options& options, const Hooks& hooks)
   result.stats.nodes = watch.nodes();
   result.stats.rounds = branch.steps;
   result.stats.seconds = watch.seconds();
-  result.report = std::make_shared<LogitReport>(std::move(branch), mixed, swept);
+  result.report = std::make_shared<LogitReport>(engine, std::move(branch), mixed, swept);
   return result;
 }
 
@@ -170,12 +193,21 @@ SolverEntry logit_solver() {
   using Type = OptionSpec::Type;
   entry.options = {
       {"engine",
-       "path: predictor-corrector continuation, linear systems by UMFPACK",
+#ifdef PLATOON_WITH_IPOPT
+       "path: predictor-corrector continuation, linear systems by UMFPACK; ipopt: the entropy-regularised "
+       "potential maximised by Ipopt on a grid of lambdas, warm-started",
+#else
+       "path: predictor-corrector continuation, linear systems by UMFPACK (this build has no ipopt)",
+#endif
        Type::choice,
        std::string("path"),
        0,
        0,
+#ifdef PLATOON_WITH_IPOPT
+       {"path", "ipopt"}},
+#else
        {"path"}},
+#endif
       {"lambdas",
        "report the branch exactly at these lambdas (1/$, comma-separated)",
        Type::text,
@@ -192,8 +224,10 @@ SolverEntry logit_solver() {
        0,
        1,
        {}},
-      {"first-step", "the first step's arclength", Type::real, 0.03, 1e-9, 1e6, {}},
-      {"max-step", "the longest step's arclength", Type::real, 1e6, 1e-9, 1e300, {}}};
+      {"first-step", "the first step's arclength (path)", Type::real, 0.03, 1e-9, 1e6, {}},
+      {"max-step", "the longest step's arclength (path)", Type::real, 1e6, 1e-9, 1e300, {}},
+      {"grid-first", "the first lambda of the grid after 0 (ipopt)", Type::real, 0.01, 1e-12, 1e300, {}},
+      {"grid-ratio", "the ratio of consecutive lambdas of the grid (ipopt)", Type::real, 1.25, 1.0001, 1e6, {}}};
   entry.csv_columns = LogitReport::csv_columns();
   entry.entry = solve_logit;
   return entry;

@@ -31,6 +31,10 @@ struct QreSettings {
   double max_step = 1e6;
   double min_step = 1e-10;
   int max_newton = 8;
+  // The engine ipopt's grid: first lambda, ratio of consecutive ones, Ipopt's tolerance.
+  double grid_first = 0.01;
+  double grid_ratio = 1.25;
+  double ipopt_tolerance = 1e-9;
 };
 
 /// The traced branch.
@@ -44,8 +48,10 @@ struct QreBranch {
   double payoff_range = 0;      ///< $, what end_regret is relative to
   std::vector<double> settled;  ///< per vehicle: the lambda from which its most likely slot no longer changes
   int steps = 0;
-  int turning_points = 0;  ///< where lambda turned back (and forward again)
-  int newton_iterations = 0;
+  int turning_points = 0;     ///< where lambda turned back (and forward again)
+  int newton_iterations = 0;  ///< path: the corrector's; ipopt: Ipopt's iterations
+  int polished = 0;           ///< ipopt: points whose answer Newton had to polish
+  int jumps = 0;              ///< ipopt: moves of more than 0.05 in a probability between lambdas 1e-7 apart
   StopReason stop = StopReason::none;
   std::string message;
 };
@@ -56,6 +62,14 @@ struct QreBranch {
 /// range (as Gambit's logit does), after the largest requested lambda. Each step counts
 /// one node of `watch`.
 QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch);
+
+/// The engine `ipopt`: at lambda = 0, each requested lambda and a geometric grid, the logit
+/// equilibrium as a local maximiser of E_p[Phi] + (1/lambda) sum_i H(p_i), by Ipopt,
+/// warm-started from the previous lambda's. Where the principal branch turns back, such a
+/// maximiser cannot follow it and jumps to another. Ipopt runs one solve at a time per
+/// process (a lock): Ipopt 3.11 with MUMPS is not thread-safe. Each Ipopt iteration counts
+/// one node of `watch`. Only in builds with PLATOON_WITH_IPOPT.
+QreBranch maximise_qre_grid(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch);
 
 /// `logit`: the branch, its points in the solution's payload, `departures` the pure NE it
 /// selects (status `equilibrium`): its end's most likely profile when that is a pure NE;

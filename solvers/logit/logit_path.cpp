@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "model/game_state.hpp"
 #include "solvers/logit/logit.hpp"
+#include "solvers/logit/qre_points.hpp"
 #include "solvers/markov/sparse_lu.hpp"
 
 namespace platoon {
@@ -149,69 +149,7 @@ std::vector<double> tangent(const LogitSystem& system, double lambda, const std:
 
 /// Figures of the point at the last evaluation of `system`.
 QrePoint point_of(const MixedGame& mixed, const LogitSystem& system, double lambda, bool requested) {
-  const Game& g = mixed.game();
-  QrePoint out;
-  out.lambda = lambda;
-  out.p = system.probabilities();
-  out.requested = requested;
-  const MixedFigures f = mixed.expected_figures(out.p);
-  out.welfare = f.welfare;
-  out.potential = f.potential;
-  const std::vector<double>& u = system.utilities();
-  for (int i = 0; i < g.vehicle_count(); ++i) {
-    const int first = mixed.offset(i);
-    const int k = g.action_count(i);
-    double best = -1e300, mean = 0, top = -1e300;
-    for (int a = 0; a < k; ++a) {
-      const auto idx = slot_index(first + a);
-      best = std::max(best, u[idx]);
-      mean += out.p[idx] * u[idx];
-      top = std::max(top, lambda * u[idx]);
-    }
-    out.regret = std::max(out.regret, best - mean);
-    double z = 0;
-    for (int a = 0; a < k; ++a) z += std::exp(lambda * u[slot_index(first + a)] - top);
-    for (int a = 0; a < k; ++a) {
-      const auto idx = slot_index(first + a);
-      out.residual = std::max(out.residual, std::abs(out.p[idx] - std::exp(lambda * u[idx] - top) / z));
-    }
-  }
-  return out;
-}
-
-Profile most_likely(const MixedGame& mixed, const std::vector<double>& p) {
-  const Game& g = mixed.game();
-  Profile s(static_cast<std::size_t>(g.vehicle_count()));
-  for (int i = 0; i < g.vehicle_count(); ++i) {
-    int best = g.first_slot(i);
-    for (int a = g.first_slot(i); a <= g.last_slot(i); ++a) {
-      // Exact ties (a vehicle indifferent for ever, e.g. between two slots it values the
-      // same) go to the earliest slot, whatever the rounding of 0.5 against 0.5.
-      if (p[static_cast<std::size_t>(mixed.index(i, a))] > p[static_cast<std::size_t>(mixed.index(i, best))] + 1e-9) {
-        best = a;
-      }
-    }
-    s[static_cast<std::size_t>(i)] = best;
-  }
-  return s;
-}
-
-bool is_equilibrium(const Game& game, const Profile& s) {
-  const GameState state(game, s);
-  for (int i = 0; i < game.vehicle_count(); ++i) {
-    if (state.best_response(i, Objective::utility).slot != s[static_cast<std::size_t>(i)]) return false;
-  }
-  return true;
-}
-
-/// The largest utility any vehicle can make minus the smallest: what regrets are relative to.
-double payoff_range(const Game& g) {
-  double save = 0, cost = 0;
-  for (int i = 0; i < g.vehicle_count(); ++i) {
-    save = std::max(save, g.best_share(g.vehicle_count()) * g.path_length(i));
-    cost = std::max({cost, g.deviation(i, g.first_slot(i)), g.deviation(i, g.last_slot(i))});
-  }
-  return save + cost;
+  return qre_point(mixed, system.probabilities(), system.utilities(), lambda, requested);
 }
 
 /// Newton at fixed lambda from x (the square system without the lambda column).
@@ -239,6 +177,29 @@ bool solve_at_lambda(LogitSystem& system, std::vector<double>& x, const StopWatc
 
 }  // namespace
 
+bool polish_qre(const MixedGame& mixed, double lambda, std::vector<double>& p, const StopWatch& watch) {
+  LogitSystem system(mixed);
+  const int m = system.equations();
+  std::vector<double> x(static_cast<std::size_t>(m + 1));
+  std::vector<double> u;
+  mixed.expected_utilities(p, u);
+  const Game& game = mixed.game();
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    // Each normaliser from the vehicle's most likely slot, whose equation then holds.
+    int top = mixed.offset(i);
+    for (int a = 0; a < game.action_count(i); ++a) {
+      const int k = mixed.offset(i) + a;
+      x[slot_index(k)] = std::log(std::max(p[slot_index(k)], 1e-300));
+      if (p[slot_index(k)] > p[slot_index(top)]) top = k;
+    }
+    x[slot_index(mixed.size() + i)] = lambda * u[slot_index(top)] - x[slot_index(top)];
+  }
+  x[static_cast<std::size_t>(m)] = lambda;
+  if (!solve_at_lambda(system, x, watch)) return false;
+  p = system.probabilities();
+  return true;
+}
+
 QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch) {
   const Game& game = mixed.game();
   QreBranch branch;
@@ -262,27 +223,9 @@ QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, 
   (void)system.evaluate(x);
   std::vector<double> t(x.size(), 0.0);
   t[lam] = 1;
-  std::vector<int> last_argmax;
-  std::vector<double> changed_at(static_cast<std::size_t>(game.vehicle_count()), 0.0);
-  const auto record = [&](QrePoint point) {
-    const Profile s = most_likely(mixed, point.p);
-    if (last_argmax.empty()) last_argmax.assign(s.begin(), s.end());
-    for (int i = 0; i < game.vehicle_count(); ++i) {
-      if (s[static_cast<std::size_t>(i)] != last_argmax[static_cast<std::size_t>(i)]) {
-        last_argmax[static_cast<std::size_t>(i)] = s[static_cast<std::size_t>(i)];
-        changed_at[static_cast<std::size_t>(i)] = point.lambda;
-      }
-    }
-    branch.points.push_back(std::move(point));
-  };
-  const auto finish = [&](StopReason stop, const std::string& message) {
-    branch.stop = stop;
-    branch.message = message;
-    branch.end_profile = most_likely(mixed, branch.points.back().p);
-    branch.end_is_equilibrium = is_equilibrium(game, branch.end_profile);
-    branch.settled = changed_at;
-    return branch;
-  };
+  BranchRecorder recorder(mixed, branch);
+  const auto record = [&](QrePoint point) { recorder.record(std::move(point)); };
+  const auto finish = [&](StopReason stop, const std::string& message) { return recorder.finish(stop, message); };
 
   try {
     t = tangent(system, 0.0, t, watch);
@@ -290,9 +233,26 @@ QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, 
     double h = settings.first_step;
     for (;;) {
       if (watch.count_node() || watch.should_stop()) return finish(watch.reason(), watch.message());
-      // Predictor along the tangent, corrector by Newton on [H; t.(x - predicted)] = 0.
+      // A requested lambda within the predictor's reach: the step lands on it exactly (the
+      // predictor to it along the tangent, the corrector on the hyperplane lambda = aim),
+      // so that each crossing is solved on the sheet the path is on, also by a fold.
+      double aim = std::numeric_limits<double>::quiet_NaN();
+      const double reach = x[lam] + h * t[lam];
+      for (double target : targets) {
+        const bool ahead = t[lam] > 0 ? (x[lam] < target && target <= reach) : (reach <= target && target < x[lam]);
+        if (ahead && (std::isnan(aim) || std::abs(target - x[lam]) < std::abs(aim - x[lam]))) aim = target;
+      }
+      const bool aimed = !std::isnan(aim);
+      const double step = aimed ? (aim - x[lam]) / t[lam] : h;
+      std::vector<double> row = t;
+      if (aimed) {
+        std::fill(row.begin(), row.end(), 0.0);
+        row[lam] = 1;
+      }
+      // Predictor along the tangent, corrector by Newton on [H; row.(x - predicted)] = 0.
       std::vector<double> predicted(x.size());
-      for (std::size_t k = 0; k < x.size(); ++k) predicted[k] = x[k] + h * t[k];
+      for (std::size_t k = 0; k < x.size(); ++k) predicted[k] = x[k] + step * t[k];
+      if (aimed) predicted[lam] = aim;
       std::vector<double> corrected = predicted;
       bool converged = false;
       int iterations = 0;
@@ -300,31 +260,31 @@ QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, 
       for (; iterations < settings.max_newton; ++iterations) {
         const bool within = system.evaluate(corrected);
         double offset = 0;
-        for (std::size_t k = 0; k < x.size(); ++k) offset += t[k] * (corrected[k] - predicted[k]);
-        if (within && std::abs(offset) <= 1e-12 * (1 + h)) {
+        for (std::size_t k = 0; k < x.size(); ++k) offset += row[k] * (corrected[k] - predicted[k]);
+        if (within && std::abs(offset) <= 1e-12 * (1 + step)) {
           converged = true;
           break;
         }
         std::vector<double> b = system.residuals();
         b.push_back(offset);
         for (double& v : b) v = -v;
-        std::vector<double> step;
+        std::vector<double> move;
         try {
-          step = solve_augmented(system, corrected[lam], t, b, watch);
+          move = solve_augmented(system, corrected[lam], row, b, watch);
         } catch (const SparseTooLarge&) {
           throw;
         } catch (const std::runtime_error&) {
           break;  // singular here: a shorter step
         }
-        const double move = norm2(step);
+        const double length = norm2(move);
         // A corrector that moves far against the step, or contracts slowly, may be
         // converging to another branch near by: the step is retried shorter.
-        if ((iterations == 0 && move > std::max(kMaxFirstMove * h, 1e-10)) ||
-            (iterations > 0 && move > kMaxContraction * previous_move)) {
+        if ((iterations == 0 && length > std::max(kMaxFirstMove * std::abs(step), 1e-10)) ||
+            (iterations > 0 && length > kMaxContraction * previous_move)) {
           break;
         }
-        previous_move = move;
-        for (std::size_t k = 0; k < x.size(); ++k) corrected[k] += step[k];
+        previous_move = length;
+        for (std::size_t k = 0; k < x.size(); ++k) corrected[k] += move[k];
       }
       branch.newton_iterations += iterations;
       if (!converged || !std::isfinite(corrected[lam])) {
@@ -351,26 +311,21 @@ QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, 
         h /= 2;
         continue;
       }
+      // A requested lambda the corrector carried the step across: retried shorter, until
+      // the predictor reaches it and the step lands on it.
+      const bool missed = !aimed && std::any_of(targets.begin(), targets.end(), [&](double target) {
+        return (x[lam] < target && target <= corrected[lam]) || (corrected[lam] <= target && target < x[lam]);
+      });
+      if (missed && h > settings.min_step) {
+        h /= 2;
+        continue;
+      }
       ++branch.steps;
       if ((next_t[lam] > 0) != (t[lam] > 0)) ++branch.turning_points;
-      // Requested lambdas crossed by this step, solved exactly there, in path order.
-      const double from = x[lam], to = corrected[lam];
-      std::vector<double> crossed;
-      for (double target : targets) {
-        if ((from < target && target <= to) || (to <= target && target < from)) crossed.push_back(target);
-      }
-      if (to < from) std::reverse(crossed.begin(), crossed.end());
-      for (double target : crossed) {
-        std::vector<double> at(x.size());
-        const double w = (target - from) / (to - from);
-        for (std::size_t k = 0; k < x.size(); ++k) at[k] = x[k] + w * (corrected[k] - x[k]);
-        at[lam] = target;
-        if (solve_at_lambda(system, at, watch)) record(point_of(mixed, system, target, true));
-      }
       (void)system.evaluate(corrected);
       x = corrected;
       t = next_t;
-      record(point_of(mixed, system, x[lam], false));
+      record(point_of(mixed, system, x[lam], aimed));
       const QrePoint& here = branch.points.back();
       if (x[lam] >= last_target && here.regret <= settings.end_regret * range) {
         branch.ended = true;
@@ -383,19 +338,9 @@ QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, 
       h = std::min(settings.max_step, iterations <= 2 ? 2 * h : iterations <= 4 ? 1.25 * h : 0.75 * h);
     }
   } catch (const SparseTooLarge& e) {
-    if (branch.points.empty()) {
-      branch.stop = StopReason::memory_limit;
-      branch.message = e.what();
-      return branch;
-    }
     return finish(StopReason::memory_limit, e.what());
   } catch (const std::runtime_error& e) {
     // A singular tangent system: the branch bifurcates or the game is degenerate here.
-    if (branch.points.empty()) {
-      branch.stop = StopReason::path_lost;
-      branch.message = e.what();
-      return branch;
-    }
     return finish(StopReason::path_lost, std::string("the path was lost: ") + e.what());
   }
 }

@@ -7,6 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "model/errors.hpp"
 #include "model/generator.hpp"
@@ -148,6 +151,135 @@ TEST(Logit, BadLambdasAreRefusedByName) {
       EXPECT_EQ(e.path(), "lambdas") << bad;
     }
   }
+}
+
+// ---------------------------------------------------------------------------------------
+// The engine ipopt, against the path follower.
+
+bool has_ipopt() {
+  const SolverEntry solver = logit_solver();
+  const OptionSpec* engine = solver.option("engine");
+  return std::find(engine->choices.begin(), engine->choices.end(), "ipopt") != engine->choices.end();
+}
+
+/// The logit members of a solve's JSON.
+nlohmann::ordered_json logit_json(const Game& game, const std::string& engine, const std::string& lambdas) {
+  Options o;
+  o.values.set("engine", engine);
+  if (!lambdas.empty()) o.values.set("lambdas", lambdas);
+  const Result r = logit_solver().solve(game, o);
+  nlohmann::ordered_json j;
+  r.report->write_json(game, j);
+  j["logit"]["status"] = to_string(r.status);
+  j["logit"]["message"] = r.message;
+  j["logit"]["departures"] = r.profile;
+  return j["logit"];
+}
+
+std::vector<double> flat_probabilities(const Game& game, const nlohmann::ordered_json& point) {
+  std::vector<double> out;
+  for (int i = 0; i < game.vehicle_count(); ++i) {
+    for (double p : point["probabilities"][game.vehicle(i).id]) out.push_back(p);
+  }
+  return out;
+}
+
+TEST(LogitIpopt, AgreesWithThePathWhereTheBranchDoesNotTurn) {
+  if (!has_ipopt()) GTEST_SKIP() << "built without PLATOON_WITH_IPOPT";
+  // Games of the paper's set-up (continuous preferred times): no two vehicles mirror each
+  // other. Where they do (small integer games), the principal branch can pass a symmetric
+  // pitchfork without turning; the path stays on it, on the symmetric mix that has become
+  // a saddle, and the maximiser takes one of the two stable branches that leave it.
+  int compared = 0, jumped = 0;
+  for (int trial = 0; trial < 16; ++trial) {
+    const Game game = testing::paper_game(3 + trial % 5, 900, 100 + trial);
+    const std::string lambdas = "0,0.05,0.2,0.5,1,3,10";
+    const auto path = logit_json(game, "path", lambdas);
+    if (path["turning_points"] != 0) continue;
+    const auto ipopt = logit_json(game, "ipopt", lambdas);
+    SCOPED_TRACE(trial);
+    // Without a turning point the principal branch can still pass a pitchfork (near
+    // mirror-image vehicles): the path stays on the branch, on a mix that has become a
+    // saddle, and the maximiser leaves it by a jump that it reports.
+    if (ipopt["jumps"] != 0) {
+      ++jumped;
+      continue;
+    }
+    ASSERT_EQ(ipopt["status"], "equilibrium") << ipopt["message"];
+    EXPECT_EQ(path["points"].back()["probabilities"].size(), ipopt["points"].back()["probabilities"].size());
+    for (const auto& q : ipopt["points"]) EXPECT_LT(q["residual"].get<double>(), 1e-8) << q["lambda"];
+    for (const auto& a : path["points"]) {
+      if (!a["requested"]) continue;
+      for (const auto& b : ipopt["points"]) {
+        if (!b["requested"] || b["lambda"] != a["lambda"]) continue;
+        const std::vector<double> pa = flat_probabilities(game, a), pb = flat_probabilities(game, b);
+        for (std::size_t k = 0; k < pa.size(); ++k) EXPECT_NEAR(pa[k], pb[k], 1e-6) << "lambda " << a["lambda"];
+        ++compared;
+      }
+    }
+    // Without a turning point or a jump both end at the same pure NE.
+    EXPECT_EQ(ipopt["departures"], path["departures"]);
+  }
+  EXPECT_GT(compared, 40);
+  EXPECT_LT(jumped, 4);
+}
+
+TEST(LogitIpopt, JumpsWhereThePathFollowsAFold) {
+  if (!has_ipopt()) GTEST_SKIP() << "built without PLATOON_WITH_IPOPT";
+  // The paper's 5-vehicle example: the branch turns back at lambda 0.327537 and forward
+  // again at 0.327404. The path meets lambda = 0.32753 three times (lower, middle and upper
+  // sheet); Ipopt, warm-started from the lower sheet, matches it there, and at 0.32756,
+  // past the fold, lands on the upper sheet: E[W] jumps by more than 0.5 $ over a lambda
+  // step of 3e-5, where the path passed six requested points in between.
+  const Game game(load_instance(std::string(PLATOON_SOURCE_DIR) + "/instances/paper-5-vehicles.json"));
+  const std::string lambdas = "0.3274,0.32745,0.3275,0.32753,0.32756";
+  const auto path = logit_json(game, "path", lambdas);
+  const auto ipopt = logit_json(game, "ipopt", lambdas);
+  std::vector<double> path_at_32753, path_between;
+  bool between = false;
+  for (const auto& a : path["points"]) {
+    if (!a["requested"]) continue;
+    const double l = a["lambda"];
+    if (l == 0.32753) path_at_32753.push_back(a["expected_welfare"]);
+    if (l == 0.32756) between = false;
+    if (between) path_between.push_back(l);
+    if (l == 0.32753 && path_at_32753.size() == 1) between = true;
+  }
+  ASSERT_EQ(path_at_32753.size(), 3u);
+  EXPECT_GE(path_between.size(), 5u);  // 0.3275, 0.32745, 0.3274 back, 0.3274, ... forward
+  double ipopt_before = 0, ipopt_after = 0;
+  for (const auto& b : ipopt["points"]) {
+    if (b["lambda"] == 0.32753) ipopt_before = b["expected_welfare"];
+    if (b["lambda"] == 0.32756) ipopt_after = b["expected_welfare"];
+  }
+  EXPECT_NEAR(ipopt_before, path_at_32753.front(), 1e-6);
+  EXPECT_GT(ipopt_after - ipopt_before, 0.5);
+  EXPECT_LT(path_at_32753[1] - path_at_32753[0], 0.2);  // the path moves on continuously
+}
+
+TEST(LogitIpopt, SerialisedAcrossThreadsWithTheSameAnswers) {
+  if (!has_ipopt()) GTEST_SKIP() << "built without PLATOON_WITH_IPOPT";
+  const Game game = testing::paper_game(6, 1500, 4);
+  const auto alone = logit_json(game, "ipopt", "0.5,2");
+  std::vector<nlohmann::ordered_json> answers(3);
+  std::vector<std::thread> threads;
+  for (std::size_t k = 0; k < answers.size(); ++k) {
+    threads.emplace_back([&, k] { answers[k] = logit_json(game, "ipopt", "0.5,2"); });
+  }
+  for (std::thread& t : threads) t.join();
+  for (const auto& a : answers) EXPECT_EQ(a["points"].dump(), alone["points"].dump());
+}
+
+TEST(LogitIpopt, StopsAtTheNodeLimit) {
+  if (!has_ipopt()) GTEST_SKIP() << "built without PLATOON_WITH_IPOPT";
+  const Game game = testing::paper_game(20, 1500, 3);
+  Options o;
+  o.values.set("engine", std::string("ipopt"));
+  o.limits.nodes = 5;
+  const Result r = logit_solver().solve(game, o);
+  EXPECT_EQ(r.status, Status::limit_reached);
+  EXPECT_EQ(r.stop, StopReason::node_limit);
+  EXPECT_LE(r.stats.nodes, 6);
 }
 
 }  // namespace

@@ -1,0 +1,42 @@
+#pragma once
+/// What both engines of `logit` make of a mixed profile at a lambda: the branch's points,
+/// the most likely profile, and the bookkeeping of which vehicle settled when.
+
+#include <string>
+#include <vector>
+
+#include "solvers/logit/logit.hpp"
+
+namespace platoon {
+
+/// The point (E[W], E[Phi], regret, fixed-point residual) of the mix p with utilities u.
+QrePoint qre_point(const MixedGame& mixed, const std::vector<double>& p, const std::vector<double>& u, double lambda,
+                   bool requested);
+
+/// Each vehicle's most likely slot; exact ties go to the earliest.
+Profile most_likely(const MixedGame& mixed, const std::vector<double>& p);
+
+/// The largest utility any vehicle can make minus the smallest: what regrets are relative to.
+double payoff_range(const Game& game);
+
+/// Newton on the logit equations at fixed lambda from the mix p (UMFPACK, as the path's
+/// requested lambdas): p becomes the logit equilibrium there; false when Newton fails.
+bool polish_qre(const MixedGame& mixed, double lambda, std::vector<double>& p, const StopWatch& watch);
+
+/// Appends points to a branch, tracking when each vehicle's most likely slot last changed,
+/// and closes it: the end's most likely profile, whether it is a pure NE, the settling
+/// lambdas.
+class BranchRecorder {
+ public:
+  BranchRecorder(const MixedGame& mixed, QreBranch& branch) : mixed_(mixed), branch_(branch) {}
+  void record(QrePoint point);
+  QreBranch finish(StopReason stop, const std::string& message);
+
+ private:
+  const MixedGame& mixed_;
+  QreBranch& branch_;
+  Profile last_;
+  std::vector<double> changed_at_;
+};
+
+}  // namespace platoon
