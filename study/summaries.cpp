@@ -42,7 +42,8 @@ const std::vector<const char*> kFigures = {"welfare",
                                            "p_potential_max",
                                            "seconds"};
 // Indices into kFigures of the figures the tables read.
-constexpr std::size_t kWelfare = 0, kExpectedWelfare = 11, kPotentialMaxProbability = 12, kSeconds = 13;
+constexpr std::size_t kWelfare = 0, kWorstWelfare = 8, kExpectedWelfare = 11, kPotentialMaxProbability = 12,
+                      kSeconds = 13;
 
 using GroupKey = std::tuple<int, double, std::string, std::string>;  // N, alpha (-1 for none), group, solver
 
@@ -157,6 +158,37 @@ std::string random_order_table(const Groups& groups, bool files) {
        << g.values[kExpectedWelfare].size() << " | " << fixed_cell << " | "
        << figure_cell(mean_ci(g.values[kExpectedWelfare]), 2) << " | "
        << figure_cell(mean_ci(g.values[kPotentialMaxProbability]), 3) << " |\n";
+  }
+  return md.str();
+}
+
+/// The NE the logit branch selects against the other solution concepts of the same
+/// instances: mean W of logit's NE, of Algorithm 1's (best-response), of the potential
+/// maximiser (potential-max), and of the best and the worst NE (enumerate). Nothing when
+/// the study did not run logit.
+std::string logit_table(const Groups& groups, bool files) {
+  std::ostringstream md;
+  for (const GroupKey& key : groups.order) {
+    if (std::get<3>(key) != "logit") continue;
+    if (md.tellp() == 0) {
+      md << "\n## The logit selection against the other concepts\n\nMean W ($) of the pure NE the principal "
+            "logit branch selects, of Algorithm 1's NE, of the potential maximiser and of the best and the worst "
+            "NE, on the same instances.\n\n| N | "
+         << (files ? "files" : "alpha")
+         << " | rows | logit | best-response | potential-max | best NE | worst NE "
+            "|\n|---|---|---|---|---|---|---|---|\n";
+    }
+    const auto figure = [&](const char* solver, std::size_t f) {
+      GroupKey other = key;
+      std::get<3>(other) = solver;
+      const auto it = groups.by_key.find(other);
+      return it == groups.by_key.end() ? std::string("–") : figure_cell(mean_ci(it->second.values[f]), 2);
+    };
+    const std::string alpha = std::get<1>(key) < 0 ? "" : format_number(std::get<1>(key));
+    md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << groups.by_key.at(key).rows
+       << " | " << figure("logit", kWelfare) << " | " << figure("best-response", kWelfare) << " | "
+       << figure("potential-max", kWelfare) << " | " << figure("enumerate", kWelfare) << " | "
+       << figure("enumerate", kWorstWelfare) << " |\n";
   }
   return md.str();
 }
@@ -283,7 +315,7 @@ void write_summaries(const std::string& directory) {
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",
                    "# Study summary\n\nMean ± 95% confidence half-width (Student t) per group.\n\n" + md.str() +
-                       random_order_table(groups, files) + fleet_table(groups, dir));
+                       random_order_table(groups, files) + logit_table(groups, files) + fleet_table(groups, dir));
 }
 
 }  // namespace platoon

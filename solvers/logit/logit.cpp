@@ -47,6 +47,14 @@ class LogitReport : public SolverReport {
     nlohmann::ordered_json settled = nlohmann::ordered_json::object();
     for (std::size_t i = 0; i < b.settled.size(); ++i) settled[game.vehicle(static_cast<int>(i)).id] = b.settled[i];
     out["settled"] = settled;
+    // Each vehicle's slots (departure times, s), in the order of its probabilities.
+    nlohmann::ordered_json slots = nlohmann::ordered_json::object();
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      std::vector<double> times;
+      for (int a = game.first_slot(i); a <= game.last_slot(i); ++a) times.push_back(game.slot_time(a));
+      slots[game.vehicle(i).id] = times;
+    }
+    out["slots"] = slots;
     const bool all = static_cast<double>(size_) * static_cast<double>(b.points.size()) <= kListedProbabilities;
     nlohmann::ordered_json points = nlohmann::ordered_json::array();
     for (std::size_t k = 0; k < b.points.size(); ++k) {

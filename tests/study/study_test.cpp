@@ -398,5 +398,42 @@ TEST(StudyConfig, RefusesAbsurdWorkUnlessForced) {
   EXPECT_FALSE(fs::exists(r.output_dir));
 }
 
+TEST_F(Study, TheSummaryComparesTheLogitSelectionWithTheOtherConcepts) {
+  if (find_solver("logit") == nullptr) GTEST_SKIP() << "built without the logit family";
+  config_ = parse_study_config(R"({"format": "platoon-study/1", "vehicles": [5], "alphas": [600], "seeds": 4,
+    "solvers": ["best-response", "potential-max", "enumerate", "logit"],
+    "example": {"vehicles": 0, "alpha": 0, "seed": 1}})");
+  run("logit", 2);
+  const auto rows = testing::csv_rows(slurp((base_ / "logit" / "runs.csv").string()));
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
+  };
+  ASSERT_EQ(rows.size(), 1u + 4 * 4);
+  // Every logit row is an NE whose welfare lies between the worst and the best NE.
+  std::map<std::string, std::pair<double, double>> range;  // seed -> (worst, best) NE welfare
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    if (rows[r][column("solver")] == "enumerate") {
+      range[rows[r][column("seed")]] = {std::stod(rows[r][column("worst_welfare")]),
+                                        std::stod(rows[r][column("welfare")])};
+    }
+  }
+  int logit_rows = 0;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    if (rows[r][column("solver")] != "logit") continue;
+    ++logit_rows;
+    EXPECT_EQ(rows[r][column("status")], "equilibrium");
+    const auto [worst, best] = range.at(rows[r][column("seed")]);
+    const double w = std::stod(rows[r][column("welfare")]);
+    EXPECT_GE(w, worst - 1e-9);
+    EXPECT_LE(w, best + 1e-9);
+    EXPECT_FALSE(rows[r][column("logit_lambda")].empty());
+  }
+  EXPECT_EQ(logit_rows, 4);
+  const std::string md = slurp((base_ / "logit" / "summary.md").string());
+  const auto table = md.find("## The logit selection against the other concepts");
+  ASSERT_NE(table, std::string::npos);
+  EXPECT_NE(md.find("| 5 | 600 | 4 | ", table), std::string::npos);
+}
+
 }  // namespace
 }  // namespace platoon
