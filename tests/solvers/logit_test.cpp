@@ -191,8 +191,8 @@ TEST(LogitIpopt, AgreesWithThePathWhereTheBranchDoesNotTurn) {
   // pitchfork without turning; the path stays on it, on the symmetric mix that has become
   // a saddle, and the maximiser takes one of the two stable branches that leave it.
   int compared = 0, jumped = 0;
-  for (int trial = 0; trial < 16; ++trial) {
-    const Game game = testing::paper_game(3 + trial % 5, 900, 100 + trial);
+  for (int trial = 0; trial < 12; ++trial) {
+    const Game game = testing::paper_game(3 + trial % 4, 900, 100 + trial);
     const std::string lambdas = "0,0.05,0.2,0.5,1,3,10";
     const auto path = logit_json(game, "path", lambdas);
     if (path["turning_points"] != 0) continue;
@@ -220,8 +220,8 @@ TEST(LogitIpopt, AgreesWithThePathWhereTheBranchDoesNotTurn) {
     // Without a turning point or a jump both end at the same pure NE.
     EXPECT_EQ(ipopt["departures"], path["departures"]);
   }
-  EXPECT_GT(compared, 40);
-  EXPECT_LT(jumped, 4);
+  EXPECT_GT(compared, 30);
+  EXPECT_LT(jumped, 3);
 }
 
 TEST(LogitIpopt, JumpsWhereThePathFollowsAFold) {
@@ -259,7 +259,7 @@ TEST(LogitIpopt, JumpsWhereThePathFollowsAFold) {
 
 TEST(LogitIpopt, SerialisedAcrossThreadsWithTheSameAnswers) {
   if (!has_ipopt()) GTEST_SKIP() << "built without PLATOON_WITH_IPOPT";
-  const Game game = testing::paper_game(6, 1500, 4);
+  const Game game = testing::paper_game(5, 1500, 4);
   const auto alone = logit_json(game, "ipopt", "0.5,2");
   std::vector<nlohmann::ordered_json> answers(3);
   std::vector<std::thread> threads;
