@@ -94,7 +94,7 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
   const Game& g = *game_;
   utilities.assign(static_cast<std::size_t>(size_), 0.0);
   if (slopes != nullptr) slopes->assign(pairs_.size(), 0.0);
-  std::vector<double> all, without, without_two, weight;
+  std::vector<double> all, without, without_two, weight, row;
   for (const Cell& cell : cells_) {
     const std::size_t k = cell.members.size();
     all.assign(1, 1.0);
@@ -102,7 +102,6 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
     // Row a of `without`: the count of the others without member a (k entries, 0..k-1).
     without.resize(k * k);
     weight.resize(k);
-    std::vector<double> row;
     for (std::size_t a = 0; a < k; ++a) {
       const auto flat = static_cast<std::size_t>(index(cell.members[a], cell.slot));
       remove_member(all, p[flat], row);

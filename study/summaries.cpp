@@ -133,6 +133,14 @@ std::string figure_cell(std::pair<double, double> s, int digits) {
   return buffer;
 }
 
+/// The group of `solver` on the same instances as `key` (same N, alpha and group); null
+/// when the study did not run it.
+const Group* same_instances(const Groups& groups, GroupKey key, const char* solver) {
+  std::get<3>(key) = solver;
+  const auto it = groups.by_key.find(key);
+  return it == groups.by_key.end() ? nullptr : &it->second;
+}
+
 /// Random-order play next to Algorithm 1's fixed order, for every group of a solver that
 /// reports the end distribution (`random-order`): empty when the study has none.
 std::string random_order_table(const Groups& groups, bool files) {
@@ -148,11 +156,9 @@ std::string random_order_table(const Groups& groups, bool files) {
          << " | solver | rows solved | W fixed order | E[W] random order | P(ends at max Phi) |\n"
             "|---|---|---|---|---|---|---|\n";
     }
-    GroupKey fixed = key;
-    std::get<3>(fixed) = "best-response";
-    const auto it = groups.by_key.find(fixed);
+    const Group* fixed = same_instances(groups, key, "best-response");
     const std::string fixed_cell =
-        it == groups.by_key.end() ? std::string("–") : figure_cell(mean_ci(it->second.values[kWelfare]), 2);
+        fixed == nullptr ? std::string("–") : figure_cell(mean_ci(fixed->values[kWelfare]), 2);
     const std::string alpha = std::get<1>(key) < 0 ? "" : format_number(std::get<1>(key));
     md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << std::get<3>(key) << " | "
        << g.values[kExpectedWelfare].size() << " | " << fixed_cell << " | "
@@ -179,10 +185,8 @@ std::string logit_table(const Groups& groups, bool files) {
             "|\n|---|---|---|---|---|---|---|---|\n";
     }
     const auto figure = [&](const char* solver, std::size_t f) {
-      GroupKey other = key;
-      std::get<3>(other) = solver;
-      const auto it = groups.by_key.find(other);
-      return it == groups.by_key.end() ? std::string("–") : figure_cell(mean_ci(it->second.values[f]), 2);
+      const Group* other = same_instances(groups, key, solver);
+      return other == nullptr ? std::string("–") : figure_cell(mean_ci(other->values[f]), 2);
     };
     const std::string alpha = std::get<1>(key) < 0 ? "" : format_number(std::get<1>(key));
     md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << groups.by_key.at(key).rows

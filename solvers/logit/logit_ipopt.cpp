@@ -182,8 +182,8 @@ class EntropicPotential : public Ipopt::TNLP {
   bool have_ = false, have_slopes_ = false;
 };
 
-/// The grid: every requested lambda, and lambda_k = first * ratio^k until the end.
-std::vector<double> next_lambdas(const QreSettings& settings) {
+/// The requested lambdas, ascending, each once.
+std::vector<double> sorted_lambdas(const QreSettings& settings) {
   std::vector<double> out = settings.lambdas;
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -214,13 +214,14 @@ QreBranch maximise_qre_grid(const MixedGame& mixed, const QreSettings& settings,
     return recorder.finish(StopReason::path_lost, "Ipopt did not initialise");
   }
   Ipopt::SmartPtr<EntropicPotential> nlp = new EntropicPotential(mixed, watch);
-  for (double p : mixed.uniform()) nlp->y.push_back(std::log(p));
+  for (double p : mixed.uniform()) nlp->y.push_back(std::log(p));  // the start of the first solve
 
-  std::vector<double> requested = next_lambdas(settings);
+  const std::vector<double> requested = sorted_lambdas(settings);
   const double last_target = requested.empty() ? 0 : requested.back();
+  const std::vector<double> uniform = mixed.uniform();
   std::vector<double> u;
-  mixed.expected_utilities(mixed.uniform(), u);
-  recorder.record(qre_point(mixed, mixed.uniform(), u, 0.0, !requested.empty() && requested.front() == 0));
+  mixed.expected_utilities(uniform, u);
+  recorder.record(qre_point(mixed, uniform, u, 0.0, !requested.empty() && requested.front() == 0));
   std::size_t next_requested = !requested.empty() && requested.front() == 0 ? 1 : 0;
   double previous = 0;  // the last lambda solved
   std::vector<double> previous_p = mixed.uniform();
