@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <numeric>
+#include <stdexcept>
+#include <utility>
+
+#include "model/number_text.hpp"
 
 namespace platoon {
 
@@ -37,7 +41,69 @@ std::vector<std::vector<int>> independent_subgames(const Game& game) {
 
 namespace platoon {
 
-Subgame make_subgame(const Game& game, const std::vector<int>& members) {
+namespace {
+
+/// Members by first slot, then by index.
+std::vector<int> by_first_slot(const Game& game, const std::vector<int>& members) {
+  std::vector<int> order(members.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return game.first_slot(members[static_cast<std::size_t>(a)]) < game.first_slot(members[static_cast<std::size_t>(b)]);
+  });
+  return order;
+}
+
+/// Interval colouring in order of first slot: each member takes the lowest lane whose
+/// last member's window has closed, which uses exactly the frontier's width of lanes.
+std::vector<int> assign_lanes(const Game& game, const std::vector<int>& members, const std::vector<int>& order,
+                              int& width) {
+  std::vector<int> lane(members.size(), -1);
+  std::vector<int> lane_last;  // per lane, the last slot of its current member
+  width = 0;
+  for (int m : order) {
+    const int first = game.first_slot(members[static_cast<std::size_t>(m)]);
+    int chosen = -1;
+    for (std::size_t l = 0; l < lane_last.size() && chosen < 0; ++l) {
+      if (lane_last[l] < first) chosen = static_cast<int>(l);
+    }
+    if (chosen < 0) {
+      chosen = static_cast<int>(lane_last.size());
+      lane_last.push_back(0);
+    }
+    lane_last[static_cast<std::size_t>(chosen)] = game.last_slot(members[static_cast<std::size_t>(m)]);
+    lane[static_cast<std::size_t>(m)] = chosen;
+  }
+  width = static_cast<int>(lane_last.size());
+  return lane;
+}
+
+}  // namespace
+
+FrontierWidth frontier_width(const Game& game, const std::vector<int>& members) {
+  // +1 where a window opens, -1 after it closes; the running sum is the frontier.
+  std::vector<std::pair<int, int>> events;
+  events.reserve(2 * members.size());
+  for (int i : members) {
+    events.emplace_back(game.first_slot(i), 1);
+    events.emplace_back(game.last_slot(i) + 1, -1);
+  }
+  std::sort(events.begin(), events.end());
+  FrontierWidth out;
+  int open = 0;
+  for (const auto& [slot, change] : events) {
+    open += change;
+    if (open > out.width) out = {open, slot};
+  }
+  return out;
+}
+
+std::string frontier_message(const Game& game, std::size_t members, const FrontierWidth& width) {
+  return "a sub-game of " + std::to_string(members) + " vehicles has " + std::to_string(width.width) +
+         " windows open at once (at t = " + shortest_text(game.slot_time(width.slot)) +
+         " s), more than the exact search's frontier of " + std::to_string(kMaxFrontier);
+}
+
+Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle) {
   Subgame sub;
   sub.vehicles = members;
   sub.first_slot = game.slot_count();
@@ -45,6 +111,19 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members) {
     sub.first_slot = std::min(sub.first_slot, game.first_slot(i));
     sub.last_slot = std::max(sub.last_slot, game.last_slot(i));
   }
+  const std::size_t n = members.size();
+  const std::size_t span = static_cast<std::size_t>(sub.slot_span());
+  sub.by_start = by_first_slot(game, members);
+  sub.recycled = recycle || n > static_cast<std::size_t>(kMaxSubgameVehicles);
+  if (sub.recycled) {
+    sub.lane = assign_lanes(game, members, sub.by_start, sub.width);
+  } else {
+    sub.lane.resize(n);
+    std::iota(sub.lane.begin(), sub.lane.end(), 0);
+    sub.width = static_cast<int>(n);
+  }
+  if (sub.width > kMaxFrontier) throw std::logic_error("make_subgame: frontier wider than kMaxFrontier");
+
   std::vector<int> local(static_cast<std::size_t>(game.network().edge_count()), -1);
   for (int i : members) {
     std::vector<int> path;
@@ -58,38 +137,77 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members) {
     sub.paths.push_back(std::move(path));
     sub.lengths.push_back(std::move(lengths));
   }
-  sub.users.assign(static_cast<std::size_t>(sub.edge_count), 0);
-  for (std::size_t k = 0; k < sub.paths.size(); ++k) {
-    for (int e : sub.paths[k]) sub.users[static_cast<std::size_t>(e)] |= std::uint64_t{1} << k;
+  const std::size_t edges = static_cast<std::size_t>(sub.edge_count);
+  if (!sub.recycled) {
+    sub.users.assign(edges, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      for (int e : sub.paths[k]) sub.users[static_cast<std::size_t>(e)] |= std::uint64_t{1} << k;
+    }
   }
-  sub.starts.assign(static_cast<std::size_t>(sub.slot_span()), 0);
-  sub.ends.assign(static_cast<std::size_t>(sub.slot_span()), 0);
-  for (std::size_t k = 0; k < members.size(); ++k) {
-    const std::uint64_t bit = std::uint64_t{1} << k;
-    sub.starts[static_cast<std::size_t>(game.first_slot(members[k]) - sub.first_slot)] |= bit;
-    sub.ends[static_cast<std::size_t>(game.last_slot(members[k]) - sub.first_slot)] |= bit;
-    sub.all |= bit;
-  }
-  sub.in_window.assign(static_cast<std::size_t>(sub.slot_span()), 0);
-  for (std::size_t k = 0; k < members.size(); ++k) {
+  sub.starts.assign(span, 0);
+  sub.ends.assign(span, 0);
+  sub.in_window.assign(span, 0);
+  sub.lane_member.assign(span * static_cast<std::size_t>(sub.width), -1);
+  sub.slot_users.assign(span * edges, 0);
+  std::vector<std::vector<int>> present(span);
+  for (std::size_t k = 0; k < n; ++k) {
     const int i = members[k];
-    sub.deviation_offset.push_back(static_cast<int>(sub.deviations.size()) - (game.first_slot(i) - sub.first_slot));
-    for (int slot = game.first_slot(i); slot <= game.last_slot(i); ++slot) {
-      sub.deviations.push_back(game.deviation(i, slot));
-      sub.in_window[static_cast<std::size_t>(slot - sub.first_slot)] |= std::uint64_t{1} << k;
+    const int lo = game.first_slot(i) - sub.first_slot;
+    const int hi = game.last_slot(i) - sub.first_slot;
+    const std::uint64_t bit = std::uint64_t{1} << sub.lane[k];
+    sub.all |= bit;
+    sub.window_first.push_back(lo);
+    sub.window_last.push_back(hi);
+    sub.starts[static_cast<std::size_t>(lo)] |= bit;
+    sub.ends[static_cast<std::size_t>(hi)] |= bit;
+    sub.deviation_offset.push_back(static_cast<int>(sub.deviations.size()) - lo);
+    for (int t = lo; t <= hi; ++t) {
+      const std::size_t at = static_cast<std::size_t>(t);
+      sub.deviations.push_back(game.deviation(i, sub.first_slot + t));
+      sub.in_window[at] |= bit;
+      sub.lane_member[at * static_cast<std::size_t>(sub.width) + static_cast<std::size_t>(sub.lane[k])] =
+          static_cast<int>(k);
+      for (int e : sub.paths[k]) sub.slot_users[at * edges + static_cast<std::size_t>(e)] |= bit;
+      present[at].push_back(static_cast<int>(k));
     }
   }
-  const std::size_t span = static_cast<std::size_t>(sub.slot_span()) + 1;
-  sub.least_costs.assign(members.size() * span, 1e308);
-  for (std::size_t k = 0; k < members.size(); ++k) {
-    const int lo = game.first_slot(members[k]) - sub.first_slot;
-    for (int t = game.last_slot(members[k]) - sub.first_slot; t >= 0; --t) {
-      const double here = t >= lo ? sub.deviation(static_cast<int>(k), t) : 1e308;
-      sub.least_costs[k * span + static_cast<std::size_t>(t)] =
-          std::min(here, sub.least_costs[k * span + static_cast<std::size_t>(t) + 1]);
-    }
+  sub.present_offset.push_back(0);
+  for (std::size_t t = 0; t < span; ++t) {
+    std::sort(present[t].begin(), present[t].end(),
+              [&](int a, int b) { return sub.lane[static_cast<std::size_t>(a)] < sub.lane[static_cast<std::size_t>(b)]; });
+    sub.present_members.insert(sub.present_members.end(), present[t].begin(), present[t].end());
+    sub.present_offset.push_back(static_cast<int>(sub.present_members.size()));
   }
-  sub.edge_lengths.assign(static_cast<std::size_t>(sub.edge_count), 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    sub.least_cost_offset.push_back(sub.least_costs.size());
+    const int lo = sub.window_first[k];
+    const int hi = sub.window_last[k];
+    std::vector<double> row(static_cast<std::size_t>(hi - lo + 1));
+    double least = 1e308;
+    for (int t = hi; t >= lo; --t) {
+      least = std::min(least, sub.deviation(static_cast<int>(k), t));
+      row[static_cast<std::size_t>(t - lo)] = least;
+    }
+    sub.least_costs.insert(sub.least_costs.end(), row.begin(), row.end());
+  }
+  // Members not yet on a lane, per slot: those whose first slot comes later.
+  sub.later_user_counts.assign(span * edges, 0);
+  sub.later_costs.assign(span, 0.0);
+  sub.later_begin.assign(span, static_cast<int>(n));
+  std::size_t next = n;  // by_start[next..] open after slot t
+  std::vector<int> counts(edges, 0);
+  double cost = 0;
+  for (std::size_t t = span; t-- > 0;) {
+    while (next > 0 && sub.window_first[static_cast<std::size_t>(sub.by_start[next - 1])] > static_cast<int>(t)) {
+      const std::size_t m = static_cast<std::size_t>(sub.by_start[--next]);
+      for (int e : sub.paths[m]) ++counts[static_cast<std::size_t>(e)];
+      cost += sub.least_cost(static_cast<int>(m), 0);
+    }
+    std::copy(counts.begin(), counts.end(), sub.later_user_counts.begin() + static_cast<std::ptrdiff_t>(t * edges));
+    sub.later_costs[t] = cost;
+    sub.later_begin[t] = static_cast<int>(next);
+  }
+  sub.edge_lengths.assign(edges, 0.0);
   for (std::size_t k = 0; k < sub.paths.size(); ++k) {
     for (std::size_t j = 0; j < sub.paths[k].size(); ++j) {
       sub.edge_lengths[static_cast<std::size_t>(sub.paths[k][j])] = sub.lengths[k][j];

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -22,23 +23,51 @@ std::vector<std::vector<int>> independent_subgames(const Game& game);
 
 namespace platoon {
 
-/// One independent sub-game, prepared for exact search: member k is bit k of a mask,
-/// its path is renumbered onto the edges the members use.
+/// One independent sub-game, prepared for exact search. The searches go through its slots
+/// in time order and only the members whose windows hold the current slot are undecided,
+/// so a mask over lanes is enough: each member owns a lane (bit) for its window's slots,
+/// and a lane is reused once its member's window has closed (interval colouring). A mask
+/// at slot t means the members on those lanes at t. With at most 64 members the lanes are
+/// the members themselves (lane k = member k), which is what `users` and `all` assume.
 struct Subgame {
-  std::vector<int> vehicles;                 ///< global indices; bit k stands for vehicles[k]
+  std::vector<int> vehicles;                 ///< global indices of the members, ascending
   int first_slot = 0;                        ///< earliest slot any member may take
   int last_slot = -1;                        ///< latest
   int edge_count = 0;                        ///< edges some member uses
+  int width = 0;                             ///< lanes in use: the most windows holding one slot
+  std::vector<int> lane;                     ///< per member
   std::vector<std::vector<int>> paths;       ///< per member, local edge ids, origin first
   std::vector<std::vector<double>> lengths;  ///< d(e) along each path
-  std::vector<std::uint64_t> starts;         ///< per slot from first_slot: members whose window opens there
-  std::vector<std::uint64_t> ends;           ///< members whose window closes there
-  std::vector<std::uint64_t> users;          ///< per local edge: members that traverse it
-  std::uint64_t all = 0;                     ///< every member's bit
-  std::vector<std::uint64_t> in_window;      ///< per slot from first_slot: members whose window holds it
+  std::vector<std::uint64_t> starts;         ///< per slot from first_slot: lanes whose window opens there
+  std::vector<std::uint64_t> ends;           ///< lanes whose window closes there
+  std::vector<std::uint64_t> in_window;      ///< per slot from first_slot: lanes whose window holds it
+  std::uint64_t all = 0;                     ///< every lane
+  std::vector<std::uint64_t> users;          ///< per local edge: members that use it (lanes are members only)
 
   int size() const { return static_cast<int>(vehicles.size()); }
   int slot_span() const { return last_slot - first_slot + 1; }
+  /// True when lane k is member k at every slot (at most 64 members, not recycled).
+  bool lanes_are_members() const { return !recycled; }
+  /// The member on `lane` at slot index t (the lane must be in in_window[t]).
+  int member_at(int t, int lane) const {
+    return lane_member[static_cast<std::size_t>(t) * static_cast<std::size_t>(width) + static_cast<std::size_t>(lane)];
+  }
+  /// Lanes at slot index t whose members use local edge e.
+  std::uint64_t users_at(int t, int e) const { return slot_users[slot_edge(t, e)]; }
+  /// Members whose windows open after slot index t and use local edge e: they are not on
+  /// any lane yet, so the bounds count them.
+  int later_users(int t, int e) const { return later_user_counts[slot_edge(t, e)]; }
+  /// Sum over the members whose windows open after slot index t of their least deviation.
+  double later_cost(int t) const { return later_costs[static_cast<std::size_t>(t)]; }
+  /// Members whose window opens after slot index t (their first slots are ascending
+  /// along `by_start`): by_start[later_from(t)..] are they.
+  int later_from(int t) const { return later_begin[static_cast<std::size_t>(t)]; }
+  /// Members in slot index t's window, by lane.
+  std::span<const int> present(int t) const {
+    return {present_members.data() + present_offset[static_cast<std::size_t>(t)],
+            present_members.data() + present_offset[static_cast<std::size_t>(t) + 1]};
+  }
+
   /// beta of member k at slot index t (from first_slot), t inside k's window; the searches
   /// read it in their inner loops, so it is tabulated once.
   double deviation(int k, int t) const {
@@ -49,23 +78,56 @@ struct Subgame {
   /// min beta of member k over the slots of its window at slot index t or later
   /// (0 <= t <= slot_span()); 1e308 past its window. Both searches bound with it.
   double least_cost(int k, int t) const {
-    return least_costs[static_cast<std::size_t>(k) * (static_cast<std::size_t>(slot_span()) + 1) +
-                       static_cast<std::size_t>(t)];
+    if (t <= window_first[static_cast<std::size_t>(k)]) return least_costs[least_cost_offset[static_cast<std::size_t>(k)]];
+    if (t > window_last[static_cast<std::size_t>(k)]) return 1e308;
+    return least_costs[least_cost_offset[static_cast<std::size_t>(k)] + static_cast<std::size_t>(t - window_first[static_cast<std::size_t>(k)])];
   }
+  int window_start(int k) const { return window_first[static_cast<std::size_t>(k)]; }
+  int window_end(int k) const { return window_last[static_cast<std::size_t>(k)]; }
 
+  bool recycled = false;
+  std::vector<int> by_start;  ///< members by first slot (ties by index)
   std::vector<double> deviations;     ///< per member, its window's slots in order
   std::vector<int> deviation_offset;  ///< where member k's row would hold slot index 0
-  std::vector<double> least_costs;    ///< per member, slot_span() + 1 entries, see least_cost
+  std::vector<double> least_costs;    ///< per member, one entry per slot of its window
+  std::vector<std::size_t> least_cost_offset;
+  std::vector<int> window_first, window_last;  ///< per member, slot indices
   std::vector<double> edge_lengths;   ///< d(e) per local edge
+  std::vector<int> lane_member;       ///< slot_span() x width
+  std::vector<std::uint64_t> slot_users;  ///< slot_span() x edge_count
+  std::vector<int> later_user_counts;     ///< slot_span() x edge_count
+  std::vector<double> later_costs;        ///< per slot index
+  std::vector<int> later_begin;           ///< per slot index
+  std::vector<int> present_offset, present_members;
+
+ private:
+  std::size_t slot_edge(int t, int e) const {
+    return static_cast<std::size_t>(t) * static_cast<std::size_t>(edge_count) + static_cast<std::size_t>(e);
+  }
 };
 
-/// Largest sub-game the exact searches take (one bit per member in a 64-bit mask).
+/// Most lanes a search's masks hold: the widest frontier (windows holding one slot) an
+/// exact search takes. Chains of any length pass; only this width is capped.
+inline constexpr int kMaxFrontier = 64;
+/// Largest sub-game whose lanes can be its members (one bit per member).
 inline constexpr int kMaxSubgameVehicles = 64;
 
-/// The one message for a sub-game above kMaxSubgameVehicles.
+/// The frontier's width of `members` (the most windows that hold one slot) and the first
+/// slot where it is reached.
+struct FrontierWidth {
+  int width = 0;
+  int slot = 0;
+};
+FrontierWidth frontier_width(const Game& game, const std::vector<int>& members);
+
+/// The one message for a sub-game whose frontier is wider than kMaxFrontier.
+std::string frontier_message(const Game& game, std::size_t members, const FrontierWidth& width);
+/// The one message for a sub-game above kMaxSubgameVehicles (searches that need a lane per member).
 std::string subgame_size_message(std::size_t members);
 
-/// Prepares `members` (ascending, at most kMaxSubgameVehicles) for exact search.
-Subgame make_subgame(const Game& game, const std::vector<int>& members);
+/// Prepares `members` (ascending) for exact search. Lanes are the members when there are
+/// at most kMaxSubgameVehicles of them and `recycle` is false; otherwise lanes are reused
+/// as windows close, and the frontier must be at most kMaxFrontier wide.
+Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle = false);
 
 }  // namespace platoon

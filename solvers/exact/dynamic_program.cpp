@@ -107,7 +107,7 @@ class SubgameProgram {
   }
 
   /// A proven upper bound on the sub-game's objective (once run() has started).
-  double bound() const { return relaxation_ ? relaxation_->bound(0, sub_.all) : 1e308; }
+  double bound() const { return relaxation_ ? relaxation_->total_bound() : 1e308; }
 
  private:
   /// The relaxation bounds the states; its relaxed solutions, repaired into profiles and
@@ -141,14 +141,9 @@ class SubgameProgram {
     if (k == 0) start_.try_emplace(0, Reached{0.0, 0, 0});
     auto& layer = layers_[static_cast<std::size_t>(k)];
     const Layer& before = k == 0 ? start_ : layers_[static_cast<std::size_t>(k) - 1];
-    started_ |= sub_.starts[static_cast<std::size_t>(k)];
     slot_index_ = k;
-    later_ = sub_.all & ~started_;
-    double later_cost = 0, later_price = 0;
-    for (std::uint64_t m = later_; m != 0; m &= m - 1) {
-      later_cost += sub_.least_cost(std::countr_zero(m), k + 1);
-      later_price += relaxation_->price(std::countr_zero(m));
-    }
+    const double later_cost = sub_.later_cost(k);
+    const double later_price = relaxation_->later_price(k);
     floor_ = floor;
     layer_ = &layer;
     std::uint64_t visited = 0;
@@ -156,7 +151,7 @@ class SubgameProgram {
       // Bounding many states in a row takes time too: limits are looked at here as well.
       if ((++visited & 255) == 0 && watch_.should_stop()) return false;
       // Branch and bound on the program's states: drop one that cannot reach the incumbent.
-      const std::uint64_t remaining = waiting | later_ | sub_.starts[static_cast<std::size_t>(k)];
+      const std::uint64_t remaining = waiting | sub_.starts[static_cast<std::size_t>(k)];
       if (reached.value + std::min(ceiling(k, remaining), relaxation_->bound(k, remaining)) < floor) return true;
       return expand_state(k, waiting, reached.value, Rest{later_cost, later_price, later_price});
     });
@@ -167,20 +162,24 @@ class SubgameProgram {
     const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
     const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
     free_.clear();
-    for (std::uint64_t r = available & ~must; r != 0; r &= r - 1) free_.push_back(std::countr_zero(r));
+    free_member_.clear();
+    for (std::uint64_t r = available & ~must; r != 0; r &= r - 1) {
+      free_.push_back(std::countr_zero(r));
+      free_member_.push_back(sub_.member_at(k, free_.back()));
+    }
     pending_.assign(free_.size() + 1, 0);
     for (std::size_t j = free_.size(); j-- > 0;) pending_[j] = pending_[j + 1] | (std::uint64_t{1} << free_[j]);
     origin_ = waiting;
     base_ = value;
     double group = 0;
-    for (std::uint64_t m = must; m != 0; m &= m - 1) group += join(std::countr_zero(m));
-    for (int m : free_) {
+    for (std::uint64_t m = must; m != 0; m &= m - 1) group += join(sub_.member_at(k, std::countr_zero(m)));
+    for (int m : free_member_) {
       rest.cost += sub_.least_cost(m, k);
       rest.priced += priced_join(m);
       rest.priced_after += relaxation_->price(m);
     }
     const bool ok = choose(0, must, available & ~must, group, rest);
-    for (std::uint64_t m = must; m != 0; m &= m - 1) leave(std::countr_zero(m));
+    for (std::uint64_t m = must; m != 0; m &= m - 1) leave(sub_.member_at(k, std::countr_zero(m)));
     return ok;
   }
 
@@ -190,37 +189,60 @@ class SubgameProgram {
     for (int k = sub_.slot_span() - 1; k >= 0; --k) {
       const Reached& r = *layers_[static_cast<std::size_t>(k)].find(waiting);
       for (std::uint64_t c = r.chosen; c != 0; c &= c - 1)
-        best[static_cast<std::size_t>(std::countr_zero(c))] = sub_.first_slot + k;
+        best[static_cast<std::size_t>(sub_.member_at(k, std::countr_zero(c)))] = sub_.first_slot + k;
       waiting = r.previous;
     }
   }
 
   /// Moves one member at a time to the slot of its window that raises the objective most,
-  /// until none does; returns the objective.
+  /// until none does; returns the objective. A move changes only the two slots' groups, so
+  /// its gain is read off the per-slot counts (a chain of thousands stays cheap).
   double improve(std::vector<int>& slots) {
+    const std::size_t edges = static_cast<std::size_t>(sub_.edge_count);
+    std::vector<int> load(static_cast<std::size_t>(sub_.slot_span()) * edges, 0);
+    const auto at = [&](int t, int e) {
+      return static_cast<std::size_t>(t) * edges + static_cast<std::size_t>(e);
+    };
+    for (int m = 0; m < sub_.size(); ++m) {
+      for (int e : sub_.paths[static_cast<std::size_t>(m)]) ++load[at(slots[static_cast<std::size_t>(m)] - sub_.first_slot, e)];
+    }
+    // What m brings to the group at slot index t (`inside`: m is counted there already).
+    const auto brings = [&](int m, int t, bool inside) {
+      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+      const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+      double gain = -sub_.deviation(m, t);
+      for (std::size_t j = 0; j < path.size(); ++j)
+        gain += h_[static_cast<std::size_t>(load[at(t, path[j])] - (inside ? 1 : 0))] * lengths[j];
+      return gain;
+    };
     double value = value_of(slots);
     for (bool moved = true; moved && !watch_.should_stop();) {
       moved = false;
       for (int m = 0; m < sub_.size(); ++m) {
-        const int vehicle = sub_.vehicles[static_cast<std::size_t>(m)];
-        int& slot = slots[static_cast<std::size_t>(m)];
-        const int kept = slot;
-        int best_slot = kept;
-        for (int t = game_.first_slot(vehicle); t <= game_.last_slot(vehicle); ++t) {
+        const int kept = slots[static_cast<std::size_t>(m)] - sub_.first_slot;
+        const double stays = brings(m, kept, true);
+        int best = kept;
+        double best_gain = 0;
+        for (int t = sub_.window_start(m); t <= sub_.window_end(m); ++t) {
           if (t == kept) continue;
-          slot = t;
-          const double v = value_of(slots);
+          const double gain = brings(m, t, false) - stays;
           // A relative margin keeps rounding from cycling between equal profiles.
-          if (v > value + 1e-12 * std::max(1.0, std::abs(value))) {
-            value = v;
-            best_slot = t;
+          if (gain > best_gain + 1e-12 * std::max(1.0, std::abs(value + best_gain))) {
+            best_gain = gain;
+            best = t;
           }
         }
-        slot = best_slot;
-        moved = moved || best_slot != kept;
+        if (best == kept) continue;
+        for (int e : sub_.paths[static_cast<std::size_t>(m)]) {
+          --load[at(kept, e)];
+          ++load[at(best, e)];
+        }
+        slots[static_cast<std::size_t>(m)] = sub_.first_slot + best;
+        value += best_gain;
+        moved = true;
       }
     }
-    return value;
+    return value_of(slots);
   }
 
   /// Adds member k to the group leaving at slot_index_, returning what that adds.
@@ -265,8 +287,8 @@ class SubgameProgram {
             floor_) {
       return true;
     }
-    const int k = free_[next];
-    const std::uint64_t bit = std::uint64_t{1} << k;
+    const int k = free_member_[next];
+    const std::uint64_t bit = std::uint64_t{1} << free_[next];
     // Members whose windows have not closed may wait: leave k for later first.
     const Rest waits{rest.cost + least_cost(k, slot_index_ + 1) - least_cost(k, slot_index_),
                      rest.priced + relaxation_->price(k) - priced_join(k), rest.priced_after};
@@ -283,13 +305,12 @@ class SubgameProgram {
   /// users of an edge earn at most edge_ceiling_[n] per metre of it in total, however they
   /// split into platoons, and each pays at least its least deviation cost from k on.
   double ceiling(int k, std::uint64_t remaining) const {
-    double total = 0;
+    double total = -sub_.later_cost(k);
     for (int e = 0; e < sub_.edge_count; ++e) {
-      total +=
-          edge_ceiling_[static_cast<std::size_t>(std::popcount(sub_.users[static_cast<std::size_t>(e)] & remaining))] *
-          sub_.edge_lengths[static_cast<std::size_t>(e)];
+      const int users = std::popcount(sub_.users_at(k, e) & remaining) + sub_.later_users(k, e);
+      total += edge_ceiling_[static_cast<std::size_t>(users)] * sub_.edge_lengths[static_cast<std::size_t>(e)];
     }
-    for (std::uint64_t r = remaining; r != 0; r &= r - 1) total -= sub_.least_cost(std::countr_zero(r), k);
+    for (std::uint64_t r = remaining; r != 0; r &= r - 1) total -= sub_.least_cost(sub_.member_at(k, std::countr_zero(r)), k);
     return total;
   }
 
@@ -302,15 +323,15 @@ class SubgameProgram {
   [[gnu::always_inline]] double partial_ceiling(std::size_t next, std::uint64_t waiting, double group,
                                                 const Rest& rest) const {
     const std::uint64_t pending = pending_[next];
-    const std::uint64_t after = (waiting & ~pending) | later_;
+    const std::uint64_t after = waiting & ~pending;
     const bool nondecreasing = game_.saving_nondecreasing();
     double plain = 0;
     double priced = 0;
     for (int e = 0; e < sub_.edge_count; ++e) {
-      const std::uint64_t users = sub_.users[static_cast<std::size_t>(e)];
+      const std::uint64_t users = sub_.users_at(slot_index_, e);
       const int c = counts_[static_cast<std::size_t>(e)];
       const int p = std::popcount(users & pending);
-      const int w = std::popcount(users & after);
+      const int w = std::popcount(users & after) + sub_.later_users(slot_index_, e);
       const double length = sub_.edge_lengths[static_cast<std::size_t>(e)];
       const auto added = [&](int a) {
         return platoon_term_[static_cast<std::size_t>(c) + static_cast<std::size_t>(a)] -
@@ -361,10 +382,9 @@ class SubgameProgram {
   std::vector<double> platoon_term_;  // the objective's edge term of one platoon of n
   Layer start_;
   std::vector<Layer> layers_;
-  std::vector<int> free_;
+  std::vector<int> free_;         // lanes of the free members at the current slot
+  std::vector<int> free_member_;  // the same members
   std::vector<std::uint64_t> pending_;  // pending_[j]: free_[j..] as a mask
-  std::uint64_t started_ = 0;           // members whose window opened by the current slot
-  std::uint64_t later_ = 0;             // members whose window opens after the current slot
   int slot_index_ = 0;                  // the slot being decided, from sub_.first_slot
   double floor_ = 0;                    // what a completion must reach to be kept
   std::uint64_t origin_ = 0;
@@ -397,10 +417,10 @@ double objective_of(const Game& game, const Profile& s, ExactObjective objective
 /// The sub-game of `members` solved as far as the limits allow: `best` (the best known on
 /// entry) becomes the best found; returns the bound, `solved` says whether it is proven.
 double solve_subgame(const Game& game, const std::vector<int>& members, const std::vector<double>& marginal,
-                     const std::vector<Profile>& known, StopWatch& watch, std::size_t& stored, double pricing_from,
+                     const std::vector<Profile>& known, StopWatch& watch, std::size_t& stored, const DpSettings& settings,
                      std::vector<int>& best, bool& solved, std::string& where) {
-  const Subgame sub = make_subgame(game, members);
-  SubgameProgram program(game, sub, marginal, watch, stored, pricing_from);
+  const Subgame sub = make_subgame(game, members, static_cast<int>(members.size()) >= settings.frontier_from);
+  SubgameProgram program(game, sub, marginal, watch, stored, settings.pricing_from);
   for (const Profile& profile : known) {
     std::vector<int> slots = restrict_to(profile, members);
     if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);
@@ -473,7 +493,7 @@ SolverEntry exact_solver(std::string name, std::string description, ExactObjecti
 }  // namespace
 
 Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, const Profile* hint,
-                 double pricing_from) {
+                 const DpSettings& settings) {
   // W and Phi add, per slot, what each member brings to the group already there:
   // (m+1) f(m+1) - m f(m) for W, r(m+1) - r(m) = f(m+1) for Phi.
   const std::vector<double>& marginal =
@@ -501,14 +521,15 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
     std::vector<int> best = restrict_to(known.front(), members);
     double bound = trivial_bound(game, members);
     bool solved = false;
-    if (static_cast<int>(members.size()) > kMaxSubgameVehicles) {
+    const FrontierWidth width = frontier_width(game, members);
+    if (width.width > kMaxFrontier) {
       if (out.stop == StopReason::none) {
         out.stop = StopReason::size_cap;
-        out.message = subgame_size_message(members.size());
+        out.message = frontier_message(game, members.size(), width);
       }
     } else if (out.stop == StopReason::none) {
       std::string where;
-      bound = solve_subgame(game, members, marginal, known, watch, stored, pricing_from, best, solved, where);
+      bound = solve_subgame(game, members, marginal, known, watch, stored, settings, best, solved, where);
       if (!solved) {
         out.stop = watch.reason();
         out.message = watch.message() + where;
@@ -535,9 +556,20 @@ MaximiserEngine dynamic_program_engine() {
                      kPricingFrom,
                      0,
                      1e300,
+                     {}},
+                    {"frontier-from",
+                     "sub-games of at least this many vehicles are searched with lanes reused as windows close "
+                     "(always above 64 vehicles; the answer is the same)",
+                     OptionSpec::Type::integer,
+                     static_cast<std::int64_t>(kMaxSubgameVehicles + 1),
+                     0,
+                     1e9,
                      {}}};
   engine.maximise = [](const Game& game, ExactObjective objective, const OptionValues& values, StopWatch& watch) {
-    return maximise(game, objective, watch, nullptr, values.get_real("pricing-from"));
+    DpSettings settings;
+    settings.pricing_from = values.get_real("pricing-from");
+    settings.frontier_from = static_cast<int>(values.get_integer("frontier-from"));
+    return maximise(game, objective, watch, nullptr, settings);
   };
   return engine;
 }

@@ -13,18 +13,25 @@ namespace platoon {
 /// the Lagrangian slot relaxation (lagrangian.hpp); below it the plain bounds are cheaper.
 inline constexpr double kPricingFrom = 1 << 16;
 
+/// The dynamic program's settings (its engine's options).
+struct DpSettings {
+  /// See kPricingFrom; tests set 0 to check the priced bounds on games brute force can solve.
+  double pricing_from = kPricingFrom;
+  /// Sub-games of at least this many vehicles get lanes reused as windows close (above 64
+  /// always); tests set 0 to check the reuse on games brute force can solve.
+  int frontier_from = 65;
+};
+
 /// The dynamic program: the game is split into independent sub-games, and each is solved
 /// by a program over its slots in time order whose state is the set of members still to
-/// leave. Slots decided in order have exact platoon sizes, so the program is exact for any
-/// saving table. Every limit is `watch`'s, which the incumbent's dynamics share.
+/// leave (only members whose windows hold the slot can be waiting: the frontier). Slots
+/// decided in order have exact platoon sizes, so the program is exact for any saving table. Every limit is `watch`'s, which the incumbent's dynamics share.
 /// `hint`, when given, is a known profile that the program must beat to keep a state (the
 /// better of it and the dynamics' outcome is used): a good one prunes far more.
-/// `pricing_from`: see kPricingFrom; tests set 0 to check the priced bounds on games brute
-/// force can solve.
 Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, const Profile* hint = nullptr,
-                 double pricing_from = kPricingFrom);
+                 const DpSettings& settings = {});
 
-/// The engine `dp` (the default), with its option `pricing-from`.
+/// The engine `dp` (the default), with its options `pricing-from` and `frontier-from`.
 MaximiserEngine dynamic_program_engine();
 
 /// `optimum`: a profile maximising W, with a matching upper bound, by any of `engines`

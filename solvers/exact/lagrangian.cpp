@@ -11,7 +11,6 @@ SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& pl
   // Index `edges` is a virtual edge above the origin: its children are the first edges.
   parent_.assign(edges, -1);
   children_.assign(edges + 1, {});
-  owners_.assign(edges + 1, {});
   lengths_.assign(edges + 1, 0.0);
   for (int m = 0; m < sub.size(); ++m) {
     const auto& path = sub.paths[static_cast<std::size_t>(m)];
@@ -20,11 +19,12 @@ SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& pl
       parent_[e] = j == 0 ? -1 : path[j - 1];
       lengths_[e] = sub.lengths[static_cast<std::size_t>(m)][j];
     }
-    owners_[path.empty() ? edges : static_cast<std::size_t>(path.back())].push_back(m);
+    end_edge_.push_back(path.empty() ? static_cast<int>(edges) : path.back());
   }
   for (std::size_t e = 0; e < edges; ++e) {
     children_[parent_[e] < 0 ? edges : static_cast<std::size_t>(parent_[e])].push_back(static_cast<int>(e));
   }
+  later_prices_.assign(static_cast<std::size_t>(sub.slot_span()), 0.0);
   best_.assign(edges + 1, {});
   own_order_.assign(edges + 1, {});
   split_.assign(edges + 1, {});
@@ -34,14 +34,17 @@ SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& pl
   best_suffix_.back() = 0;
 }
 
-void SlotRelaxation::solve_edge(int e, int t, std::uint64_t allowed) {
-  const std::size_t at = static_cast<std::size_t>(e);
-  const std::uint64_t present = sub_.in_window[static_cast<std::size_t>(t)] & allowed;
-  std::vector<int>& own = own_order_[at];
-  own.clear();
-  for (int m : owners_[at]) {
-    if ((present >> m) & 1) own.push_back(m);
+void SlotRelaxation::gather(int t, std::uint64_t allowed) {
+  for (std::vector<int>& own : own_order_) own.clear();
+  for (int m : sub_.present(t)) {
+    if ((allowed >> sub_.lane[static_cast<std::size_t>(m)]) & 1)
+      own_order_[static_cast<std::size_t>(end_edge_[static_cast<std::size_t>(m)])].push_back(m);
   }
+}
+
+void SlotRelaxation::solve_edge(int e, int t) {
+  const std::size_t at = static_cast<std::size_t>(e);
+  std::vector<int>& own = own_order_[at];
   const auto cost = [&](int m) { return sub_.deviation(m, t) + prices_[static_cast<std::size_t>(m)]; };
   std::sort(own.begin(), own.end(), [&](int a, int b) { return cost(a) < cost(b); });
   std::vector<double> current(own.size() + 1, 0.0);
@@ -80,14 +83,16 @@ void SlotRelaxation::take(int e, int count, std::uint64_t& chosen) const {
       if (from_child > 0) stack.emplace_back(children_[at][c], from_child);
       n -= from_child;
     }
-    for (int j = 0; j < n; ++j) chosen |= std::uint64_t{1} << own_order_[at][static_cast<std::size_t>(j)];
+    for (int j = 0; j < n; ++j)
+      chosen |= std::uint64_t{1} << sub_.lane[static_cast<std::size_t>(own_order_[at][static_cast<std::size_t>(j)])];
   }
 }
 
 double SlotRelaxation::solve_slot(int t, std::uint64_t& chosen) {
   // A parent's id is below its children's (ids follow the paths from the origin).
-  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t, sub_.all);
-  solve_edge(sub_.edge_count, t, sub_.all);
+  gather(t, sub_.in_window[static_cast<std::size_t>(t)]);
+  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t);
+  solve_edge(sub_.edge_count, t);
   const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
   const auto best = std::max_element(top.begin(), top.end());
   chosen = 0;
@@ -111,7 +116,7 @@ void SlotRelaxation::optimise(double target, int iterations,
       std::uint64_t chosen = 0;
       suffix[t] = suffix[t + 1] + solve_slot(static_cast<int>(t), chosen);
       for (std::uint64_t c = chosen; c != 0; c &= c - 1) {
-        const std::size_t m = static_cast<std::size_t>(std::countr_zero(c));
+        const std::size_t m = static_cast<std::size_t>(sub_.member_at(static_cast<int>(t), std::countr_zero(c)));
         if (times_chosen[m]++ == 0) slot_of[m] = static_cast<int>(t);
       }
     }
@@ -136,27 +141,41 @@ void SlotRelaxation::optimise(double target, int iterations,
   }
   // What is solved from now on (forced_increment) is solved at the best prices.
   prices_ = best_prices_;
+  // The members not yet on a lane at slot t are by_start's tail: their prices, summed.
+  double later = 0;
+  std::size_t next = best_prices_.size();
+  for (std::size_t t = span; t-- > 0;) {
+    for (; next > static_cast<std::size_t>(sub_.later_from(static_cast<int>(t))); --next)
+      later += best_prices_[static_cast<std::size_t>(sub_.by_start[next - 1])];
+    later_prices_[t] = later;
+  }
 }
 
 double SlotRelaxation::forced_increment(int t, std::uint64_t optional, const std::vector<int>& counts) {
   offsets_ = &counts;
+  gather(t, optional);
   for (int e = sub_.edge_count - 1; e >= 0; --e) {
-    if (sub_.users[static_cast<std::size_t>(e)] & optional) {
-      solve_edge(e, t, optional);
+    if (sub_.users_at(t, e) & optional) {
+      solve_edge(e, t);
     } else {
       best_[static_cast<std::size_t>(e)].assign(1, 0.0);
     }
   }
-  solve_edge(sub_.edge_count, t, optional);
+  solve_edge(sub_.edge_count, t);
   offsets_ = nullptr;
   const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
   return *std::max_element(top.begin(), top.end());
 }
 
 double SlotRelaxation::bound(int k, std::uint64_t remaining) const {
-  double total = slots_from(k);
-  for (std::uint64_t r = remaining; r != 0; r &= r - 1)
-    total += best_prices_[static_cast<std::size_t>(std::countr_zero(r))];
+  double total = slots_from(k) + later_prices_[static_cast<std::size_t>(k)];
+  for (std::uint64_t r = remaining; r != 0; r &= r - 1) total += price(sub_.member_at(k, std::countr_zero(r)));
+  return total;
+}
+
+double SlotRelaxation::total_bound() const {
+  double total = slots_from(0);
+  for (double p : best_prices_) total += p;
   return total;
 }
 

@@ -31,8 +31,13 @@ class SlotRelaxation {
   /// raises the target when it is better.
   void optimise(double target, int iterations, const std::function<double(const std::vector<int>&)>& repair);
 
-  /// The bound on what `remaining` can add from slot index k on.
+  /// The bound on what the members on the lanes `remaining` at slot index k, with every
+  /// member whose window opens later, can add from slot index k on.
   double bound(int k, std::uint64_t remaining) const;
+  /// The bound on the whole sub-game.
+  double total_bound() const;
+  /// Sum of the prices of the members whose windows open after slot index t.
+  double later_price(int t) const { return later_prices_[static_cast<std::size_t>(t)]; }
   /// At slot index t with a group already there (its counts per local edge), the most the
   /// `optional` members can add by joining, each charged its deviation and its price:
   /// max over subsets J of [edge terms gained - sum over J of (beta + price)].
@@ -43,10 +48,12 @@ class SlotRelaxation {
   double slots_from(int k) const { return best_suffix_[static_cast<std::size_t>(k)]; }
 
  private:
-  /// M_t(prices) and the group that attains it (as a member mask).
+  /// M_t(prices) and the group that attains it (as a lane mask at t).
   double solve_slot(int t, std::uint64_t& chosen);
-  /// Best value of each number of members taken in the subtree of local edge e.
-  void solve_edge(int e, int t, std::uint64_t allowed);
+  /// Sorts the members at slot index t on the lanes `allowed` by where their paths end.
+  void gather(int t, std::uint64_t allowed);
+  /// Best value of each number of gathered members taken in the subtree of local edge e.
+  void solve_edge(int e, int t);
   void take(int e, int count, std::uint64_t& chosen) const;
 
   const Subgame& sub_;
@@ -55,18 +62,19 @@ class SlotRelaxation {
   std::vector<int> parent_;                 // per local edge, -1 at the origin
   std::vector<std::vector<int>> children_;  // per local edge
   std::vector<int> roots_;
-  std::vector<std::vector<int>> owners_;  // per local edge: members whose path ends there
+  std::vector<int> end_edge_;             // per member: the local edge its path ends on
   std::vector<double> lengths_;           // per local edge
 
   const std::vector<int>* offsets_ = nullptr;  // counts already at each edge (forced_increment)
   std::vector<double> prices_;
   std::vector<double> best_prices_;
   std::vector<double> best_suffix_;  // per slot index, plus one 0 at the end
+  std::vector<double> later_prices_;  // per slot index, see later_price
   double best_total_ = 1e308;
 
   // Per edge: best value by count; per edge and child: how many that child gives, by count.
   std::vector<std::vector<double>> best_;
-  std::vector<std::vector<int>> own_order_;  // owners available at the slot, cheapest first
+  std::vector<std::vector<int>> own_order_;  // per edge, the gathered members ending there, cheapest first
   std::vector<std::vector<std::vector<int>>> split_;
 };
 

@@ -90,8 +90,8 @@ TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
     // The same maximisers with the priced (Lagrangian) bounds on, which only larger games
     // switch on by default.
     StopWatch watch(Limits{}, nullptr);
-    const Maximum priced_w = maximise(game, ExactObjective::welfare, watch, nullptr, 0);
-    const Maximum priced_phi = maximise(game, ExactObjective::potential, watch, nullptr, 0);
+    const Maximum priced_w = maximise(game, ExactObjective::welfare, watch, nullptr, DpSettings{0, 65});
+    const Maximum priced_phi = maximise(game, ExactObjective::potential, watch, nullptr, DpSettings{0, 65});
     ASSERT_TRUE(priced_w.proven && priced_phi.proven);
     EXPECT_NEAR(priced_w.value, truth.optimum, 1e-9) << "game " << g;
     EXPECT_NEAR(priced_phi.value, truth.max_potential, 1e-9) << "game " << g;
@@ -171,8 +171,11 @@ TEST(Exact, CrowdedPaperWindowsAgreeWithBruteForce) {
       EXPECT_NEAR(en.report_as<EquilibriumSummary>()->social_optimum, truth.optimum, 1e-9);
       EXPECT_NEAR(evaluate(game, solve(game, "potential-max").profile).potential, truth.max_potential, 1e-9);
       StopWatch watch(Limits{}, nullptr);
-      EXPECT_NEAR(maximise(game, ExactObjective::welfare, watch, nullptr, 0).value, truth.optimum, 1e-9);
-      EXPECT_NEAR(maximise(game, ExactObjective::potential, watch, nullptr, 0).value, truth.max_potential, 1e-9);
+      for (const DpSettings settings : {DpSettings{0, 65}, DpSettings{0, 0}, DpSettings{1e300, 0}}) {
+        EXPECT_NEAR(maximise(game, ExactObjective::welfare, watch, nullptr, settings).value, truth.optimum, 1e-9);
+        EXPECT_NEAR(maximise(game, ExactObjective::potential, watch, nullptr, settings).value, truth.max_potential,
+                    1e-9);
+      }
     }
   }
 }
@@ -199,7 +202,7 @@ TEST(Exact, SlotRelaxationBoundsTheOptimumAtEveryStep) {
         SlotRelaxation relaxation(sub, term, watch);
         relaxation.optimise(best - 100, steps, [](const std::vector<int>&) { return -1e308; });
         if (steps == 0) continue;  // no prices yet: the bound is infinite
-        EXPECT_GE(relaxation.bound(0, sub.all) + 1e-9, best) << "game " << g << " steps " << steps;
+        EXPECT_GE(relaxation.total_bound() + 1e-9, best) << "game " << g << " steps " << steps;
       }
     }
   }
@@ -221,10 +224,16 @@ TEST(Exact, PricedAndPlainProgramsAgreeBeyondBruteForce) {
   StopWatch watch(Limits{}, nullptr);
   for (std::size_t g = 0; g < games.size(); ++g) {
     for (ExactObjective objective : {ExactObjective::welfare, ExactObjective::potential}) {
-      const Maximum priced = maximise(games[g], objective, watch, nullptr, 0);
-      const Maximum plain = maximise(games[g], objective, watch, nullptr, 1e300);
-      ASSERT_TRUE(priced.proven && plain.proven) << "game " << g;
-      EXPECT_NEAR(priced.value, plain.value, 1e-9 * std::max(1.0, std::abs(plain.value))) << "game " << g;
+      const Maximum priced = maximise(games[g], objective, watch, nullptr, DpSettings{0, 65});
+      const Maximum plain = maximise(games[g], objective, watch, nullptr, DpSettings{1e300, 65});
+      // The same program with lanes reused as windows close (what chains above 64 get).
+      const Maximum lanes_priced = maximise(games[g], objective, watch, nullptr, DpSettings{0, 0});
+      const Maximum lanes_plain = maximise(games[g], objective, watch, nullptr, DpSettings{1e300, 0});
+      ASSERT_TRUE(priced.proven && plain.proven && lanes_priced.proven && lanes_plain.proven) << "game " << g;
+      const double margin = 1e-9 * std::max(1.0, std::abs(plain.value));
+      EXPECT_NEAR(priced.value, plain.value, margin) << "game " << g;
+      EXPECT_NEAR(lanes_priced.value, plain.value, margin) << "game " << g;
+      EXPECT_NEAR(lanes_plain.value, plain.value, margin) << "game " << g;
       const Evaluation ev = evaluate(games[g], priced.profile);
       EXPECT_NEAR(objective == ExactObjective::welfare ? ev.welfare : ev.potential, priced.value, 1e-9) << "game " << g;
     }
