@@ -50,6 +50,39 @@ void ExactCount::multiply(std::uint64_t factor) {
   limbs_ = std::move(out);
 }
 
+void ExactCount::multiply(const ExactCount& factor) {
+  std::vector<std::uint32_t> out(limbs_.size() + factor.limbs_.size(), 0);
+  for (std::size_t j = 0; j < factor.limbs_.size(); ++j) {
+    std::uint64_t carry = 0;
+    for (std::size_t k = 0; k < limbs_.size(); ++k) {
+      const std::uint64_t v = static_cast<std::uint64_t>(limbs_[k]) * factor.limbs_[j] + out[j + k] + carry;
+      out[j + k] = static_cast<std::uint32_t>(v);
+      carry = v >> 32;
+    }
+    out[j + limbs_.size()] = static_cast<std::uint32_t>(carry);
+  }
+  while (out.size() > 1 && out.back() == 0) out.pop_back();
+  limbs_ = std::move(out);
+}
+
+void ExactCount::add(const ExactCount& term) {
+  if (term.limbs_.size() > limbs_.size()) limbs_.resize(term.limbs_.size(), 0);
+  std::uint64_t carry = 0;
+  for (std::size_t k = 0; k < limbs_.size(); ++k) {
+    const std::uint64_t v = limbs_[k] + (k < term.limbs_.size() ? term.limbs_[k] : 0) + carry;
+    limbs_[k] = static_cast<std::uint32_t>(v);
+    carry = v >> 32;
+    if (carry == 0 && k + 1 >= term.limbs_.size()) break;
+  }
+  if (carry != 0) limbs_.push_back(static_cast<std::uint32_t>(carry));
+}
+
+double ExactCount::approximate() const {
+  double x = 0;
+  for (std::size_t k = limbs_.size(); k-- > 0;) x = x * 4294967296.0 + static_cast<double>(limbs_[k]);
+  return x;
+}
+
 std::string ExactCount::text() const {
   std::vector<std::uint32_t> n = limbs_;
   std::string digits;

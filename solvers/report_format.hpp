@@ -24,6 +24,11 @@ class ExactCount {
  public:
   explicit ExactCount(std::uint64_t value = 1);
   void multiply(std::uint64_t factor);
+  void multiply(const ExactCount& factor);
+  void add(const ExactCount& term);
+  /// The nearest double (inf past its range).
+  double approximate() const;
+  bool is_zero() const { return limbs_.size() == 1 && limbs_[0] == 0; }
   /// Decimal digits.
   std::string text() const;
   /// True when the count fits in 64 bits (then value() is it).

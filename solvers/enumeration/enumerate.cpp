@@ -6,6 +6,7 @@
 #include "model/evaluation.hpp"
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
+#include "solvers/enumeration/equilibrium_frontier.hpp"
 #include "solvers/exact/exact.hpp"
 #include "solvers/report_format.hpp"
 
@@ -291,13 +292,33 @@ class SubgameSearch {
 
 /// Every sub-game searched as far as the limits allow; `stopped` tells whether one was cut.
 std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups, StopWatch& watch,
-                                      std::size_t max_listed, Result& result) {
+                                      std::size_t max_listed, std::int64_t count_from, Result& result) {
   std::vector<LocalSet> sets(groups.size());
   for (std::size_t g = 0; g < groups.size() && result.stop == StopReason::none; ++g) {
-    if (static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
-      result.stop = StopReason::size_cap;
-      result.message = subgame_size_message(groups[g].size());
-      break;
+    if (static_cast<std::int64_t>(groups[g].size()) >= count_from ||
+        static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
+      const FrontierWidth width = frontier_width(game, groups[g]);
+      if (width.width > kMaxFrontier) {
+        result.stop = StopReason::size_cap;
+        result.message = frontier_message(game, groups[g].size(), width);
+        break;
+      }
+      const Subgame sub = make_subgame(game, groups[g], true);
+      FrontierEquilibria counted;
+      if (!count_equilibria(game, sub, watch, counted)) {
+        mark_stopped(result, watch);
+        break;
+      }
+      LocalSet& set = sets[g];
+      set.count = counted.count.approximate();
+      set.exact = counted.count;
+      if (!counted.count.is_zero()) {
+        set.best = counted.best;
+        set.worst = counted.worst;
+        // Listed products need one NE of every sub-game: the best stands for this one.
+        if (max_listed > 0) set.listed.push_back(counted.best);
+      }
+      continue;
     }
     const Subgame sub = make_subgame(game, groups[g]);
     SubgameSearch search(game, sub, watch, max_listed);
@@ -334,7 +355,8 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   const std::size_t max_listed = static_cast<std::size_t>(options.values.get_integer("max-listed"));
   Result result;
   const std::vector<std::vector<int>> groups = independent_subgames(game);
-  const std::vector<LocalSet> sets = search_subgames(game, groups, watch, max_listed, result);
+  const std::vector<LocalSet> sets =
+      search_subgames(game, groups, watch, max_listed, options.values.get_integer("frontier-from"), result);
   auto summary = std::make_shared<EquilibriumSummary>();
   // A sub-game of a potential game has at least one NE: a stopped search still counts 1.
   const std::optional<Profile> best =
@@ -368,7 +390,11 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
     const LocalSet& set = sets[g];
     const double factor = summary.complete || !at_least_one ? set.count : std::max(1.0, set.count);
     summary.count *= factor;
-    summary.exact_count.multiply(static_cast<std::uint64_t>(factor));
+    if (set.exact && summary.complete) {
+      summary.exact_count.multiply(*set.exact);
+    } else {
+      summary.exact_count.multiply(static_cast<std::uint64_t>(factor));
+    }
     if (set.count == 0) {
       any_missing = true;
       continue;
@@ -478,6 +504,14 @@ SolverEntry enumerate_solver() {
                     static_cast<std::int64_t>(kMaxListedEquilibria),
                     0,
                     1e7,
+                    {}},
+                   {"frontier-from",
+                    "sub-games of at least this many vehicles are counted over the frontier (exact count, best and "
+                    "worst NE; one listed) instead of listed; always above 64",
+                    OptionSpec::Type::integer,
+                    kCountFrom,
+                    0,
+                    1e9,
                     {}}};
   entry.csv_columns = EquilibriumSummary::csv_columns();
   entry.entry = solve_enumerate;

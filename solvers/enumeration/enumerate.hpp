@@ -12,6 +12,9 @@ namespace platoon {
 /// Most equilibria listed by default (option `max-listed`); beyond that they are counted
 /// and summarised (best and worst by welfare), not listed.
 inline constexpr std::size_t kMaxListedEquilibria = 10000;
+/// Sub-games of at least this many vehicles are counted over the frontier, not listed
+/// (option `frontier-from`); the listing search needs one bit per member.
+inline constexpr std::int64_t kCountFrom = 65;
 
 /// What `enumerate` reports besides its profile (Result::report).
 class EquilibriumSummary : public SolverReport {
@@ -53,6 +56,8 @@ struct LocalEquilibrium {
 struct LocalSet {
   std::vector<LocalEquilibrium> listed;
   double count = 0;
+  /// The count exactly, when it was counted rather than listed (it may pass 2^64).
+  std::optional<ExactCount> exact;
   LocalEquilibrium best{{}, -1e308, 0};
   LocalEquilibrium worst{{}, 1e308, 0};
 };

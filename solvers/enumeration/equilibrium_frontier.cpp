@@ -1,0 +1,295 @@
+#include "solvers/enumeration/equilibrium_frontier.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+
+namespace platoon {
+namespace {
+
+/// No slot passed up yet: every utility reaches it.
+constexpr double kNothingPassed = -1e308;
+
+/// One state of a layer: who waits, the frontier's numbers (in the layer's value array),
+/// how many partial profiles reach it and the best and worst welfare among them.
+struct State {
+  std::uint64_t waiting;
+  std::size_t values;  // offset of its numbers in Layer::values
+  ExactCount count;
+  double best_welfare, best_potential;
+  double worst_welfare, worst_potential;
+  std::uint32_t best_from, worst_from;  // state of the layer before
+  std::uint64_t best_group, worst_group;
+};
+
+/// The states after one slot. `carried` are the lanes whose members' windows go on past
+/// the slot: each state holds one number per carried lane, in lane order.
+class Layer {
+ public:
+  explicit Layer(std::uint64_t carried) : carried_(carried), width_(std::popcount(carried)) {}
+
+  std::uint64_t carried() const { return carried_; }
+  std::vector<State>& states() { return states_; }
+  const std::vector<State>& states() const { return states_; }
+  const double* values_of(const State& s) const { return values_.data() + s.values; }
+  std::size_t bytes() const {
+    return states_.capacity() * sizeof(State) + values_.capacity() * sizeof(double) + index_.capacity() * 4;
+  }
+
+  /// The state with these data, added when new (then `fresh`).
+  State& find_or_add(std::uint64_t waiting, const double* numbers, bool& fresh) {
+    if ((states_.size() + 1) * 2 > index_.size()) rehash();
+    const std::size_t mask = index_.size() - 1;
+    for (std::size_t at = hash(waiting, numbers) & mask;; at = (at + 1) & mask) {
+      const std::uint32_t id = index_[at];
+      if (id == kEmpty) {
+        index_[at] = static_cast<std::uint32_t>(states_.size());
+        State s{waiting, values_.size(), ExactCount(0), -1e308, 0, 1e308, 0, 0, 0, 0, 0};
+        values_.insert(values_.end(), numbers, numbers + width_);
+        states_.push_back(std::move(s));
+        fresh = true;
+        return states_.back();
+      }
+      State& s = states_[id];
+      if (s.waiting == waiting && std::memcmp(values_.data() + s.values, numbers, width_ * sizeof(double)) == 0) {
+        fresh = false;
+        return s;
+      }
+    }
+  }
+
+ private:
+  static constexpr std::uint32_t kEmpty = 0xffffffffU;
+  std::size_t hash(std::uint64_t waiting, const double* numbers) const {
+    std::uint64_t h = waiting * 0x9e3779b97f4a7c15ULL;
+    for (int j = 0; j < width_; ++j) {
+      std::uint64_t bits = 0;
+      std::memcpy(&bits, numbers + j, sizeof bits);
+      h = (h ^ bits) * 0xbf58476d1ce4e5b9ULL;
+      h ^= h >> 29;
+    }
+    return static_cast<std::size_t>(h ^ (h >> 32));
+  }
+  void rehash() {
+    index_.assign(std::max<std::size_t>(64, 2 * index_.size()), kEmpty);
+    const std::size_t mask = index_.size() - 1;
+    for (std::size_t id = 0; id < states_.size(); ++id) {
+      std::size_t at = hash(states_[id].waiting, values_.data() + states_[id].values) & mask;
+      while (index_[at] != kEmpty) at = (at + 1) & mask;
+      index_[at] = static_cast<std::uint32_t>(id);
+    }
+  }
+
+  std::uint64_t carried_;
+  int width_;
+  std::vector<State> states_;
+  std::vector<double> values_;
+  std::vector<std::uint32_t> index_;
+};
+
+class FrontierProgram {
+ public:
+  FrontierProgram(const Game& game, const Subgame& sub, StopWatch& watch)
+      : game_(game),
+        sub_(sub),
+        watch_(watch),
+        f_(game.marginals(Objective::utility)),
+        counts_(static_cast<std::size_t>(sub.edge_count), 0),
+        numbers_(static_cast<std::size_t>(sub.width) + 1, 0.0),
+        next_(static_cast<std::size_t>(sub.width) + 1, 0.0) {
+    // The most a member could ever save: a platoon of the whole sub-game on every edge.
+    for (int m = 0; m < sub.size(); ++m) {
+      double most = 0;
+      const auto& lengths = sub.lengths[static_cast<std::size_t>(m)];
+      for (double d : lengths) most += game.best_share(sub.size()) * d;
+      saving_ceiling_.push_back(most);
+    }
+  }
+
+  bool run(FrontierEquilibria& out) {
+    layers_.reserve(static_cast<std::size_t>(sub_.slot_span()) + 1);
+    layers_.emplace_back(0);
+    bool fresh = false;
+    State& start = layers_.back().find_or_add(0, numbers_.data(), fresh);
+    start.count = ExactCount(1);
+    start.best_welfare = start.worst_welfare = 0;
+    for (int k = 0; k < sub_.slot_span(); ++k) {
+      if (!expand(k)) return false;
+      out.most_states = std::max(out.most_states, layers_.back().states().size());
+    }
+    const std::vector<State>& last = layers_.back().states();
+    if (last.empty()) return true;  // no NE (possible only outside potential games)
+    const State& end = last.front();
+    out.count = end.count;
+    out.best = trace(end, true);
+    out.worst = trace(end, false);
+    return true;
+  }
+
+ private:
+  /// Fills the layer of slot k from the one before.
+  bool expand(int k) {
+    const std::size_t t = static_cast<std::size_t>(k);
+    const std::uint64_t carried = sub_.in_window[t] & ~sub_.ends[t];
+    layers_.emplace_back(carried);  // reserved: the layer before stays where it is
+    Layer& after = layers_.back();
+    Layer& prior = layers_[layers_.size() - 2];
+    slot_ = k;
+    for (std::size_t id = 0; id < prior.states().size(); ++id) {
+      if ((id & 63) == 0 && (watch_.should_stop() || watch_.would_exceed_memory(after.bytes()))) return false;
+      const State& s = prior.states()[id];
+      from_ = static_cast<std::uint32_t>(id);
+      // The numbers of the members carried into this slot, by lane.
+      const double* numbers = prior.values_of(s);
+      std::fill(by_lane_.begin(), by_lane_.end(), kNothingPassed);
+      int j = 0;
+      for (std::uint64_t c = prior.carried(); c != 0; c &= c - 1) by_lane_[std::countr_zero(c)] = numbers[j++];
+      decided_ = prior.carried() & ~s.waiting;
+      const std::uint64_t available = s.waiting | sub_.starts[t];
+      const std::uint64_t must = available & sub_.ends[t];
+      free_.clear();
+      for (std::uint64_t r = available & ~must; r != 0; r &= r - 1) free_.push_back(std::countr_zero(r));
+      bool alive = true;
+      for (std::uint64_t m = must; m != 0; m &= m - 1) alive = join(std::countr_zero(m)) && alive;
+      const bool ok = !alive || choose(0, must, available & ~must, prior, after);
+      for (std::uint64_t m = must; m != 0; m &= m - 1) leave(std::countr_zero(m));
+      if (!ok) return false;
+    }
+    return true;
+  }
+
+  /// Adds the member on `lane` to the slot's group; false when, with a non-decreasing
+  /// table, a member decided before would already gain by coming here (more joiners only
+  /// make that worse).
+  bool join(int lane) {
+    for (int e : sub_.paths[member(lane)]) ++counts_[static_cast<std::size_t>(e)];
+    if (!game_.saving_nondecreasing()) return true;
+    for (std::uint64_t d = decided_; d != 0; d &= d - 1) {
+      const int other = std::countr_zero(d);
+      if (utility(member(other), false) > by_lane_[other] + kTolerance) return false;
+    }
+    return true;
+  }
+  void leave(int lane) {
+    for (int e : sub_.paths[member(lane)]) --counts_[static_cast<std::size_t>(e)];
+  }
+  std::size_t member(int lane) const { return static_cast<std::size_t>(sub_.member_at(slot_, lane)); }
+
+  /// u of member m at the current slot with the group's counts (`inside`: m is counted).
+  /// The same sum in the same order as the listing search, so near-ties decide alike.
+  double utility(std::size_t m, bool inside) const {
+    const auto& path = sub_.paths[m];
+    const auto& lengths = sub_.lengths[m];
+    const int self = inside ? 1 : 0;
+    double v = -sub_.deviation(static_cast<int>(m), slot_);
+    for (std::size_t j = 0; j < path.size(); ++j)
+      v += f_[static_cast<std::size_t>(counts_[static_cast<std::size_t>(path[j])] - self)] * lengths[j];
+    return v;
+  }
+
+  bool choose(std::size_t next, std::uint64_t group, std::uint64_t waiting, const Layer& prior, Layer& after) {
+    if (next == free_.size()) return settle(group, waiting, prior, after);
+    const int lane = free_[next];
+    const std::uint64_t bit = std::uint64_t{1} << lane;
+    if (!choose(next + 1, group, waiting, prior, after)) return false;
+    const bool alive = join(lane);
+    const bool ok = !alive || choose(next + 1, group | bit, waiting & ~bit, prior, after);
+    leave(lane);
+    return ok;
+  }
+
+  /// The slot's group is chosen: check every comparison with this slot, then add the
+  /// state it leads to. False only when a limit stops the program.
+  bool settle(std::uint64_t group, std::uint64_t waiting, const Layer& prior, Layer& after) {
+    if (watch_.count_node()) return false;
+    const std::size_t t = static_cast<std::size_t>(slot_);
+    for (std::uint64_t p = sub_.in_window[t]; p != 0; p &= p - 1) {
+      const int lane = std::countr_zero(p);
+      const std::size_t m = member(lane);
+      const double passed = by_lane_[lane];
+      if ((group >> lane) & 1) {
+        const double u = utility(m, true);
+        if (passed > u + kTolerance) return true;  // a slot passed up beats this one
+        next_[static_cast<std::size_t>(lane)] = u;
+      } else if ((decided_ >> lane) & 1) {
+        if (utility(m, false) > passed + kTolerance) return true;  // it would come here
+        next_[static_cast<std::size_t>(lane)] = passed;
+      } else {
+        const double here = std::max(passed, utility(m, false));
+        // It must still leave at a utility within the tolerance of the best passed up.
+        if (here > saving_ceiling_[m] - sub_.least_cost(static_cast<int>(m), slot_ + 1) + kTolerance) return true;
+        next_[static_cast<std::size_t>(lane)] = here;
+      }
+    }
+    int j = 0;
+    for (std::uint64_t c = after.carried(); c != 0; c &= c - 1) numbers_[static_cast<std::size_t>(j++)] = next_[static_cast<std::size_t>(std::countr_zero(c))];
+    double welfare = 0, potential = 0;
+    for (int e = 0; e < sub_.edge_count; ++e) {
+      const int n = counts_[static_cast<std::size_t>(e)];
+      if (n == 0) continue;
+      welfare += game_.welfare_term(n) * sub_.edge_lengths[static_cast<std::size_t>(e)];
+      potential += game_.potential_term(n) * sub_.edge_lengths[static_cast<std::size_t>(e)];
+    }
+    for (std::uint64_t g = group; g != 0; g &= g - 1) {
+      const double beta = sub_.deviation(static_cast<int>(member(std::countr_zero(g))), slot_);
+      welfare -= beta;
+      potential -= beta;
+    }
+    const State& from = prior.states()[from_];
+    bool fresh = false;
+    State& to = after.find_or_add(waiting, numbers_.data(), fresh);
+    to.count.add(from.count);
+    if (from.best_welfare + welfare > to.best_welfare) {
+      to.best_welfare = from.best_welfare + welfare;
+      to.best_potential = from.best_potential + potential;
+      to.best_from = from_;
+      to.best_group = group;
+    }
+    if (from.worst_welfare + welfare < to.worst_welfare) {
+      to.worst_welfare = from.worst_welfare + welfare;
+      to.worst_potential = from.worst_potential + potential;
+      to.worst_from = from_;
+      to.worst_group = group;
+    }
+    return true;
+  }
+
+  LocalEquilibrium trace(const State& end, bool best) const {
+    LocalEquilibrium e;
+    e.slots.assign(static_cast<std::size_t>(sub_.size()), -1);
+    e.welfare = best ? end.best_welfare : end.worst_welfare;
+    e.potential = best ? end.best_potential : end.worst_potential;
+    const State* at = &end;
+    for (std::size_t layer = layers_.size() - 1; layer > 0; --layer) {
+      const int k = static_cast<int>(layer) - 1;
+      for (std::uint64_t g = best ? at->best_group : at->worst_group; g != 0; g &= g - 1)
+        e.slots[static_cast<std::size_t>(sub_.member_at(k, std::countr_zero(g)))] = sub_.first_slot + k;
+      at = &layers_[layer - 1].states()[best ? at->best_from : at->worst_from];
+    }
+    return e;
+  }
+
+  const Game& game_;
+  const Subgame& sub_;
+  StopWatch& watch_;
+  const std::vector<double>& f_;  // f(m + 1) at index m
+  std::vector<int> counts_;       // the slot's group, per local edge
+  std::vector<double> saving_ceiling_;
+  std::vector<Layer> layers_;
+  std::vector<double> numbers_;  // the new state's numbers, carried lanes in order
+  std::vector<double> next_;     // the same by lane
+  std::vector<double> by_lane_ = std::vector<double>(64, kNothingPassed);
+  std::vector<int> free_;
+  std::uint64_t decided_ = 0;  // lanes of members that left before this slot
+  std::uint32_t from_ = 0;
+  int slot_ = 0;
+};
+
+}  // namespace
+
+bool count_equilibria(const Game& game, const Subgame& sub, StopWatch& watch, FrontierEquilibria& out) {
+  FrontierProgram program(game, sub, watch);
+  return program.run(out);
+}
+
+}  // namespace platoon

@@ -1,0 +1,31 @@
+#pragma once
+/// The pure NE of one sub-game counted and optimised over, not listed: a dynamic program
+/// over the slots in time order whose state is the frontier (who still waits, and for every
+/// member whose window is still open the one number its equilibrium condition needs).
+
+#include "model/subgames.hpp"
+#include "solvers/enumeration/enumerate.hpp"
+#include "solvers/solver.hpp"
+
+namespace platoon {
+
+/// What the program found: the exact number of NE of the sub-game, and the best and the
+/// worst of them by welfare (slots per member; W and Phi of the sub-game alone).
+struct FrontierEquilibria {
+  ExactCount count{0};
+  LocalEquilibrium best{{}, -1e308, 0};
+  LocalEquilibrium worst{{}, 1e308, 0};
+  std::size_t most_states = 0;  ///< the widest layer
+};
+
+/// A vehicle's equilibrium condition only compares slots of its own window, so going
+/// through the slots in time order, once the group of a slot is chosen every comparison
+/// with that slot is exact (SPEC §2 tolerance). The state after a slot is the set of
+/// waiting members and, for each member whose window is still open, either its utility
+/// where it left (no later slot may beat it) or the best utility it passed up (the slot
+/// it leaves at must reach it). States with equal data merge, adding their counts and
+/// keeping the best and worst welfare. Valid for any saving table. False when a limit
+/// stopped it (the watch says which); `out` is then incomplete.
+bool count_equilibria(const Game& game, const Subgame& sub, StopWatch& watch, FrontierEquilibria& out);
+
+}  // namespace platoon
