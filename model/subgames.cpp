@@ -48,7 +48,8 @@ std::vector<int> by_first_slot(const Game& game, const std::vector<int>& members
   std::vector<int> order(members.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return game.first_slot(members[static_cast<std::size_t>(a)]) < game.first_slot(members[static_cast<std::size_t>(b)]);
+    return game.first_slot(members[static_cast<std::size_t>(a)]) <
+           game.first_slot(members[static_cast<std::size_t>(b)]);
   });
   return order;
 }
@@ -173,8 +174,9 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members, bool rec
   }
   sub.present_offset.push_back(0);
   for (std::size_t t = 0; t < span; ++t) {
-    std::sort(present[t].begin(), present[t].end(),
-              [&](int a, int b) { return sub.lane[static_cast<std::size_t>(a)] < sub.lane[static_cast<std::size_t>(b)]; });
+    std::sort(present[t].begin(), present[t].end(), [&](int a, int b) {
+      return sub.lane[static_cast<std::size_t>(a)] < sub.lane[static_cast<std::size_t>(b)];
+    });
     sub.present_members.insert(sub.present_members.end(), present[t].begin(), present[t].end());
     sub.present_offset.push_back(static_cast<int>(sub.present_members.size()));
   }

@@ -78,26 +78,28 @@ struct Subgame {
   /// min beta of member k over the slots of its window at slot index t or later
   /// (0 <= t <= slot_span()); 1e308 past its window. Both searches bound with it.
   double least_cost(int k, int t) const {
-    if (t <= window_first[static_cast<std::size_t>(k)]) return least_costs[least_cost_offset[static_cast<std::size_t>(k)]];
+    if (t <= window_first[static_cast<std::size_t>(k)])
+      return least_costs[least_cost_offset[static_cast<std::size_t>(k)]];
     if (t > window_last[static_cast<std::size_t>(k)]) return 1e308;
-    return least_costs[least_cost_offset[static_cast<std::size_t>(k)] + static_cast<std::size_t>(t - window_first[static_cast<std::size_t>(k)])];
+    return least_costs[least_cost_offset[static_cast<std::size_t>(k)] +
+                       static_cast<std::size_t>(t - window_first[static_cast<std::size_t>(k)])];
   }
   int window_start(int k) const { return window_first[static_cast<std::size_t>(k)]; }
   int window_end(int k) const { return window_last[static_cast<std::size_t>(k)]; }
 
   bool recycled = false;
-  std::vector<int> by_start;  ///< members by first slot (ties by index)
+  std::vector<int> by_start;          ///< members by first slot (ties by index)
   std::vector<double> deviations;     ///< per member, its window's slots in order
   std::vector<int> deviation_offset;  ///< where member k's row would hold slot index 0
   std::vector<double> least_costs;    ///< per member, one entry per slot of its window
   std::vector<std::size_t> least_cost_offset;
   std::vector<int> window_first, window_last;  ///< per member, slot indices
-  std::vector<double> edge_lengths;   ///< d(e) per local edge
-  std::vector<int> lane_member;       ///< slot_span() x width
-  std::vector<std::uint64_t> slot_users;  ///< slot_span() x edge_count
-  std::vector<int> later_user_counts;     ///< slot_span() x edge_count
-  std::vector<double> later_costs;        ///< per slot index
-  std::vector<int> later_begin;           ///< per slot index
+  std::vector<double> edge_lengths;            ///< d(e) per local edge
+  std::vector<int> lane_member;                ///< slot_span() x width
+  std::vector<std::uint64_t> slot_users;       ///< slot_span() x edge_count
+  std::vector<int> later_user_counts;          ///< slot_span() x edge_count
+  std::vector<double> later_costs;             ///< per slot index
+  std::vector<int> later_begin;                ///< per slot index
   std::vector<int> present_offset, present_members;
 
  private:

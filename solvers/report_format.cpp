@@ -69,7 +69,8 @@ void ExactCount::add(const ExactCount& term) {
   if (term.limbs_.size() > limbs_.size()) limbs_.resize(term.limbs_.size(), 0);
   std::uint64_t carry = 0;
   for (std::size_t k = 0; k < limbs_.size(); ++k) {
-    const std::uint64_t v = limbs_[k] + (k < term.limbs_.size() ? term.limbs_[k] : 0) + carry;
+    const std::uint64_t v = static_cast<std::uint64_t>(limbs_[k]) +
+                            (k < term.limbs_.size() ? static_cast<std::uint64_t>(term.limbs_[k]) : 0) + carry;
     limbs_[k] = static_cast<std::uint32_t>(v);
     carry = v >> 32;
     if (carry == 0 && k + 1 >= term.limbs_.size()) break;

@@ -9,6 +9,8 @@ namespace {
 
 /// No slot passed up yet: every utility reaches it.
 constexpr double kNothingPassed = -1e308;
+/// No utility the member can still have passes the test.
+constexpr double kNone = 1e308;
 
 /// One state of a layer: who waits, the frontier's numbers (in the layer's value array),
 /// how many partial profiles reach it and the best and worst welfare among them.
@@ -97,13 +99,10 @@ class FrontierProgram {
         counts_(static_cast<std::size_t>(sub.edge_count), 0),
         numbers_(static_cast<std::size_t>(sub.width) + 1, 0.0),
         next_(static_cast<std::size_t>(sub.width) + 1, 0.0) {
-    // The most a member could ever save: a platoon of the whole sub-game on every edge.
-    for (int m = 0; m < sub.size(); ++m) {
-      double most = 0;
-      const auto& lengths = sub.lengths[static_cast<std::size_t>(m)];
-      for (double d : lengths) most += game.best_share(sub.size()) * d;
-      saving_ceiling_.push_back(most);
-    }
+    std::size_t depth = 0;
+    for (const auto& path : sub.paths) depth = std::max(depth, path.size());
+    caps_.assign(depth, 0);
+    tabulate_utilities();
   }
 
   bool run(FrontierEquilibria& out) {
@@ -127,6 +126,98 @@ class FrontierProgram {
   }
 
  private:
+  /// Every utility member m could have at slot index t, with the counts on its path's
+  /// edges that give it (non-increasing from the origin, at least 1 for m itself, at most
+  /// the members in the window using the edge): the same sum as utility(), sorted.
+  /// Thresholds are replaced by the least of these values that passes their test and
+  /// that the members still free could make happen, so that states whose numbers differ
+  /// but decide every later comparison alike are one state.
+  struct UtilityTable {
+    std::vector<double> values;
+    std::vector<int> counts;  // values.size() x path length
+  };
+  void tabulate_utilities() {
+    offsets_.assign(static_cast<std::size_t>(sub_.size()), 0);
+    for (int m = 0; m < sub_.size(); ++m) {
+      offsets_[static_cast<std::size_t>(m)] = tables_.size() - static_cast<std::size_t>(sub_.window_start(m));
+      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+      const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+      const std::size_t depth = path.size();
+      for (int t = sub_.window_start(m); t <= sub_.window_end(m); ++t) {
+        std::vector<int> cap(depth), c(depth, 1);
+        for (std::size_t q = 0; q < depth; ++q) cap[q] = std::popcount(sub_.users_at(t, path[q]));
+        std::vector<std::pair<double, std::size_t>> order;
+        std::vector<int> all_counts;
+        for (;;) {
+          double v = -sub_.deviation(m, t);
+          for (std::size_t q = 0; q < depth; ++q) v += f_[static_cast<std::size_t>(c[q] - 1)] * lengths[q];
+          order.emplace_back(v, order.size());
+          all_counts.insert(all_counts.end(), c.begin(), c.end());
+          // The next count vector, the last edge fastest.
+          std::size_t q = depth;
+          while (q > 0 && (c[q - 1] >= cap[q - 1] || (q > 1 && c[q - 1] >= c[q - 2]))) --q;
+          if (q == 0) break;
+          ++c[q - 1];
+          for (std::size_t r = q; r < depth; ++r) c[r] = 1;
+        }
+        std::sort(order.begin(), order.end());
+        UtilityTable table;
+        for (const auto& [v, at] : order) {
+          table.values.push_back(v);
+          table.counts.insert(table.counts.end(), all_counts.begin() + static_cast<std::ptrdiff_t>(at * depth),
+                              all_counts.begin() + static_cast<std::ptrdiff_t>((at + 1) * depth));
+        }
+        tables_.push_back(std::move(table));
+      }
+    }
+  }
+
+  /// The least utility member m can have at a slot after the current one that satisfies
+  /// `test` (false below some value, true from it on) with counts the members still free
+  /// there allow (`self`: m is among them); kNone when there is none.
+  template <class Test>
+  double least_possible(int m, bool self, Test test) {
+    double least = kNone;
+    const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+    const std::size_t depth = path.size();
+    for (int t = slot_ + 1; t <= sub_.window_end(m); ++t) {
+      const UtilityTable& table = tables_[offsets_[static_cast<std::size_t>(m)] + static_cast<std::size_t>(t)];
+      const std::uint64_t free = possible_[static_cast<std::size_t>(t - slot_ - 1)];
+      for (std::size_t q = 0; q < depth; ++q)
+        caps_[q] = std::popcount(sub_.users_at(t, path[q]) & free) + (self ? 0 : 1);
+      const auto first =
+          std::partition_point(table.values.begin(), table.values.end(), [&](double v) { return !test(v); });
+      for (auto it = first; it != table.values.end() && *it < least; ++it) {
+        const int* c = table.counts.data() + static_cast<std::size_t>(it - table.values.begin()) * depth;
+        bool fits = true;
+        for (std::size_t q = 0; q < depth && fits; ++q) fits = c[q] <= caps_[q];
+        if (fits) {
+          least = *it;
+          break;
+        }
+      }
+    }
+    return least;
+  }
+
+  /// possible_[t - slot - 1]: the lanes at slot index t whose members may still leave
+  /// there, once the state after the current slot has `waiting` and carries `carried`.
+  void prepare_possible(std::uint64_t waiting, std::uint64_t carried) {
+    const std::uint64_t decided = carried & ~waiting;
+    int horizon = slot_;
+    for (std::uint64_t c = carried; c != 0; c &= c - 1)
+      horizon = std::max(horizon, sub_.window_end(static_cast<int>(member(std::countr_zero(c)))));
+    possible_.resize(static_cast<std::size_t>(horizon - slot_));
+    for (int t = slot_ + 1; t <= horizon; ++t) {
+      std::uint64_t mask = sub_.in_window[static_cast<std::size_t>(t)];
+      for (std::uint64_t d = decided; d != 0; d &= d - 1) {
+        const int lane = std::countr_zero(d);
+        if (sub_.window_end(static_cast<int>(member(lane))) >= t) mask &= ~(std::uint64_t{1} << lane);
+      }
+      possible_[static_cast<std::size_t>(t - slot_ - 1)] = mask;
+    }
+  }
+
   /// Fills the layer of slot k from the one before.
   bool expand(int k) {
     const std::size_t t = static_cast<std::size_t>(k);
@@ -166,7 +257,7 @@ class FrontierProgram {
     if (!game_.saving_nondecreasing()) return true;
     for (std::uint64_t d = decided_; d != 0; d &= d - 1) {
       const int other = std::countr_zero(d);
-      if (utility(member(other), false) > by_lane_[other] + kTolerance) return false;
+      if (utility(member(other), false) >= by_lane_[other]) return false;
     }
     return true;
   }
@@ -203,26 +294,42 @@ class FrontierProgram {
   bool settle(std::uint64_t group, std::uint64_t waiting, const Layer& prior, Layer& after) {
     if (watch_.count_node()) return false;
     const std::size_t t = static_cast<std::size_t>(slot_);
+    // First every comparison with this slot, then (for the states that survive) the
+    // numbers the later comparisons need.
     for (std::uint64_t p = sub_.in_window[t]; p != 0; p &= p - 1) {
       const int lane = std::countr_zero(p);
       const std::size_t m = member(lane);
-      const double passed = by_lane_[lane];
+      // by_lane_ holds the canonical numbers: a waiting member accepts utilities from its
+      // number on, a decided one would move for its number or more.
       if ((group >> lane) & 1) {
-        const double u = utility(m, true);
-        if (passed > u + kTolerance) return true;  // a slot passed up beats this one
-        next_[static_cast<std::size_t>(lane)] = u;
+        if (utility(m, true) < by_lane_[lane]) return true;  // a slot passed up beats this one
       } else if ((decided_ >> lane) & 1) {
-        if (utility(m, false) > passed + kTolerance) return true;  // it would come here
-        next_[static_cast<std::size_t>(lane)] = passed;
+        if (utility(m, false) >= by_lane_[lane]) return true;  // it would come here
+      }
+    }
+    prepare_possible(waiting, after.carried());
+    for (std::uint64_t p = after.carried(); p != 0; p &= p - 1) {
+      const int lane = std::countr_zero(p);
+      const std::size_t m = member(lane);
+      const int mm = static_cast<int>(m);
+      const double number = by_lane_[lane];
+      double& out = next_[static_cast<std::size_t>(lane)];
+      if ((group >> lane) & 1) {
+        const double stay = utility(m, true);
+        out = least_possible(mm, false, [&](double v) { return v > stay + kTolerance; });
+      } else if ((decided_ >> lane) & 1) {
+        out = least_possible(mm, false, [&](double v) { return v >= number; });
       } else {
-        const double here = std::max(passed, utility(m, false));
-        // It must still leave at a utility within the tolerance of the best passed up.
-        if (here > saving_ceiling_[m] - sub_.least_cost(static_cast<int>(m), slot_ + 1) + kTolerance) return true;
-        next_[static_cast<std::size_t>(lane)] = here;
+        // It must still leave later at a utility within the tolerance of the best passed
+        // up, this slot included.
+        const double here = utility(m, false);
+        out = least_possible(mm, true, [&](double v) { return v >= number && !(here > v + kTolerance); });
+        if (out == kNone) return true;
       }
     }
     int j = 0;
-    for (std::uint64_t c = after.carried(); c != 0; c &= c - 1) numbers_[static_cast<std::size_t>(j++)] = next_[static_cast<std::size_t>(std::countr_zero(c))];
+    for (std::uint64_t c = after.carried(); c != 0; c &= c - 1)
+      numbers_[static_cast<std::size_t>(j++)] = next_[static_cast<std::size_t>(std::countr_zero(c))];
     double welfare = 0, potential = 0;
     for (int e = 0; e < sub_.edge_count; ++e) {
       const int n = counts_[static_cast<std::size_t>(e)];
@@ -272,9 +379,12 @@ class FrontierProgram {
   const Game& game_;
   const Subgame& sub_;
   StopWatch& watch_;
-  const std::vector<double>& f_;  // f(m + 1) at index m
-  std::vector<int> counts_;       // the slot's group, per local edge
-  std::vector<double> saving_ceiling_;
+  const std::vector<double>& f_;         // f(m + 1) at index m
+  std::vector<int> counts_;              // the slot's group, per local edge
+  std::vector<UtilityTable> tables_;     // per member and slot of its window, see tabulate_utilities
+  std::vector<std::uint64_t> possible_;  // see prepare_possible
+  std::vector<int> caps_;                // per edge of a path, see least_possible
+  std::vector<std::size_t> offsets_;     // where member m's row would hold slot index 0
   std::vector<Layer> layers_;
   std::vector<double> numbers_;  // the new state's numbers, carried lanes in order
   std::vector<double> next_;     // the same by lane

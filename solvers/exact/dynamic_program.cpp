@@ -200,11 +200,10 @@ class SubgameProgram {
   double improve(std::vector<int>& slots) {
     const std::size_t edges = static_cast<std::size_t>(sub_.edge_count);
     std::vector<int> load(static_cast<std::size_t>(sub_.slot_span()) * edges, 0);
-    const auto at = [&](int t, int e) {
-      return static_cast<std::size_t>(t) * edges + static_cast<std::size_t>(e);
-    };
+    const auto at = [&](int t, int e) { return static_cast<std::size_t>(t) * edges + static_cast<std::size_t>(e); };
     for (int m = 0; m < sub_.size(); ++m) {
-      for (int e : sub_.paths[static_cast<std::size_t>(m)]) ++load[at(slots[static_cast<std::size_t>(m)] - sub_.first_slot, e)];
+      for (int e : sub_.paths[static_cast<std::size_t>(m)])
+        ++load[at(slots[static_cast<std::size_t>(m)] - sub_.first_slot, e)];
     }
     // What m brings to the group at slot index t (`inside`: m is counted there already).
     const auto brings = [&](int m, int t, bool inside) {
@@ -310,7 +309,8 @@ class SubgameProgram {
       const int users = std::popcount(sub_.users_at(k, e) & remaining) + sub_.later_users(k, e);
       total += edge_ceiling_[static_cast<std::size_t>(users)] * sub_.edge_lengths[static_cast<std::size_t>(e)];
     }
-    for (std::uint64_t r = remaining; r != 0; r &= r - 1) total -= sub_.least_cost(sub_.member_at(k, std::countr_zero(r)), k);
+    for (std::uint64_t r = remaining; r != 0; r &= r - 1)
+      total -= sub_.least_cost(sub_.member_at(k, std::countr_zero(r)), k);
     return total;
   }
 
@@ -382,8 +382,8 @@ class SubgameProgram {
   std::vector<double> platoon_term_;  // the objective's edge term of one platoon of n
   Layer start_;
   std::vector<Layer> layers_;
-  std::vector<int> free_;         // lanes of the free members at the current slot
-  std::vector<int> free_member_;  // the same members
+  std::vector<int> free_;               // lanes of the free members at the current slot
+  std::vector<int> free_member_;        // the same members
   std::vector<std::uint64_t> pending_;  // pending_[j]: free_[j..] as a mask
   int slot_index_ = 0;                  // the slot being decided, from sub_.first_slot
   double floor_ = 0;                    // what a completion must reach to be kept
@@ -417,8 +417,8 @@ double objective_of(const Game& game, const Profile& s, ExactObjective objective
 /// The sub-game of `members` solved as far as the limits allow: `best` (the best known on
 /// entry) becomes the best found; returns the bound, `solved` says whether it is proven.
 double solve_subgame(const Game& game, const std::vector<int>& members, const std::vector<double>& marginal,
-                     const std::vector<Profile>& known, StopWatch& watch, std::size_t& stored, const DpSettings& settings,
-                     std::vector<int>& best, bool& solved, std::string& where) {
+                     const std::vector<Profile>& known, StopWatch& watch, std::size_t& stored,
+                     const DpSettings& settings, std::vector<int>& best, bool& solved, std::string& where) {
   const Subgame sub = make_subgame(game, members, static_cast<int>(members.size()) >= settings.frontier_from);
   SubgameProgram program(game, sub, marginal, watch, stored, settings.pricing_from);
   for (const Profile& profile : known) {

@@ -25,9 +25,9 @@ struct DpSettings {
 /// The dynamic program: the game is split into independent sub-games, and each is solved
 /// by a program over its slots in time order whose state is the set of members still to
 /// leave (only members whose windows hold the slot can be waiting: the frontier). Slots
-/// decided in order have exact platoon sizes, so the program is exact for any saving table. Every limit is `watch`'s, which the incumbent's dynamics share.
-/// `hint`, when given, is a known profile that the program must beat to keep a state (the
-/// better of it and the dynamics' outcome is used): a good one prunes far more.
+/// decided in order have exact platoon sizes, so the program is exact for any saving table. Every limit is `watch`'s,
+/// which the incumbent's dynamics share. `hint`, when given, is a known profile that the program must beat to keep a
+/// state (the better of it and the dynamics' outcome is used): a good one prunes far more.
 Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, const Profile* hint = nullptr,
                  const DpSettings& settings = {});
 

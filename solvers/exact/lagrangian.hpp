@@ -62,13 +62,13 @@ class SlotRelaxation {
   std::vector<int> parent_;                 // per local edge, -1 at the origin
   std::vector<std::vector<int>> children_;  // per local edge
   std::vector<int> roots_;
-  std::vector<int> end_edge_;             // per member: the local edge its path ends on
-  std::vector<double> lengths_;           // per local edge
+  std::vector<int> end_edge_;    // per member: the local edge its path ends on
+  std::vector<double> lengths_;  // per local edge
 
   const std::vector<int>* offsets_ = nullptr;  // counts already at each edge (forced_increment)
   std::vector<double> prices_;
   std::vector<double> best_prices_;
-  std::vector<double> best_suffix_;  // per slot index, plus one 0 at the end
+  std::vector<double> best_suffix_;   // per slot index, plus one 0 at the end
   std::vector<double> later_prices_;  // per slot index, see later_price
   double best_total_ = 1e308;
 

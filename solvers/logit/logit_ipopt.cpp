@@ -205,7 +205,7 @@ QreBranch maximise_qre_grid(const MixedGame& mixed, const QreSettings& settings,
 
   const std::lock_guard<std::mutex> lock(ipopt_mutex());
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetIntegerValue("print_level", getenv("IPDBG") ? 5 : 0);
+  app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
   app->Options()->SetNumericValue("tol", settings.ipopt_tolerance);
   app->Options()->SetIntegerValue("max_iter", 3000);

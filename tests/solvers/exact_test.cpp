@@ -392,3 +392,126 @@ TEST(ExactCount, EnumerateCountsTheProductOfIndependentSubGames) {
 
 }  // namespace
 }  // namespace platoon
+
+namespace platoon {
+namespace {
+
+TEST(FrontierCount, AgreesWithBruteForceOnRandomAndCrowdedGames) {
+  // Every sub-game counted over the frontier (frontier-from 0, lanes reused as windows
+  // close): the count, the best and the worst NE must be brute force's, on random trees
+  // with non-monotone tables and asymmetric deviation costs and on the paper's set-up.
+  Rng rng(2718);
+  std::vector<Game> games;
+  for (int g = 0; g < 200; ++g) games.push_back(small_game(rng));
+  for (double alpha : {0.0, 200.0, 700.0})
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) games.push_back(testing::paper_game(6, alpha, seed));
+  Options counted;
+  counted.values.set("frontier-from", std::int64_t{0});
+  for (std::size_t g = 0; g < games.size(); ++g) {
+    const Game& game = games[g];
+    const BruteForce truth = brute_force(game);
+    const Result r = solve(game, "enumerate", counted);
+    ASSERT_EQ(r.status, Status::optimal) << "game " << g;
+    const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
+    EXPECT_EQ(sum.exact_count.text(), std::to_string(truth.equilibria.size())) << "game " << g;
+    double worst = 1e308, best = -1e308;
+    for (const Profile& s : truth.equilibria) {
+      worst = std::min(worst, evaluate(game, s).welfare);
+      best = std::max(best, evaluate(game, s).welfare);
+    }
+    EXPECT_NEAR(sum.best_welfare, best, 1e-9) << "game " << g;
+    EXPECT_NEAR(sum.worst_welfare, worst, 1e-9) << "game " << g;
+    EXPECT_TRUE(truth.equilibria.count(r.profile)) << "the best NE is an NE, game " << g;
+    EXPECT_TRUE(truth.equilibria.count(sum.worst)) << "the worst NE is an NE, game " << g;
+    const auto poa = welfare_ratio(truth.optimum, worst);
+    ASSERT_EQ(sum.price_of_anarchy.has_value(), poa.has_value()) << "game " << g;
+    if (poa) {
+      EXPECT_NEAR(*sum.price_of_anarchy, *poa, 1e-9);
+    }
+  }
+}
+
+/// A chain of `blocks` pairs, one sub-game: pair j (to v3 for even j, v4 for odd j) wants
+/// slots j T and j T + 60; the first truck's window is its slot and its partner's, the
+/// second's reaches the next pair's first slot, which chains the pairs. Pairs to different
+/// branches share only a 1e-6 m root edge (worth far below the tolerance), so each pair
+/// has exactly 2 NE (together at either slot) and the chain 2^blocks; W* takes every pair
+/// together at a cost of one 60 s deviation.
+Game chain_of_pairs(int blocks) {
+  std::string vehicles;
+  const double period = 600;
+  for (int j = 0; j < blocks; ++j) {
+    const double p = period * j;
+    const std::string to = j % 2 == 0 ? "v3" : "v4";
+    if (j > 0) vehicles += ",";
+    vehicles += "{\"id\": \"x" + std::to_string(j) + "\", \"destination\": \"" + to +
+                "\", \"preferred\": " + std::to_string(p) + ", \"window\": [" + std::to_string(p) + ", " +
+                std::to_string(p + 60) + "]},";
+    vehicles += "{\"id\": \"y" + std::to_string(j) + "\", \"destination\": \"" + to +
+                "\", \"preferred\": " + std::to_string(p + 60) + ", \"window\": [" + std::to_string(p) + ", " +
+                std::to_string(p + period) + "]}";
+  }
+  return testing::game_from_json(R"({"format": "platoon-instance/1", "name": "chain-of-pairs",
+    "network": {"origin": "v1", "edges": [{"from": "v1", "to": "v2", "length": 1e-6},
+      {"from": "v2", "to": "v3", "length": 100000}, {"from": "v2", "to": "v4", "length": 100000}]},
+    "saving": {"model": "table", "values": [0, 0.0001]},
+    "deviation": {"model": "linear", "kt": 0.01},
+    "vehicles": [)" + vehicles + "]}");
+}
+
+TEST(FrontierCount, ShortChainsOfPairsAgreeWithBruteForce) {
+  for (int blocks = 1; blocks <= 4; ++blocks) {
+    const Game game = chain_of_pairs(blocks);
+    const BruteForce truth = brute_force(game);
+    Options counted;
+    counted.values.set("frontier-from", std::int64_t{0});
+    const Result r = solve(game, "enumerate", counted);
+    EXPECT_EQ(truth.equilibria.size(), std::size_t{1} << blocks) << blocks << " blocks";
+    EXPECT_EQ(r.report_as<EquilibriumSummary>()->exact_count.text(), std::to_string(truth.equilibria.size()))
+        << blocks << " blocks";
+  }
+}
+
+TEST(FrontierCount, AChainOfPairsHasTwoToTheBlocksEquilibria) {
+  const int blocks = 70;  // 140 vehicles in one chain: past the listing's 64 and 2^64
+  const Game game = chain_of_pairs(blocks);
+  ASSERT_EQ(independent_subgames(game).size(), 1u);
+  Options options;
+  options.values.set("max-listed", std::int64_t{0});
+  const Result r = solve(game, "enumerate", options);
+  ASSERT_EQ(r.status, Status::optimal) << r.message;
+  const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
+  ExactCount expected;
+  for (int j = 0; j < blocks; ++j) expected.multiply(2);
+  EXPECT_EQ(sum.exact_count.text(), expected.text());
+  EXPECT_EQ(sum.exact_count.text(), "1180591620717411303424");
+  // Each pair together saves 2 f(2) = 0.0002 $/m over 100 km and pays 60 s x 0.01 $/s.
+  const double per_pair = 0.0002 * 100000 - 0.6;
+  EXPECT_NEAR(sum.social_optimum, blocks * per_pair, 1e-6);
+  EXPECT_TRUE(sum.optimum_proven);
+  EXPECT_NEAR(sum.best_welfare, blocks * per_pair, 1e-6);
+  EXPECT_NEAR(sum.worst_welfare, blocks * per_pair, 1e-6);
+  EXPECT_TRUE(improvements(game, r.profile).empty());
+  EXPECT_TRUE(improvements(game, sum.worst).empty());
+  // The lanes: no more than the pairs whose windows overlap.
+  const Result pot = solve(game, "potential-max");
+  ASSERT_EQ(pot.status, Status::optimal);
+  EXPECT_TRUE(improvements(game, pot.profile).empty());
+  EXPECT_LE(frontier_width(game, independent_subgames(game).front()).width, 4);
+}
+
+TEST(ExactCount, SumsAndProductsOfLargeCounts) {
+  ExactCount a(0xffffffffffffffffULL);
+  a.add(ExactCount(1));
+  EXPECT_EQ(a.text(), "18446744073709551616");  // 2^64
+  ExactCount b = a;
+  b.multiply(a);
+  EXPECT_EQ(b.text(), "340282366920938463463374607431768211456");  // 2^128
+  b.add(b);
+  EXPECT_EQ(b.text(), "680564733841876926926749214863536422912");
+  EXPECT_NEAR(b.approximate(), 6.80564733841876926926749214863536422912e38, 1e24);
+  EXPECT_TRUE(ExactCount(0).is_zero());
+}
+
+}  // namespace
+}  // namespace platoon
