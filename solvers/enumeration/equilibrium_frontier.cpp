@@ -102,10 +102,12 @@ class FrontierProgram {
     std::size_t depth = 0;
     for (const auto& path : sub.paths) depth = std::max(depth, path.size());
     caps_.assign(depth, 0);
-    tabulate_utilities();
   }
 
   bool run(FrontierEquilibria& out) {
+    // The utility tables grow with the frontier's width to the power of the paths' depth:
+    // ask for their memory first, and build them under the watch.
+    if (watch_.would_exceed_memory(table_bytes()) || !tabulate_utilities()) return false;
     layers_.reserve(static_cast<std::size_t>(sub_.slot_span()) + 1);
     layers_.emplace_back(0);
     bool fresh = false;
@@ -136,9 +138,44 @@ class FrontierProgram {
     std::vector<double> values;
     std::vector<int> counts;  // values.size() x path length
   };
-  void tabulate_utilities() {
+  /// How many count vectors member m's path can carry at slot index t (see above).
+  double vectors(int m, int t) const {
+    // ways[c]: sequences for the edges so far whose last count is c.
+    const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+    std::vector<double> ways;
+    for (std::size_t q = 0; q < path.size(); ++q) {
+      const int cap = std::popcount(sub_.users_at(t, path[q]));
+      std::vector<double> next(static_cast<std::size_t>(cap) + 1, 0.0);
+      double below = 0;  // sum of ways[c'] for c' >= c, from the top
+      for (int c = static_cast<int>(ways.size()) - 1; c > cap; --c) below += ways[static_cast<std::size_t>(c)];
+      for (int c = cap; c >= 1; --c) {
+        if (q == 0) {
+          next[static_cast<std::size_t>(c)] = 1;
+          continue;
+        }
+        if (c < static_cast<int>(ways.size())) below += ways[static_cast<std::size_t>(c)];
+        next[static_cast<std::size_t>(c)] = below;
+      }
+      ways = std::move(next);
+    }
+    double total = 0;
+    for (double w : ways) total += w;
+    return path.empty() ? 1 : total;
+  }
+  std::size_t table_bytes() const {
+    double bytes = 0;
+    for (int m = 0; m < sub_.size(); ++m) {
+      const double per =
+          sizeof(double) + sizeof(int) * static_cast<double>(sub_.paths[static_cast<std::size_t>(m)].size());
+      for (int t = sub_.window_start(m); t <= sub_.window_end(m); ++t) bytes += vectors(m, t) * per;
+    }
+    return bytes > 1e18 ? static_cast<std::size_t>(1e18) : static_cast<std::size_t>(bytes);
+  }
+
+  bool tabulate_utilities() {
     offsets_.assign(static_cast<std::size_t>(sub_.size()), 0);
     for (int m = 0; m < sub_.size(); ++m) {
+      if (watch_.should_stop()) return false;
       offsets_[static_cast<std::size_t>(m)] = tables_.size() - static_cast<std::size_t>(sub_.window_start(m));
       const auto& path = sub_.paths[static_cast<std::size_t>(m)];
       const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
@@ -170,6 +207,7 @@ class FrontierProgram {
         tables_.push_back(std::move(table));
       }
     }
+    return true;
   }
 
   /// The least utility member m can have at a slot after the current one that satisfies

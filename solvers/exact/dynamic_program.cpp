@@ -269,7 +269,9 @@ class SubgameProgram {
       if (watch_.count_node()) return false;
       const double value = base_ + group;
       // Growing briefly holds the old table and the new one: ask before it grows.
-      if (layer_->full() && watch_.would_exceed_memory(layer_->bytes_after_growth())) return false;
+      // and a growth of millions of states takes long: not after the deadline.
+      if (layer_->full() && (watch_.would_exceed_memory(layer_->bytes_after_growth()) || watch_.should_stop()))
+        return false;
       auto [reached, fresh] = layer_->try_emplace(waiting, Reached{value, origin_, chosen});
       // Ties keep the first transition found, so the result does not depend on the table.
       if (!fresh && value > reached->value) *reached = Reached{value, origin_, chosen};
