@@ -25,6 +25,12 @@ struct Reached {
 constexpr std::size_t kExactCutFrom = 6;
 /// Subgradient steps for the relaxation's prices, once per sub-game.
 constexpr int kPriceIterations = 300;
+/// The incumbent's beam search: states kept per layer; how far below the best value plus
+/// bound of the layer before a transition may fall (a share of it); the transitions it may
+/// try before it gives up.
+constexpr std::size_t kBeamWidth = 50;
+constexpr double kBeamSlack = 0.002;
+constexpr std::int64_t kBeamNodes = 20000000;
 
 /// The reachable waiting sets after one slot.
 using Layer = StateTable<Reached>;
@@ -77,9 +83,17 @@ class SubgameProgram {
   /// bound() still holds.
   bool run(std::vector<int>& best, double& value, std::string& where) {
     double floor = incumbent(best);
+    // Where the program is large, the same program kept to its most promising states
+    // first: a far better incumbent than local moves find, which the exact pass then
+    // needs to beat (a chain of hundreds prunes little against a poor one).
+    if (priced_ && !beam_search(best, floor)) {
+      where = " (while looking for an incumbent in a sub-game of " + std::to_string(sub_.size()) + " vehicles)";
+      return false;
+    }
     value = floor;
     const double margin = 1e-9 * std::max(1.0, std::abs(floor));
-    layers_.resize(static_cast<std::size_t>(sub_.slot_span()));
+    start_ = Layer{};
+    layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
     for (int k = 0; k < sub_.slot_span(); ++k) {
       if (!expand_slot(k, floor - margin)) {
         where = " (at slot " + std::to_string(k + 1) + " of " + std::to_string(sub_.slot_span()) +
@@ -96,6 +110,61 @@ class SubgameProgram {
     value = final->value;
     trace_back(best);
     return true;
+  }
+
+  /// The program with every layer cut to the kBeamWidth states of the best value plus
+  /// bound: a heuristic. Raises `floor` and `best` when its profile, improved by local
+  /// moves, beats them. False when a limit stopped it.
+  bool beam_search(std::vector<int>& best, double& floor) {
+    const double margin = 1e-9 * std::max(1.0, std::abs(floor));
+    start_ = Layer{};
+    layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
+    // Dense windows make even a narrow beam costly: past its budget of transitions the
+    // exact pass starts from what the local moves found.
+    beam_budget_ = watch_.nodes() + kBeamNodes;
+    double promise = 1e308;  // the best value plus bound of the layer before
+    for (int k = 0; k < sub_.slot_span(); ++k) {
+      const double slack = kBeamSlack * std::max(1.0, std::abs(promise));
+      const bool expanded =
+          expand_slot(k, promise < 1e307 ? std::max(floor - margin, promise - slack) : floor - margin);
+      if (!expanded || watch_.nodes() > beam_budget_) {
+        beam_budget_ = 0;
+        return expanded || watch_.reason() == StopReason::none;
+      }
+      if (k + 1 < sub_.slot_span()) promise = keep_most_promising(k);
+    }
+    beam_budget_ = 0;
+    const Reached* final = layers_.back().find(0);
+    if (final == nullptr) return true;
+    std::vector<int> found = best;
+    trace_back(found);
+    const double v = improve(found);
+    if (v > floor) {
+      floor = v;
+      best = std::move(found);
+    }
+    return true;
+  }
+
+  /// Cuts layer k to the kBeamWidth states whose value plus bound on the rest is highest.
+  double keep_most_promising(int k) {
+    Layer& layer = layers_[static_cast<std::size_t>(k)];
+    std::vector<std::pair<double, std::uint64_t>> scored;
+    scored.reserve(layer.size());
+    layer.for_each([&](std::uint64_t waiting, const Reached& r) {
+      const std::uint64_t remaining = waiting | sub_.starts[static_cast<std::size_t>(k) + 1];
+      scored.emplace_back(r.value + std::min(ceiling(k + 1, remaining), relaxation_->bound(k + 1, remaining)), waiting);
+      return true;
+    });
+    double best = -1e308;
+    for (const auto& [score, waiting] : scored) best = std::max(best, score);
+    if (layer.size() <= kBeamWidth) return best;
+    std::nth_element(scored.begin(), scored.begin() + static_cast<std::ptrdiff_t>(kBeamWidth), scored.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    Layer kept;
+    for (std::size_t j = 0; j < kBeamWidth; ++j) kept.try_emplace(scored[j].second, *layer.find(scored[j].second));
+    layer = std::move(kept);
+    return best;
   }
 
   /// About how many transitions the program has without bounds: 2^(members in the window)
@@ -119,20 +188,25 @@ class SubgameProgram {
     // Where the program is small, pricing would cost more than it saves (the bound of
     // unpriced members is left infinite, so the plain bounds decide).
     priced_ = transitions_estimate() > pricing_from_;
-    if (priced_)
-      relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
-        std::vector<int> repaired(slot_of.size());
-        for (std::size_t m = 0; m < slot_of.size(); ++m) {
-          repaired[m] = slot_of[m] >= 0 ? sub_.first_slot + slot_of[m] : game_.preferred_slot(sub_.vehicles[m]);
-        }
-        const double v = value_of(repaired);
-        if (v > floor) {
-          floor = v;
-          best = std::move(repaired);
-        }
-        return v;
-      });
+    if (priced_) reprice(best, floor);
     return improve(best);
+  }
+
+  /// Subgradient steps on the prices toward `floor`, each relaxed solution repaired into
+  /// a profile that raises `floor` and `best` when it beats them.
+  void reprice(std::vector<int>& best, double& floor) {
+    relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
+      std::vector<int> repaired(slot_of.size());
+      for (std::size_t m = 0; m < slot_of.size(); ++m) {
+        repaired[m] = slot_of[m] >= 0 ? sub_.first_slot + slot_of[m] : game_.preferred_slot(sub_.vehicles[m]);
+      }
+      const double v = value_of(repaired);
+      if (v > floor) {
+        floor = v;
+        best = std::move(repaired);
+      }
+      return v;
+    });
   }
 
   /// Fills layer k from layer k - 1: every state that may still reach `floor` tries every
@@ -266,7 +340,7 @@ class SubgameProgram {
 
   bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, Rest rest) {
     if (next == free_.size()) {
-      if (watch_.count_node()) return false;
+      if (watch_.count_node() || (beam_budget_ > 0 && watch_.nodes() > beam_budget_)) return false;
       const double value = base_ + group;
       // Growing briefly holds the old table and the new one: ask before it grows.
       // and a growth of millions of states takes long: not after the deadline.
@@ -377,7 +451,8 @@ class SubgameProgram {
   std::size_t& stored_;
   const double pricing_from_;
   bool priced_ = false;
-  std::uint64_t cuts_ = 0;  // internal nodes of the choices, for the limit checks
+  std::int64_t beam_budget_ = 0;  // while the beam search runs: the node count it stops at
+  std::uint64_t cuts_ = 0;        // internal nodes of the choices, for the limit checks
   std::vector<int> counts_;
   std::optional<SlotRelaxation> relaxation_;
   std::vector<double> edge_ceiling_;  // per number of users, see prepare_edge_ceiling
