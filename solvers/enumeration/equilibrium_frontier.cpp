@@ -316,6 +316,20 @@ class FrontierProgram {
     return v;
   }
 
+  /// With a non-decreasing table, a member that shares no edge at a slot other than its
+  /// preferred one would gain at least its deviation cost there by going to its preferred
+  /// slot (it saves at least f(1) per metre anywhere): no NE has it here. The margin keeps
+  /// the rule to gains the check itself would see.
+  bool alone_elsewhere(std::size_t m, double u) const {
+    if (!game_.saving_nondecreasing()) return false;
+    const auto& path = sub_.paths[m];
+    if (path.empty() || counts_[static_cast<std::size_t>(path.front())] > 1) return false;
+    const int vehicle = sub_.vehicles[m];
+    const int here = sub_.first_slot + slot_;
+    if (here == game_.preferred_slot(vehicle)) return false;
+    return sub_.deviation(static_cast<int>(m), slot_) > kTolerance + 1e-12 * std::max(1.0, std::abs(u));
+  }
+
   bool choose(std::size_t next, std::uint64_t group, std::uint64_t waiting, const Layer& prior, Layer& after) {
     if (next == free_.size()) return settle(group, waiting, prior, after);
     const int lane = free_[next];
@@ -340,7 +354,9 @@ class FrontierProgram {
       // by_lane_ holds the canonical numbers: a waiting member accepts utilities from its
       // number on, a decided one would move for its number or more.
       if ((group >> lane) & 1) {
-        if (utility(m, true) < by_lane_[lane]) return true;  // a slot passed up beats this one
+        const double u = utility(m, true);
+        if (u < by_lane_[lane]) return true;  // a slot passed up beats this one
+        if (alone_elsewhere(m, u)) return true;
       } else if ((decided_ >> lane) & 1) {
         if (utility(m, false) >= by_lane_[lane]) return true;  // it would come here
       }

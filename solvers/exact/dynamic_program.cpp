@@ -27,10 +27,10 @@ constexpr std::size_t kExactCutFrom = 6;
 constexpr int kPriceIterations = 300;
 /// The incumbent's beam search: states kept per layer; how far below the best value plus
 /// bound of the layer before a transition may fall (a share of it); the transitions it may
-/// try before it gives up.
+/// try per slot of the sub-game before it gives up.
 constexpr std::size_t kBeamWidth = 50;
 constexpr double kBeamSlack = 0.002;
-constexpr std::int64_t kBeamNodes = 20000000;
+constexpr std::int64_t kBeamNodesPerSlot = 10000;
 
 /// The reachable waiting sets after one slot.
 using Layer = StateTable<Reached>;
@@ -121,7 +121,7 @@ class SubgameProgram {
     layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
     // Dense windows make even a narrow beam costly: past its budget of transitions the
     // exact pass starts from what the local moves found.
-    beam_budget_ = watch_.nodes() + kBeamNodes;
+    beam_budget_ = watch_.nodes() + kBeamNodesPerSlot * sub_.slot_span();
     double promise = 1e308;  // the best value plus bound of the layer before
     for (int k = 0; k < sub_.slot_span(); ++k) {
       const double slack = kBeamSlack * std::max(1.0, std::abs(promise));
