@@ -184,7 +184,7 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members, bool rec
     sub.least_cost_offset.push_back(sub.least_costs.size());
     const int lo = sub.window_first[k];
     const int hi = sub.window_last[k];
-    std::vector<double> row(static_cast<std::size_t>(hi - lo + 1));
+    std::vector<double> row(static_cast<std::size_t>(hi - lo + 2), 1e308);
     double least = 1e308;
     for (int t = hi; t >= lo; --t) {
       least = std::min(least, sub.deviation(static_cast<int>(k), t));

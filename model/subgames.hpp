@@ -2,6 +2,7 @@
 /// Independent sub-games: vehicles that can never share both a slot and an edge do not
 /// affect each other's utilities, so the game splits into a product of smaller games.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -78,11 +79,9 @@ struct Subgame {
   /// min beta of member k over the slots of its window at slot index t or later
   /// (0 <= t <= slot_span()); 1e308 past its window. Both searches bound with it.
   double least_cost(int k, int t) const {
-    if (t <= window_first[static_cast<std::size_t>(k)])
-      return least_costs[least_cost_offset[static_cast<std::size_t>(k)]];
-    if (t > window_last[static_cast<std::size_t>(k)]) return 1e308;
-    return least_costs[least_cost_offset[static_cast<std::size_t>(k)] +
-                       static_cast<std::size_t>(t - window_first[static_cast<std::size_t>(k)])];
+    const std::size_t m = static_cast<std::size_t>(k);
+    const int row = window_last[m] - window_first[m] + 1;  // the row's last entry is 1e308
+    return least_costs[least_cost_offset[m] + static_cast<std::size_t>(std::clamp(t - window_first[m], 0, row))];
   }
   int window_start(int k) const { return window_first[static_cast<std::size_t>(k)]; }
   int window_end(int k) const { return window_last[static_cast<std::size_t>(k)]; }
@@ -91,7 +90,7 @@ struct Subgame {
   std::vector<int> by_start;          ///< members by first slot (ties by index)
   std::vector<double> deviations;     ///< per member, its window's slots in order
   std::vector<int> deviation_offset;  ///< where member k's row would hold slot index 0
-  std::vector<double> least_costs;    ///< per member, one entry per slot of its window
+  std::vector<double> least_costs;    ///< per member, one entry per slot of its window and 1e308
   std::vector<std::size_t> least_cost_offset;
   std::vector<int> window_first, window_last;  ///< per member, slot indices
   std::vector<double> edge_lengths;            ///< d(e) per local edge
