@@ -368,6 +368,9 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
     StopWatch unlimited(Limits{0, 0, 0}, nullptr);
     result.profile = sweep_dynamics(game, Objective::utility, unlimited).profile;
   }
+  // A stopped maximiser's "best known" W* is at least the NE being returned.
+  if (!summary->optimum_proven)
+    summary->social_optimum = std::max(summary->social_optimum, evaluate(game, result.profile).welfare);
   result.status = result.stop == StopReason::none ? Status::optimal : Status::limit_reached;
   result.report = std::move(summary);
   result.stats.nodes = watch.nodes();
