@@ -9,7 +9,7 @@ build=${1:-build}
 platoon="$build/platoon"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-"$platoon" generate --network paper --vehicles 64 --alpha 1500 --seed 1 > "$work/n64.json"
+"$platoon" generate --network paper --vehicles 64 --alpha 1500 --seed 10 > "$work/n64.json"
 "$platoon" generate --network random --nodes 10000 --vehicles 100000 --alpha 86400 --seed 1 > "$work/day.json"
 
 # One solve under /usr/bin/time: prints "| label | requested | solver's seconds | wall s | peak MiB | status |"
