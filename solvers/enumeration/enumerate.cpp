@@ -393,7 +393,8 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
     const LocalSet& set = sets[g];
     const double factor = summary.complete || !at_least_one ? set.count : std::max(1.0, set.count);
     summary.count *= factor;
-    if (set.exact && summary.complete) {
+    if (set.exact && !(set.exact->is_zero() && !summary.complete && at_least_one)) {
+      // Counted sub-games can pass 2^64: never through a double.
       summary.exact_count.multiply(*set.exact);
     } else {
       summary.exact_count.multiply(static_cast<std::uint64_t>(factor));
