@@ -53,7 +53,9 @@ class Layer {
         return states_.back();
       }
       State& s = states_[id];
-      if (s.waiting == waiting && std::memcmp(values_.data() + s.values, numbers, width_ * sizeof(double)) == 0) {
+      // No carried lane: no numbers (and memcmp must not see the empty array's null).
+      if (s.waiting == waiting &&
+          (width_ == 0 || std::memcmp(values_.data() + s.values, numbers, width_ * sizeof(double)) == 0)) {
         fresh = false;
         return s;
       }
