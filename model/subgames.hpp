@@ -47,8 +47,6 @@ struct Subgame {
 
   int size() const { return static_cast<int>(vehicles.size()); }
   int slot_span() const { return last_slot - first_slot + 1; }
-  /// True when lane k is member k at every slot (at most 64 members, not recycled).
-  bool lanes_are_members() const { return !recycled; }
   /// The member on `lane` at slot index t (the lane must be in in_window[t]).
   int member_at(int t, int lane) const {
     return lane_member[static_cast<std::size_t>(t) * static_cast<std::size_t>(width) + static_cast<std::size_t>(lane)];

@@ -118,7 +118,6 @@ class FrontierProgram {
     start.best_welfare = start.worst_welfare = 0;
     for (int k = 0; k < sub_.slot_span(); ++k) {
       if (!expand(k)) return false;
-      out.most_states = std::max(out.most_states, layers_.back().states().size());
     }
     const std::vector<State>& last = layers_.back().states();
     if (last.empty()) return true;  // no NE (possible only outside potential games)

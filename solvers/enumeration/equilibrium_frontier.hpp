@@ -15,7 +15,6 @@ struct FrontierEquilibria {
   ExactCount count{0};
   LocalEquilibrium best{{}, -1e308, 0};
   LocalEquilibrium worst{{}, 1e308, 0};
-  std::size_t most_states = 0;  ///< the widest layer
 };
 
 /// A vehicle's equilibrium condition only compares slots of its own window, so going
