@@ -4,6 +4,7 @@
 /// MILP engine (milp/) never include each other.
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@ struct Maximum {
   bool proven = false;  ///< false when a limit stopped the search (profile is the best known)
   StopReason stop = StopReason::none;
   std::string message;
+  std::shared_ptr<const SolverReport> report;  ///< what the engine reports beyond the answer, if anything
 };
 
 /// One way to maximise W or Phi exactly. `options` are the solver's resolved option
@@ -33,5 +35,9 @@ struct MaximiserEngine {
   std::vector<OptionSpec> options;  ///< options only this engine reads
   std::function<Maximum(const Game&, ExactObjective, const OptionValues&, StopWatch&)> maximise;
 };
+
+/// An upper bound on the members' share of W or Phi that needs no search: nobody saves
+/// more than max f per metre of its path, and deviation costs are never negative.
+double trivial_bound(const Game& game, const std::vector<int>& members);
 
 }  // namespace platoon

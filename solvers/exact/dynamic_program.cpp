@@ -469,15 +469,6 @@ class SubgameProgram {
   Layer* layer_ = nullptr;
 };
 
-/// An upper bound on any sub-game's share of W or Phi: nobody saves more than max f per
-/// metre of its path, and deviation costs are never negative.
-double trivial_bound(const Game& game, const std::vector<int>& members) {
-  const double f_max = game.best_share(game.vehicle_count());
-  double bound = 0;
-  for (int i : members) bound += f_max * game.path_length(i);
-  return bound;
-}
-
 /// The members' slots in `profile`, in member order.
 std::vector<int> restrict_to(const Profile& profile, const std::vector<int>& members) {
   std::vector<int> slots;
@@ -514,6 +505,7 @@ Result to_result(const Maximum& m, const StopWatch& watch) {
   r.profile = m.profile;
   r.bound = m.bound;
   r.message = m.message;
+  r.report = m.report;
   r.stats.nodes = watch.nodes();
   r.stats.seconds = watch.seconds();
   return r;
@@ -562,12 +554,26 @@ SolverEntry exact_solver(std::string name, std::string description, ExactObjecti
       }
     }
     StopWatch watch(options.limits, hooks.cancel);
-    return to_result(engine->maximise(game, objective, options.values, watch), watch);
+    Maximum answer = engine->maximise(game, objective, options.values, watch);
+    // The frontier's cap is the program's alone: say where else to go.
+    if (answer.stop == StopReason::size_cap) {
+      for (const MaximiserEngine& e : engines) {
+        if (&e != engine) answer.message += " (--engine " + e.name + " has no such cap)";
+      }
+    }
+    return to_result(answer, watch);
   };
   return entry;
 }
 
 }  // namespace
+
+double trivial_bound(const Game& game, const std::vector<int>& members) {
+  const double f_max = game.best_share(game.vehicle_count());
+  double bound = 0;
+  for (int i : members) bound += f_max * game.path_length(i);
+  return bound;
+}
 
 Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, const Profile* hint,
                  const DpSettings& settings) {

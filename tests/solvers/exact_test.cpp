@@ -115,23 +115,61 @@ TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
   }
 }
 
-TEST(Exact, MilpAndDynamicProgramAgree) {
+/// The member `milp` of a solution's JSON (the MILP engine's report).
+nlohmann::ordered_json milp_report(const Game& game, const Result& r) {
+  nlohmann::ordered_json solution;
+  if (r.report) r.report->write_json(game, solution);
+  return solution.value("milp", nlohmann::ordered_json());
+}
+
+Options milp_options(const char* formulation) {
+  Options o;
+  o.values.set("engine", std::string("milp"));
+  o.values.set("formulation", std::string(formulation));
+  return o;
+}
+
+TEST(Exact, BothMilpFormulationsAgreeWithBruteForce) {
   if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
   Rng rng(2718);
   for (int g = 0; g < 60; ++g) {
     const Game game = small_game(rng);
+    const BruteForce truth = brute_force(game);
     for (const char* name : {"optimum", "potential-max"}) {
-      Options milp;
-      milp.values.set("engine", std::string("milp"));
-      const Result a = solve(game, name);
-      const Result b = solve(game, name, milp);
-      ASSERT_EQ(b.status, Status::optimal) << name << " game " << g;
-      const Evaluation ea = evaluate(game, a.profile);
-      const Evaluation eb = evaluate(game, b.profile);
       const bool welfare = std::string(name) == "optimum";
-      EXPECT_NEAR(welfare ? ea.welfare : ea.potential, welfare ? eb.welfare : eb.potential, 1e-7)
-          << name << " game " << g;
+      const double best = welfare ? truth.optimum : truth.max_potential;
+      for (const char* formulation : {"envelope", "indicator"}) {
+        const Result r = solve(game, name, milp_options(formulation));
+        ASSERT_EQ(r.status, Status::optimal) << name << " " << formulation << " game " << g;
+        const Evaluation ev = evaluate(game, r.profile);
+        EXPECT_NEAR(welfare ? ev.welfare : ev.potential, best, 1e-7) << name << " " << formulation << " game " << g;
+        // The root LP relaxes the MILP: never below the optimum.
+        const nlohmann::ordered_json report = milp_report(game, r);
+        ASSERT_TRUE(report.at("root_bound").is_number()) << report.dump();
+        EXPECT_GE(report.at("root_bound").get<double>(), best - 1e-7) << name << " " << formulation << " game " << g;
+        EXPECT_EQ(report.at("formulation"), formulation);
+      }
     }
+  }
+}
+
+TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
+  if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
+  // N = 20 in alpha 1500: the indicator LP lies 42 % above W* (CBC then stops at 10 s);
+  // the envelope's per-term concave bounds leave it within a per cent (0 % on seed 1).
+  for (int seed = 1; seed <= 3; ++seed) {
+    const Game game = testing::paper_game(20, 1500, seed);
+    const Result envelope = solve(game, "optimum", milp_options("envelope"));
+    Options limited = milp_options("indicator");
+    limited.limits.time_seconds = 0.3;  // its root LP is solved in milliseconds; the search is not
+    const Result indicator = solve(game, "optimum", limited);
+    ASSERT_EQ(envelope.status, Status::optimal) << seed;
+    const double optimum = evaluate(game, envelope.profile).welfare;
+    EXPECT_NEAR(optimum, evaluate(game, solve(game, "optimum").profile).welfare, 1e-7) << seed;
+    const double strong = milp_report(game, envelope).at("root_bound").get<double>();
+    const double weak = milp_report(game, indicator).at("root_bound").get<double>();
+    EXPECT_LE(strong, optimum * 1.01) << seed;
+    EXPECT_GE(weak, optimum * 1.2) << seed;
   }
 }
 
