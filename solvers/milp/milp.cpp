@@ -7,6 +7,7 @@
 #include <OsiClpSolverInterface.hpp>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -23,6 +24,11 @@ namespace {
 
 enum class MilpFormulation { envelope, indicator };
 
+/// CBC's peak resident memory per nonzero of the model, measured at 470-520 bytes on
+/// models of 89,000-624,000 nonzeros (root solved, no branching), doubled for its cuts
+/// and branching. A 10,000-truck day, not asked for first, grew past 24 GB.
+constexpr double kCbcBytesPerNonzero = 1000;
+
 std::string to_string(MilpFormulation f) { return f == MilpFormulation::envelope ? "envelope" : "indicator"; }
 
 /// The model in the arrays CBC loads, with the meaning of each x column kept.
@@ -38,8 +44,10 @@ struct MilpModel {
 
   std::vector<std::string> column_names, row_names;
 
+  bool named = false;  // names are kept only for an MPS file: at 10^6 columns they cost more than the model
+
   int add_column(double cost, std::string name, bool is_integral = false) {
-    column_names.push_back(std::move(name));
+    if (named) column_names.push_back(std::move(name));
     objective.push_back(cost);
     column_lower.push_back(0.0);
     column_upper.push_back(1.0);
@@ -47,7 +55,7 @@ struct MilpModel {
     return static_cast<int>(objective.size()) - 1;
   }
   int add_row(double lower, double upper, std::string name) {
-    row_names.push_back(std::move(name));
+    if (named) row_names.push_back(std::move(name));
     row_lower.push_back(lower);
     row_upper.push_back(upper);
     return row_count++;
@@ -124,7 +132,7 @@ void add_indicator_savings(const Game& game, const UsersOfSlot& users, const std
 /// Bounding the hinges past a depth by indicators instead was measured slower (N = 20:
 /// 13 s at depth 1, 3.7 s at depth 4, 0.27 s with every hinge).
 void add_envelope_savings(const Game& game, const UsersOfSlot& users, const std::vector<double>& increment,
-                          MilpModel& m) {
+                          double rounding, MilpModel& m) {
   for (const auto& [key, xs] : users) {
     const double d = game.edge_length(key.first);
     const int users_here = static_cast<int>(xs.size());
@@ -133,8 +141,9 @@ void add_envelope_savings(const Game& game, const UsersOfSlot& users, const std:
     for (int x : xs) m.objective[static_cast<std::size_t>(x)] -= d * increment[static_cast<std::size_t>(users_here)];
     for (int j = 1; j < users_here; ++j) {
       const double a = increment[static_cast<std::size_t>(j) + 1] - increment[static_cast<std::size_t>(j)];
-      // Rounding of the differences, far below SPEC's tolerance: no column for it.
-      if (std::abs(a) * d * j <= 1e-12) continue;
+      // Within the rounding of the table itself (n f(n) is not computed as kp (n - 1)):
+      // no hinge for it. Left in, W's model of a 10,000-truck day had 46 million columns.
+      if (std::abs(a) <= rounding) continue;
 
       const std::string name = where + "_j" + std::to_string(j);
       if (a < 0) {
@@ -165,7 +174,7 @@ void add_envelope_savings(const Game& game, const UsersOfSlot& users, const std:
   }
 }
 
-MilpModel build_model(const Game& game, ExactObjective objective, MilpFormulation formulation) {
+MilpModel build_model(const Game& game, ExactObjective objective, MilpFormulation formulation, bool named) {
   std::vector<double> increment(static_cast<std::size_t>(game.vehicle_count()) + 1, 0.0);
   for (int k = 1; k <= game.vehicle_count(); ++k) {
     increment[static_cast<std::size_t>(k)] = objective == ExactObjective::welfare
@@ -173,11 +182,15 @@ MilpModel build_model(const Game& game, ExactObjective objective, MilpFormulatio
                                                  : game.potential_term(k) - game.potential_term(k - 1);
   }
   MilpModel m;
+  m.named = named;
   const UsersOfSlot users = add_departures(game, m);
   if (formulation == MilpFormulation::indicator) {
     add_indicator_savings(game, users, increment, m);
   } else {
-    add_envelope_savings(game, users, increment, m);
+    // G's own rounding: a few units in the last place of its largest value.
+    double largest = 0, sum = 0;
+    for (double d : increment) largest = std::max(largest, std::abs(sum += d));
+    add_envelope_savings(game, users, increment, 64 * std::numeric_limits<double>::epsilon() * largest, m);
   }
   m.x_meaning.resize(m.objective.size(), {-1, -1});
   return m;
@@ -216,6 +229,7 @@ class MilpReport : public SolverReport {
  public:
   MilpFormulation formulation = MilpFormulation::envelope;
   int columns = 0, integral_columns = 0, rows = 0;
+  std::int64_t nonzeros = 0;
   std::int64_t nodes = 0;
   std::optional<double> root_bound;  ///< the LP relaxation's value before cuts (maximised)
   double value = 0;                  ///< the answer's objective, for the gap
@@ -231,6 +245,7 @@ class MilpReport : public SolverReport {
     milp["columns"] = columns;
     milp["integral_columns"] = integral_columns;
     milp["rows"] = rows;
+    milp["nonzeros"] = nonzeros;
     milp["nodes"] = nodes;
     milp["root_bound"] = root_bound ? nlohmann::ordered_json(*root_bound) : nlohmann::ordered_json();
     milp["root_gap"] = root_gap() ? nlohmann::ordered_json(*root_gap()) : nlohmann::ordered_json();
@@ -239,7 +254,7 @@ class MilpReport : public SolverReport {
   std::vector<std::string> csv_cells(const Game&) const override { return {}; }
   void write_text(const Game&, std::ostream& out) const override {
     out << "MILP        " << to_string(formulation) << " formulation: " << columns << " columns (" << integral_columns
-        << " 0/1), " << rows << " rows; " << nodes << " CBC nodes\n";
+        << " 0/1), " << rows << " rows, " << nonzeros << " nonzeros; " << nodes << " CBC nodes\n";
     if (root_bound) {
       out << "root LP     " << format_number(*root_bound) << " $";
       if (root_gap()) out << " (" << format_number(100 * *root_gap()) << " % above the answer)";
@@ -250,19 +265,24 @@ class MilpReport : public SolverReport {
 
 Maximum maximise_milp(const Game& game, ExactObjective objective, MilpFormulation formulation,
                       const std::string& mps_file, StopWatch& watch) {
-  const MilpModel m = build_model(game, objective, formulation);
-  OsiClpSolverInterface solver;
-  const CoinPackedMatrix matrix(false, m.rows.data(), m.columns.data(), m.elements.data(),
-                                static_cast<CoinBigIndex>(m.elements.size()));
-  solver.loadProblem(matrix, m.column_lower.data(), m.column_upper.data(), m.objective.data(), m.row_lower.data(),
-                     m.row_upper.data());
-  for (int c = 0; c < static_cast<int>(m.objective.size()); ++c) {
-    if (m.integral[static_cast<std::size_t>(c)] != 0) solver.setInteger(c);
-  }
-  solver.messageHandler()->setLogLevel(0);
-  if (!mps_file.empty()) write_mps(game, m, matrix, mps_file);
   // Best response's NE is the answer whenever CBC has nothing better when a limit stops it.
   const Profile fallback = sweep_dynamics(game, Objective::utility, watch).profile;
+  const MilpModel m = build_model(game, objective, formulation, !mps_file.empty());
+  const CoinPackedMatrix matrix(false, m.rows.data(), m.columns.data(), m.elements.data(),
+                                static_cast<CoinBigIndex>(m.elements.size()));
+  if (!mps_file.empty()) write_mps(game, m, matrix, mps_file);
+  // CBC's memory is its own, out of the watch's sight between nodes: asked for first.
+  const double need = kCbcBytesPerNonzero * static_cast<double>(m.elements.size());
+  const bool fits = !watch.would_exceed_memory(static_cast<std::size_t>(need));
+  OsiClpSolverInterface solver;
+  if (fits) {
+    solver.loadProblem(matrix, m.column_lower.data(), m.column_upper.data(), m.objective.data(), m.row_lower.data(),
+                       m.row_upper.data());
+    for (int c = 0; c < static_cast<int>(m.objective.size()); ++c) {
+      if (m.integral[static_cast<std::size_t>(c)] != 0) solver.setInteger(c);
+    }
+  }
+  solver.messageHandler()->setLogLevel(0);
   const Limits& limits = watch.limits();
 
   CbcModel model(solver);
@@ -286,7 +306,7 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, MilpFormulatio
   model.setAllowableGap(1e-10);
   model.setAllowableFractionGap(0.0);
   // A limit or cancel that came during best response stops the search before it starts.
-  const bool searched = !watch.should_stop();
+  const bool searched = fits && !watch.should_stop();
   if (searched) model.branchAndBound();
   watch.add_nodes(model.getNodeCount());
 
@@ -320,16 +340,19 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, MilpFormulatio
                : model.isSecondsLimitReached()    ? StopReason::time_limit
                : model.isNodeLimitReached()       ? StopReason::node_limit
                                                   : StopReason::none;
-    out.message = watch.reason() != StopReason::none ? watch.message()
-                  : model.isSecondsLimitReached()    ? "time limit reached"
-                  : model.isNodeLimitReached()       ? "node limit reached"
-                                                     : "CBC stopped without proving optimality";
+    out.message = !fits ? "the MILP has " + std::to_string(m.elements.size()) + " nonzeros; CBC would need about " +
+                              std::to_string(static_cast<long long>(need / (1 << 20))) + " MiB, past the memory limit"
+                  : watch.reason() != StopReason::none ? watch.message()
+                  : model.isSecondsLimitReached()      ? "time limit reached"
+                  : model.isNodeLimitReached()         ? "node limit reached"
+                                                       : "CBC stopped without proving optimality";
   }
   auto report = std::make_shared<MilpReport>();
   report->formulation = formulation;
   report->columns = static_cast<int>(m.objective.size());
   report->integral_columns = static_cast<int>(std::count(m.integral.begin(), m.integral.end(), 1));
   report->rows = m.row_count;
+  report->nonzeros = static_cast<std::int64_t>(m.elements.size());
   report->nodes = model.getNodeCount();
   // CBC minimises minus the objective; its root LP is solved unless a limit came first.
   if (root_solved) report->root_bound = -model.getContinuousObjective();
