@@ -166,7 +166,7 @@ BENCHMARK(BM_ExactAtFifty)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions
 
 /// Every registered solver on the paper's set-up (alpha 1500, seed 1), over N, with a
 /// 10 s limit per solve (a stopped solve is counted in `limit_reached`); solvers with an
-/// `engine` option once per engine.
+/// `engine` option once per engine (and the MILP once per formulation).
 void register_solver_families() {
   struct Variant {
     std::string label;
@@ -185,6 +185,16 @@ void register_solver_families() {
       values.set("engine", choice);
       variants.push_back(
           {entry.name + (choice == to_string(engine->default_value) ? "" : "[" + choice + "]"), &entry, values});
+    }
+    // The MILP's first formulation too, for the root-gap comparison in README.
+    if (const OptionSpec* formulation = entry.option("formulation")) {
+      for (const std::string& choice : formulation->choices) {
+        if (choice == to_string(formulation->default_value)) continue;
+        OptionValues values;
+        values.set("engine", std::string("milp"));
+        values.set("formulation", choice);
+        variants.push_back({entry.name + "[milp-" + choice + "]", &entry, values});
+      }
     }
   }
   for (const Variant& v : variants) {

@@ -168,11 +168,11 @@ void print_solver_options(const std::string& name, std::ostream& out) {
 
 namespace platoon::cli {
 
-int run_export_nfg(const std::string& file, const std::string& output, std::ostream& out) {
+int run_export_nfg(const std::string& file, const std::string& output, bool rational, std::ostream& out) {
   const Game game(load_instance(file));
   std::ostringstream text;  // complete before anything reaches stdout or the file
   try {
-    write_nfg(game, text);
+    write_nfg(game, text, kMaxNfgPayoffs, rational);
   } catch (const InvalidInput& e) {
     throw InvalidInput(file + ": " + e.path(), e.reason());
   }

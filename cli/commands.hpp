@@ -73,7 +73,7 @@ int run_search_command(const SearchArgs& args, std::ostream& err, const std::ato
 
 /// Refuses (exit 2, nothing written) when the strategic form exceeds kMaxNfgPayoffs.
 /// With `output`, writes that file (whole or not at all) instead of `out`.
-int run_export_nfg(const std::string& file, const std::string& output, std::ostream& out);
+int run_export_nfg(const std::string& file, const std::string& output, bool rational, std::ostream& out);
 
 }  // namespace platoon::cli
 

@@ -33,6 +33,7 @@ struct Arguments {
   SearchArgs search;
   std::string nfg_file;
   std::string nfg_output;
+  bool nfg_rational = false;
 };
 
 CLI::App* add_generate(CLI::App& app, GenerateArgs& gen) {
@@ -243,6 +244,9 @@ int run_command(int argc, char** argv) {
   auto* export_nfg = app.add_subcommand("export-nfg", "write the game in Gambit's strategic-form .nfg format");
   export_nfg->add_option("file", args.nfg_file, "instance file")->required();
   export_nfg->add_option("--output", args.nfg_output, "write this file (whole, or not at all) instead of stdout");
+  export_nfg->add_flag(
+      "--rational", args.nfg_rational,
+      "payoffs as exact rationals a/b of the file's decimals (default: shortest decimals of the doubles)");
   const CLI::App* solvers = app.add_subcommand("solvers", "list the registered solvers and their options");
   if (const std::optional<int> status = unknown_command(app, argc, argv)) return *status;
   if (const std::optional<int> status = parse(app, *solve, args, argc, argv)) return *status;
@@ -266,7 +270,7 @@ int run_command(int argc, char** argv) {
     if (*solve) return run_solve(args.solve, std::cout, &g_interrupted);
     if (*evaluate) return run_evaluate(args.evaluate, std::cout);
     if (*solvers) return run_list_solvers(std::cout);
-    if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, std::cout);
+    if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, args.nfg_rational, std::cout);
     if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);
     if (*merge) return run_merge(args.merge, std::cerr);
     if (*search) return run_search_command(args.search, std::cerr, &g_interrupted);

@@ -1,9 +1,11 @@
 #include "model/nfg_export.hpp"
 
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include "model/errors.hpp"
+#include "model/exact_payoffs.hpp"
 #include "model/game_state.hpp"
 #include "model/number_text.hpp"
 
@@ -31,7 +33,7 @@ std::uint64_t nfg_payoff_count(const Game& game) {
   return total;
 }
 
-void write_nfg(const Game& game, std::ostream& out, std::uint64_t limit) {
+void write_nfg(const Game& game, std::ostream& out, std::uint64_t limit, bool rational) {
   const std::uint64_t count = nfg_payoff_count(game);
   if (count > limit) {
     throw InvalidInput("export-nfg",
@@ -41,6 +43,9 @@ void write_nfg(const Game& game, std::ostream& out, std::uint64_t limit) {
                            " payoffs, more than the limit of " + std::to_string(limit));
   }
   const int n = game.vehicle_count();
+  // Tabulated before anything is written: an unsupported model leaves no half a file.
+  std::unique_ptr<ExactPayoffs> exact;
+  if (rational) exact = std::make_unique<ExactPayoffs>(game);
   out << "NFG 1 R " << quoted(game.instance().name) << " {";
   for (int i = 0; i < n; ++i) out << " " << quoted(game.vehicle(i).id);
   out << " }\n{";
@@ -57,7 +62,17 @@ void write_nfg(const Game& game, std::ostream& out, std::uint64_t limit) {
   for (int i = 0; i < n; ++i) s[static_cast<std::size_t>(i)] = game.first_slot(i);
   GameState state(game, s);
   for (;;) {
-    for (int i = 0; i < n; ++i) out << shortest_text(state.utility(i)) << (i + 1 < n ? " " : "\n");
+    for (int i = 0; i < n; ++i) {
+      if (exact) {
+        const int slot = state.slot_of(i);
+        Rational u = -exact->deviation(i, slot);
+        for (int e : game.path(i)) u += exact->saving(e, state.count(slot, e));
+        out << rational_text(u);
+      } else {
+        out << shortest_text(state.utility(i));
+      }
+      out << (i + 1 < n ? " " : "\n");
+    }
     int i = 0;
     while (i < n && state.slot_of(i) == game.last_slot(i)) {
       state.move(i, game.first_slot(i));

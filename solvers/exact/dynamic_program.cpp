@@ -511,9 +511,25 @@ Result to_result(const Maximum& m, const StopWatch& watch) {
   return r;
 }
 
-/// The option `engine` with one choice per engine, then each engine's own options.
-std::vector<OptionSpec> engine_options(const std::vector<MaximiserEngine>& engines) {
+/// `engine` auto hands W's sub-games of more than this many vehicles to CBC: measured
+/// (alpha 1500, seed 1) the program and CBC's envelope model take the same time at 50
+/// vehicles (37.3 and 37.6 ms), the program is 1.6x faster at 30, and from 64 on CBC
+/// proves W* where the program may not (64 vehicles seed 10, the hub day's long chains).
+/// Phi's envelope model grows with the square of a slot's users: auto is W's only.
+constexpr std::size_t kAutoMilpAbove = 50;
+
+/// The option `engine` with one choice per engine (and auto first when given), then each
+/// engine's own options.
+std::vector<OptionSpec> engine_options(const std::vector<MaximiserEngine>& engines, bool with_auto) {
   OptionSpec engine{"engine", "how to maximise:", OptionSpec::Type::choice, engines.front().name, 0, 0, {}};
+  if (with_auto) {
+    engine.default_value = std::string("auto");
+    engine.choices.push_back("auto");
+    engine.description +=
+        " auto (the engine whose own options are given; otherwise milp for a sub-game of more "
+        "than " +
+        std::to_string(kAutoMilpAbove) + " vehicles, dp for smaller ones)";
+  }
   std::vector<OptionSpec> out;
   for (const MaximiserEngine& e : engines) {
     engine.choices.push_back(e.name);
@@ -529,6 +545,34 @@ std::vector<OptionSpec> engine_options(const std::vector<MaximiserEngine>& engin
   return out;
 }
 
+bool sets_an_option_of(const MaximiserEngine& e, const OptionValues& values) {
+  for (const OptionSpec& o : e.options) {
+    if (values.has(o.name) && values.all().at(o.name) != o.default_value) return true;
+  }
+  return false;
+}
+
+/// What `engine` auto runs on this game (see kAutoMilpAbove).
+const MaximiserEngine& auto_engine(const Game& game, const std::vector<MaximiserEngine>& engines,
+                                   const OptionValues& values) {
+  const MaximiserEngine* asked = nullptr;
+  for (const MaximiserEngine& e : engines) {
+    if (!sets_an_option_of(e, values)) continue;
+    if (asked != nullptr) {
+      throw InvalidInput("engine", "auto was given options of engines " + asked->name + " and " + e.name +
+                                       ": choose one with --engine");
+    }
+    asked = &e;
+  }
+  if (asked != nullptr) return *asked;
+  std::size_t largest = 0;
+  for (const std::vector<int>& members : independent_subgames(game)) largest = std::max(largest, members.size());
+  for (const MaximiserEngine& e : engines) {
+    if (e.name == "milp" && largest > kAutoMilpAbove) return e;
+  }
+  return engines.front();
+}
+
 SolverEntry exact_solver(std::string name, std::string description, ExactObjective objective,
                          const std::vector<MaximiserEngine>& engines) {
   SolverEntry entry;
@@ -537,19 +581,22 @@ SolverEntry exact_solver(std::string name, std::string description, ExactObjecti
   entry.exact = true;
   entry.maximises = objective == ExactObjective::welfare ? Maximises::welfare : Maximises::potential;
   entry.profile_is_equilibrium = objective == ExactObjective::potential;
-  entry.options = engine_options(engines);
+  const bool with_auto = objective == ExactObjective::welfare && engines.size() > 1;
+  entry.options = engine_options(engines, with_auto);
   entry.entry = [objective, engines](const Game& game, const Options& options, const Hooks& hooks) {
     const std::string& chosen = options.values.get_string("engine");
     const MaximiserEngine* engine = nullptr;
     for (const MaximiserEngine& e : engines) {
       if (e.name == chosen) engine = &e;
     }
+    if (chosen == "auto") engine = &auto_engine(game, engines, options.values);
     // An option of another engine would be silently ignored: refuse it by name.
     for (const MaximiserEngine& e : engines) {
-      if (&e == engine) continue;
-      for (const OptionSpec& o : e.options) {
-        if (options.values.has(o.name) && options.values.all().at(o.name) != o.default_value) {
-          throw InvalidInput(o.name, "is an option of engine " + e.name + ", not of engine " + chosen);
+      if (&e != engine && sets_an_option_of(e, options.values)) {
+        for (const OptionSpec& o : e.options) {
+          if (options.values.has(o.name) && options.values.all().at(o.name) != o.default_value) {
+            throw InvalidInput(o.name, "is an option of engine " + e.name + ", not of engine " + chosen);
+          }
         }
       }
     }

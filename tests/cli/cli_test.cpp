@@ -293,6 +293,20 @@ TEST_F(Cli, ExportNfgRefusesLargeGamesWithExitTwo) {
   EXPECT_NE(refused.err.find("payoffs"), std::string::npos);
 }
 
+TEST_F(Cli, ExportNfgRationalWritesTheSameGameInFractions) {
+  const std::string paper = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string();
+  CommandRun decimal = run("export-nfg " + paper);
+  CommandRun rational = run("export-nfg " + paper + " --rational");
+  ASSERT_EQ(rational.status, 0) << rational.err;
+  const auto header = [](const std::string& nfg) { return nfg.substr(0, nfg.find("\n\n")); };
+  EXPECT_EQ(header(decimal.out), header(rational.out));
+  EXPECT_EQ(std::count(decimal.out.begin(), decimal.out.end(), '\n'),
+            std::count(rational.out.begin(), rational.out.end(), '\n'));
+  const std::string outcomes = rational.out.substr(rational.out.find("\n\n") + 2);
+  EXPECT_NE(outcomes.find('/'), std::string::npos) << "fractions";
+  EXPECT_EQ(outcomes.find_first_of(".eE"), std::string::npos) << "and no decimals";
+}
+
 TEST_F(Cli, SearchWorstWritesTheWorstInstancesOrNothing) {
   const fs::path bad = write("bad.json", R"({"objectives": ["stability-loss"], "evaluation": 10})");
   CommandRun refused = run("search-worst " + bad.string() + " --output " + (dir_ / "refused").string());
@@ -353,12 +367,23 @@ TEST_F(Cli, SolverOptionsComeFromTheRegistryAndAreCheckedByName) {
   EXPECT_NE(range.err.find("outside"), std::string::npos) << range.err;
   CommandRun choice = run("solve " + inst + " --solver optimum --engine simplex");
   EXPECT_EQ(choice.status, 2);
-  EXPECT_NE(choice.err.find("expected one of: dp"), std::string::npos) << choice.err;
+  EXPECT_NE(choice.err.find("expected one of: "), std::string::npos) << choice.err;
+  EXPECT_NE(choice.err.find("dp"), std::string::npos) << choice.err;
   if (platoon::testing::has_engine("milp")) {
-    CommandRun mismatch = run("solve " + inst + " --solver optimum --write-mps " + (dir_ / "x.mps").string());
+    CommandRun mismatch =
+        run("solve " + inst + " --solver optimum --engine dp --write-mps " + (dir_ / "x.mps").string());
     EXPECT_EQ(mismatch.status, 2);
     EXPECT_NE(mismatch.err.find("write-mps: is an option of engine milp"), std::string::npos) << mismatch.err;
     EXPECT_FALSE(fs::exists(dir_ / "x.mps"));
+    // auto runs the engine whose options it is given, and refuses options of both.
+    CommandRun mps = run("solve " + inst + " --solver optimum --write-mps " + (dir_ / "x.mps").string());
+    EXPECT_EQ(mps.status, 0) << mps.err;
+    EXPECT_TRUE(fs::exists(dir_ / "x.mps"));
+    CommandRun both =
+        run("solve " + inst + " --solver optimum --write-mps " + (dir_ / "y.mps").string() + " --pricing-from 10");
+    EXPECT_EQ(both.status, 2);
+    EXPECT_NE(both.err.find("choose one with --engine"), std::string::npos) << both.err;
+    EXPECT_FALSE(fs::exists(dir_ / "y.mps"));
   }
   // The same option through --option, and a value that changes the answer's listing.
   CommandRun listed = run("solve " + inst + " --solver enumerate --option max-listed=1");

@@ -117,9 +117,9 @@ TEST(Exact, AgreeWithBruteForceOnThreeHundredRandomGames) {
 
 /// The member `milp` of a solution's JSON (the MILP engine's report).
 nlohmann::ordered_json milp_report(const Game& game, const Result& r) {
-  nlohmann::ordered_json solution;
+  nlohmann::ordered_json solution = nlohmann::ordered_json::object();
   if (r.report) r.report->write_json(game, solution);
-  return solution.value("milp", nlohmann::ordered_json());
+  return solution.contains("milp") ? solution["milp"] : nlohmann::ordered_json();
 }
 
 Options milp_options(const char* formulation) {
@@ -151,6 +151,28 @@ TEST(Exact, BothMilpFormulationsAgreeWithBruteForce) {
       }
     }
   }
+}
+
+TEST(Exact, AutoEngineHandsLargeSubgamesOfWToTheMilp) {
+  if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
+  // 64 trucks in alpha 1500: one sub-game of 64, past the 50 where auto switches.
+  const Game dense = testing::paper_game(64, 1500, 2);
+  const Result w = solve(dense, "optimum");
+  ASSERT_EQ(w.status, Status::optimal);
+  EXPECT_FALSE(milp_report(dense, w).is_null()) << "CBC ran";
+  Options dp;
+  dp.values.set("engine", std::string("dp"));
+  const Result program = solve(dense, "optimum", dp);
+  ASSERT_EQ(program.status, Status::optimal);
+  EXPECT_NEAR(evaluate(dense, w.profile).welfare, evaluate(dense, program.profile).welfare, 1e-7);
+  EXPECT_TRUE(milp_report(dense, program).is_null());
+  // Small games and Phi stay with the program; the program's own options select it.
+  const Game small = testing::paper_game(20, 1500, 2);
+  EXPECT_TRUE(milp_report(small, solve(small, "optimum")).is_null());
+  EXPECT_TRUE(milp_report(dense, solve(dense, "potential-max")).is_null());
+  Options knob;
+  knob.values.set("pricing-from", 10.0);
+  EXPECT_TRUE(milp_report(dense, solve(dense, "optimum", knob)).is_null());
 }
 
 TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {

@@ -1,0 +1,107 @@
+#include "model/exact_payoffs.hpp"
+
+#include <cctype>
+#include <memory>
+
+#include "model/deviation_cost.hpp"
+#include "model/errors.hpp"
+#include "model/number_text.hpp"
+#include "model/saving_model.hpp"
+
+namespace platoon {
+namespace {
+
+using boost::multiprecision::cpp_int;
+
+cpp_int power_of_ten(int k) {
+  cpp_int p = 1;
+  for (int i = 0; i < k; ++i) p *= 10;
+  return p;
+}
+
+/// f(n) exactly, for the saving models this file knows.
+std::vector<Rational> exact_saving(const SavingModel& model, int vehicles) {
+  std::vector<Rational> f(static_cast<std::size_t>(vehicles) + 1, Rational(0));
+  if (const auto* follower = dynamic_cast<const FollowerSaving*>(&model)) {
+    const Rational kp = decimal_value(follower->kp());
+    for (int n = 1; n <= vehicles; ++n) f[static_cast<std::size_t>(n)] = kp * Rational(n - 1, n);
+    return f;
+  }
+  if (const auto* table = dynamic_cast<const TableSaving*>(&model)) {
+    const std::vector<double>& values = table->values();
+    for (int n = 1; n <= vehicles; ++n) {
+      f[static_cast<std::size_t>(n)] =
+          decimal_value(values[std::min<std::size_t>(static_cast<std::size_t>(n), values.size()) - 1]);
+    }
+    return f;
+  }
+  throw InvalidInput("saving", "model " + model.name() + " has no exact rational form");
+}
+
+/// beta(slot; preferred) exactly, for the deviation models this file knows.
+Rational exact_deviation(const DeviationCost& model, const Rational& slot, const Rational& preferred) {
+  if (const auto* linear = dynamic_cast<const LinearDeviation*>(&model)) {
+    const Rational gap = slot < preferred ? Rational(preferred - slot) : Rational(slot - preferred);
+    return decimal_value(linear->kt()) * gap;
+  }
+  if (const auto* asymmetric = dynamic_cast<const AsymmetricDeviation*>(&model)) {
+    return slot < preferred ? Rational(decimal_value(asymmetric->early()) * (preferred - slot))
+                            : Rational(decimal_value(asymmetric->late()) * (slot - preferred));
+  }
+  throw InvalidInput("deviation", "model " + model.name() + " has no exact rational form");
+}
+
+}  // namespace
+
+Rational decimal_value(double x) {
+  // to_chars' shortest form: [-]digits[.digits][e[+-]digits], finite by the reader's checks.
+  const std::string text = shortest_text(x);
+  std::size_t k = 0;
+  const bool negative = k < text.size() && text[k] == '-';
+  if (negative) ++k;
+  cpp_int digits = 0;
+  int scale = 0;  // the value is digits * 10^scale
+  bool fraction = false;
+  for (; k < text.size() && text[k] != 'e'; ++k) {
+    if (text[k] == '.') {
+      fraction = true;
+      continue;
+    }
+    digits = digits * 10 + (text[k] - '0');
+    if (fraction) --scale;
+  }
+  if (k < text.size()) scale += std::stoi(text.substr(k + 1));
+  Rational value = scale >= 0 ? Rational(digits * power_of_ten(scale)) : Rational(digits, power_of_ten(-scale));
+  return negative ? Rational(-value) : value;
+}
+
+std::string rational_text(const Rational& r) {
+  const cpp_int a = boost::multiprecision::numerator(r);
+  const cpp_int b = boost::multiprecision::denominator(r);
+  return b == 1 ? a.str() : a.str() + "/" + b.str();
+}
+
+ExactPayoffs::ExactPayoffs(const Game& game) {
+  const int n = game.vehicle_count();
+  const std::vector<Rational> f = exact_saving(*game.instance().saving, n);
+  row_ = static_cast<std::size_t>(n) + 1;
+  const int edges = game.network().edge_count();
+  saving_.assign(static_cast<std::size_t>(edges) * row_, Rational(0));
+  for (int e = 0; e < edges; ++e) {
+    const Rational d = decimal_value(game.edge_length(e));
+    for (int m = 1; m <= n; ++m)
+      saving_[static_cast<std::size_t>(e) * row_ + static_cast<std::size_t>(m)] = d * f[static_cast<std::size_t>(m)];
+  }
+  deviation_.resize(static_cast<std::size_t>(n));
+  first_slot_.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    first_slot_[static_cast<std::size_t>(i)] = game.first_slot(i);
+    const Rational preferred = decimal_value(game.vehicle(i).preferred);
+    for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
+      deviation_[static_cast<std::size_t>(i)].push_back(
+          exact_deviation(*game.instance().deviation, decimal_value(game.slot_time(t)), preferred));
+    }
+  }
+}
+
+}  // namespace platoon

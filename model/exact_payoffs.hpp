@@ -1,0 +1,48 @@
+#pragma once
+/// The game's payoffs as exact rationals of the instance's decimal numbers, for tools
+/// that decide equilibria exactly (Gambit): in doubles 0.005 * 600 and 2.5e-5 * 120000
+/// differ in the last place, as rationals both are 3.
+
+#include <boost/multiprecision/cpp_int.hpp>
+#include <string>
+#include <vector>
+
+#include "model/game.hpp"
+
+namespace platoon {
+
+using Rational = boost::multiprecision::cpp_rational;
+
+/// The decimal a double was read from, exactly: its shortest text that reads back as the
+/// same double (1e-3 is 1/1000, not the binary fraction nearest to it). For every number
+/// written with at most 15 significant digits that is the file's own decimal.
+Rational decimal_value(double x);
+
+/// "a/b" in lowest terms, or "a" when b = 1: the form Gambit's .nfg reader takes.
+std::string rational_text(const Rational& r);
+
+/// Every vehicle's utility terms, tabulated once as rationals: u_i(s) is the sum over
+/// its path's edges e of saving(e, n_e(s)) less deviation(i, s_i). Supports the models
+/// of saving_model.hpp and deviation_cost.hpp; a new model adds its exact form in
+/// exact_payoffs.cpp (until then the constructor names it in an InvalidInput).
+class ExactPayoffs {
+ public:
+  explicit ExactPayoffs(const Game& game);
+  /// d(e) f(n) for 1 <= n <= N, exactly.
+  const Rational& saving(int edge, int n) const {
+    return saving_[static_cast<std::size_t>(edge) * row_ + static_cast<std::size_t>(n)];
+  }
+  /// beta_i at slot, exactly (the slot's time and the preferred time as decimals).
+  const Rational& deviation(int i, int slot) const {
+    return deviation_[static_cast<std::size_t>(i)]
+                     [static_cast<std::size_t>(slot - first_slot_[static_cast<std::size_t>(i)])];
+  }
+
+ private:
+  std::size_t row_ = 0;
+  std::vector<Rational> saving_;
+  std::vector<std::vector<Rational>> deviation_;
+  std::vector<int> first_slot_;
+};
+
+}  // namespace platoon
