@@ -7,6 +7,7 @@ Without instances, generates the paper's set-up over a few sizes and seeds 1-10.
 
 usage: gambit_enumpure_check.py [INSTANCE.json ...] [--platoon BIN] [--gambit-enumpure BIN]
        [--decimal]   (export the doubles' decimals instead, to compare)
+       [--exact]     (platoon's enumerate with --arithmetic exact: no tolerance)
 """
 import argparse
 import json
@@ -39,10 +40,10 @@ def gambit_equilibria(nfg, binary):
     return found
 
 
-def platoon_equilibria(instance, binary):
+def platoon_equilibria(instance, binary, exact):
     ids = [v["id"] for v in json.load(open(instance))["vehicles"]]
-    r = json.loads(subprocess.run([binary, "solve", instance, "--solver", "enumerate"], capture_output=True,
-                                  text=True, check=True).stdout)
+    command = [binary, "solve", instance, "--solver", "enumerate"] + (["--arithmetic", "exact"] if exact else [])
+    r = json.loads(subprocess.run(command, capture_output=True, text=True, check=True).stdout)
     if not r["equilibria_listed"] or len(r["equilibria"]) != r["equilibrium_count"]:
         sys.exit(f"{instance}: not every NE was listed; raise --max-listed")
     return {tuple(e["departures"][i] for i in ids) for e in r["equilibria"]}
@@ -54,6 +55,7 @@ def main():
     ap.add_argument("--platoon", default="build/platoon")
     ap.add_argument("--gambit-enumpure", default="/opt/gambit-16.6.0/bin/gambit-enumpure")
     ap.add_argument("--decimal", action="store_true")
+    ap.add_argument("--exact", action="store_true")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as work:
         instances = args.instances
@@ -69,7 +71,7 @@ def main():
         for instance in instances:
             command = [args.platoon, "export-nfg", instance] + ([] if args.decimal else ["--rational"])
             nfg = subprocess.run(command, capture_output=True, text=True, check=True).stdout
-            theirs, ours = gambit_equilibria(nfg, args.gambit_enumpure), platoon_equilibria(instance, args.platoon)
+            theirs, ours = gambit_equilibria(nfg, args.gambit_enumpure), platoon_equilibria(instance, args.platoon, args.exact)
             equilibria += len(ours)
             if theirs == ours:
                 same += 1

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "model/evaluation.hpp"
+#include "model/exact_payoffs.hpp"
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/enumeration/equilibrium_frontier.hpp"
@@ -327,6 +328,97 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
   return sets;
 }
 
+/// A member's value of `slot` with the other members where `slots` puts them: the sum
+/// over its path of f(others there + 1) d(e), less its deviation cost; `exact` in
+/// rationals, otherwise in doubles by the sum every solver uses.
+double member_value(const Game& game, const std::vector<int>& members, const std::vector<int>& slots, std::size_t k,
+                    int slot) {
+  const int i = members[k];
+  const std::vector<double>& f = game.marginals(Objective::utility);
+  double value = 0;
+  for (int e : game.path(i)) {
+    int others = 0;
+    for (std::size_t j = 0; j < members.size(); ++j) {
+      if (j != k && slots[j] == slot && game.network().on_path(e, game.vehicle(members[j]).destination)) ++others;
+    }
+    value += f[static_cast<std::size_t>(others)] * game.edge_length(e);
+  }
+  return value - game.deviation(i, slot);
+}
+
+Rational exact_member_value(const Game& game, const ExactPayoffs& exact, const std::vector<int>& members,
+                            const std::vector<int>& slots, std::size_t k, int slot) {
+  const int i = members[k];
+  Rational value = -exact.deviation(i, slot);
+  for (int e : game.path(i)) {
+    int others = 0;
+    for (std::size_t j = 0; j < members.size(); ++j) {
+      if (j != k && slots[j] == slot && game.network().on_path(e, game.vehicle(members[j]).destination)) ++others;
+    }
+    value += exact.saving(e, others + 1);
+  }
+  return value;
+}
+
+/// Whether no member gains anything, exactly, by a move. Doubles decide where a move
+/// loses more than the tolerance (their rounding is far smaller); rationals decide the
+/// rest, counted in `decisions.fallbacks`.
+bool exact_equilibrium(const Game& game, const ExactPayoffs& exact, const std::vector<int>& members,
+                       const std::vector<int>& slots, ExactDecisions& decisions) {
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    const int i = members[k];
+    const double now = member_value(game, members, slots, k, slots[k]);
+    ++decisions.decisions;
+    bool fell_back = false;
+    for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
+      if (t == slots[k] || member_value(game, members, slots, k, t) - now <= -kTolerance) continue;
+      if (!fell_back) ++decisions.fallbacks;
+      fell_back = true;
+      if (exact_member_value(game, exact, members, slots, k, t) >
+          exact_member_value(game, exact, members, slots, k, slots[k])) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+/// Arithmetic `exact`: every listed NE of every sub-game checked again in rationals, and
+/// those a move improves exactly dropped (they were NE only within the tolerance). Exact
+/// NE are always among the listed ones: their gains are at most the doubles' rounding.
+/// Needs every NE listed; otherwise stops with size-cap and says why.
+void keep_exact_equilibria(const Game& game, const std::vector<std::vector<int>>& groups, std::vector<LocalSet>& sets,
+                           Result& result, ExactDecisions& decisions) {
+  const ExactPayoffs exact(game);
+  for (std::size_t g = 0; g < groups.size() && result.stop == StopReason::none; ++g) {
+    LocalSet& set = sets[g];
+    if (set.exact || static_cast<double>(set.listed.size()) != set.count) {
+      result.stop = StopReason::size_cap;
+      result.message = "arithmetic exact checks every NE of a sub-game, but the sub-game of " +
+                       std::to_string(groups[g].size()) + " vehicles has " +
+                       (set.exact ? set.exact->text() + " (counted over the frontier)" : format_number(set.count)) +
+                       ", of which " + std::to_string(set.listed.size()) + " are listed (raise max-listed)";
+      return;
+    }
+    std::vector<LocalEquilibrium> kept;
+    for (LocalEquilibrium& e : set.listed) {
+      if (exact_equilibrium(game, exact, groups[g], e.slots, decisions)) {
+        kept.push_back(std::move(e));
+      } else {
+        ++decisions.dropped;
+      }
+    }
+    set.listed = std::move(kept);
+    set.count = static_cast<double>(set.listed.size());
+    set.best = LocalEquilibrium{{}, -1e308, 0};
+    set.worst = LocalEquilibrium{{}, 1e308, 0};
+    for (const LocalEquilibrium& e : set.listed) {
+      if (e.welfare > set.best.welfare) set.best = e;
+      if (e.welfare < set.worst.welfare) set.worst = e;
+    }
+  }
+}
+
 /// The product of the sub-games' lists, when it is small enough to list.
 void list_products(const Game& game, const std::vector<std::vector<int>>& groups, const std::vector<LocalSet>& sets,
                    std::size_t max_listed, const Hooks& hooks, EquilibriumSummary& summary) {
@@ -355,9 +447,13 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   const std::size_t max_listed = static_cast<std::size_t>(options.values.get_integer("max-listed"));
   Result result;
   const std::vector<std::vector<int>> groups = independent_subgames(game);
-  const std::vector<LocalSet> sets =
+  std::vector<LocalSet> sets =
       search_subgames(game, groups, watch, max_listed, options.values.get_integer("frontier-from"), result);
   auto summary = std::make_shared<EquilibriumSummary>();
+  if (options.values.get_string("arithmetic") == "exact" && result.stop == StopReason::none) {
+    summary->exact_decisions = ExactDecisions{};
+    keep_exact_equilibria(game, groups, sets, result, *summary->exact_decisions);
+  }
   // A sub-game of a potential game has at least one NE: a stopped search still counts 1.
   const std::optional<Profile> best =
       join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result, *summary);
@@ -453,6 +549,11 @@ void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& ou
   out["social_optimum_proven"] = optimum_proven;
   out["price_of_anarchy"] = price_of_anarchy ? Json(*price_of_anarchy) : Json(nullptr);
   out["price_of_stability"] = price_of_stability ? Json(*price_of_stability) : Json(nullptr);
+  if (exact_decisions) {
+    out["exact_arithmetic"] = {{"decisions", exact_decisions->decisions},
+                               {"fallbacks", exact_decisions->fallbacks},
+                               {"dropped", exact_decisions->dropped}};
+  }
 }
 
 std::vector<std::string> EquilibriumSummary::csv_columns() {
@@ -487,6 +588,10 @@ void EquilibriumSummary::write_text(const Game&, std::ostream& out) const {
   auto ratio = [](const std::optional<double>& r) { return r ? format_number(*r) : std::string("not known"); };
   out << "PoA      " << ratio(price_of_anarchy) << ", PoS " << ratio(price_of_stability)
       << (complete && optimum_proven ? "" : " (given only when every NE was seen and W* is proven)") << "\n";
+  if (exact_decisions) {
+    out << "exact    " << exact_decisions->decisions << " NE decisions, " << exact_decisions->fallbacks
+        << " in rationals (near-ties), " << exact_decisions->dropped << " NE within the tolerance only, dropped\n";
+  }
 }
 
 std::vector<Profile> EquilibriumSummary::claimed_equilibria() const {
@@ -516,7 +621,15 @@ SolverEntry enumerate_solver() {
                     kCountFrom,
                     0,
                     1e9,
-                    {}}};
+                    {}},
+                   {"arithmetic",
+                    "how NE are decided: tolerance (no move gains more than 1e-9 in doubles) or exact (no move "
+                    "gains at all, in rationals of the file's decimals, as Gambit decides; needs every NE listed)",
+                    OptionSpec::Type::choice,
+                    std::string("tolerance"),
+                    0,
+                    0,
+                    {"tolerance", "exact"}}};
   entry.csv_columns = EquilibriumSummary::csv_columns();
   entry.entry = solve_enumerate;
   return entry;

@@ -17,6 +17,14 @@ inline constexpr std::size_t kMaxListedEquilibria = 10000;
 inline constexpr std::int64_t kCountFrom = 65;
 
 /// What `enumerate` reports besides its profile (Result::report).
+/// What arithmetic `exact` did: NE decisions (one per member of each listed sub-game NE),
+/// how many needed rationals, and how many NE within the tolerance failed exactly.
+struct ExactDecisions {
+  std::int64_t decisions = 0;
+  std::int64_t fallbacks = 0;
+  std::int64_t dropped = 0;
+};
+
 class EquilibriumSummary : public SolverReport {
  public:
   std::vector<Equilibrium> equilibria;  ///< listed ones (may be capped, see count)
@@ -34,6 +42,7 @@ class EquilibriumSummary : public SolverReport {
   /// Exact only when complete and W* proven; absent otherwise (never a partial ratio).
   std::optional<double> price_of_anarchy;
   std::optional<double> price_of_stability;
+  std::optional<ExactDecisions> exact_decisions;  ///< with arithmetic exact
 
   void write_json(const Game& game, nlohmann::ordered_json& solution) const override;
   std::vector<std::string> csv_cells(const Game& game) const override;

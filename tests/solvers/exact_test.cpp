@@ -6,6 +6,7 @@
 #include <set>
 
 #include "model/evaluation.hpp"
+#include "model/exact_payoffs.hpp"
 #include "model/game_state.hpp"
 #include "model/subgames.hpp"
 #include "solvers/enumeration/enumerate.hpp"
@@ -193,6 +194,86 @@ TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
     EXPECT_LE(strong, optimum * 1.01) << seed;
     EXPECT_GE(weak, optimum * 1.2) << seed;
   }
+}
+
+/// Every profile where no vehicle gains anything by a move, in rationals.
+std::set<Profile> exact_equilibria(const Game& game) {
+  const ExactPayoffs exact(game);
+  auto value = [&](const Profile& s, int i, int slot) {
+    Rational u = -exact.deviation(i, slot);
+    for (int e : game.path(i)) {
+      int n = 1;
+      for (int j = 0; j < game.vehicle_count(); ++j) {
+        if (j != i && s[static_cast<std::size_t>(j)] == slot && game.network().on_path(e, game.vehicle(j).destination))
+          ++n;
+      }
+      u += exact.saving(e, n);
+    }
+    return u;
+  };
+  std::set<Profile> out;
+  for (long long code = 0; code < testing::profile_count(game); ++code) {
+    const Profile s = testing::decode_profile(game, code);
+    bool ne = true;
+    for (int i = 0; i < game.vehicle_count() && ne; ++i) {
+      const Rational now = value(s, i, s[static_cast<std::size_t>(i)]);
+      for (int t = game.first_slot(i); t <= game.last_slot(i) && ne; ++t) ne = !(value(s, i, t) > now);
+    }
+    if (ne) out.insert(s);
+  }
+  return out;
+}
+
+Options exact_arithmetic() {
+  Options o;
+  o.values.set("arithmetic", std::string("exact"));
+  return o;
+}
+
+TEST(Exact, ExactArithmeticListsTheRationalEquilibriaOfRandomGames) {
+  Rng rng(4242);
+  for (int g = 0; g < 80; ++g) {
+    const Game game = small_game(rng);
+    const Result r = solve(game, "enumerate", exact_arithmetic());
+    ASSERT_EQ(r.status, Status::optimal) << r.message;
+    const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
+    std::set<Profile> found;
+    for (const Equilibrium& e : sum.equilibria) found.insert(e.profile);
+    EXPECT_EQ(found, exact_equilibria(game)) << "game " << g;
+    EXPECT_EQ(sum.exact_count.text(), std::to_string(found.size()));
+    ASSERT_TRUE(sum.exact_decisions.has_value());
+  }
+}
+
+TEST(Exact, ExactArithmeticDropsAnEquilibriumOnlyTheToleranceAllows) {
+  // Joining the other truck gains 5e-10: within SPEC's 1e-9, so (A at 0, B at 3) is an NE
+  // by the tolerance, and not one exactly (nor for Gambit).
+  const Game game = testing::game_from_json(R"({"format":"platoon-instance/1",
+    "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":3000.000005}]},
+    "saving":{"model":"follower","kp":0.0002},"deviation":{"model":"linear","kt":0.1},
+    "vehicles":[{"id":"A","destination":"v2","preferred":0,"window":[0,3]},
+                {"id":"B","destination":"v2","preferred":3,"window":[0,3]}]})");
+  const Result tolerant = solve(game, "enumerate");
+  EXPECT_EQ(tolerant.report_as<EquilibriumSummary>()->equilibria.size(), 3u);
+  const Result exact = solve(game, "enumerate", exact_arithmetic());
+  const EquilibriumSummary& sum = *exact.report_as<EquilibriumSummary>();
+  ASSERT_EQ(sum.equilibria.size(), 2u);
+  for (const Equilibrium& e : sum.equilibria) EXPECT_EQ(e.profile[0], e.profile[1]) << "together, at 0 or at 3";
+  EXPECT_EQ(sum.exact_decisions->dropped, 1);
+  EXPECT_GE(sum.exact_decisions->fallbacks, 2) << "both trucks of (0, 3) were near-ties";
+  ASSERT_TRUE(sum.price_of_anarchy.has_value()) << "the worst NE is now the platoon";
+  EXPECT_NEAR(*sum.price_of_anarchy, 1.0, 1e-12);
+}
+
+TEST(Exact, ExactArithmeticNeedsEveryEquilibriumListed) {
+  const Game game = testing::paper_game(10, 1500, 1);
+  Options o = exact_arithmetic();
+  o.values.set("max-listed", std::int64_t{1});
+  const Result r = solve(game, "enumerate", o);
+  EXPECT_EQ(r.status, Status::limit_reached);
+  EXPECT_EQ(r.stop, StopReason::size_cap);
+  EXPECT_NE(r.message.find("raise max-listed"), std::string::npos) << r.message;
+  EXPECT_TRUE(improvements(game, r.profile).empty()) << "still an NE";
 }
 
 TEST(Exact, PaperSetUpAgreesWithBruteForceAtEightVehicles) {
