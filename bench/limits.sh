@@ -30,14 +30,16 @@ run() {
 echo "| solver (instance) | requested | solver stopped after | process wall time | peak RSS | status |"
 echo "|---|---|---|---|---|---|"
 for t in 2 10; do
-  run "optimum, dp (N = 64)" "--time-limit $t" "$work/n64.json" --solver optimum --time-limit "$t"
-  run "optimum, milp (N = 64)" "--time-limit $t" "$work/n64.json" --solver optimum --engine milp --time-limit "$t"
+  run "optimum, dp (N = 64)" "--time-limit $t" "$work/n64.json" --solver optimum --engine dp --time-limit "$t"
+  # The envelope model proves this W* in 0.2 s: the weak model is the one that meets the limit.
+  run "optimum, milp indicator (N = 64)" "--time-limit $t" "$work/n64.json" --solver optimum --engine milp \
+    --formulation indicator --time-limit "$t"
   run "potential-max, milp (N = 64)" "--time-limit $t" "$work/n64.json" --solver potential-max --engine milp --time-limit "$t"
   run "enumerate (N = 64)" "--time-limit $t" "$work/n64.json" --solver enumerate --time-limit "$t"
 done
 run "best-response (100,000 vehicles)" "--time-limit 1" "$work/day.json" --time-limit 1
 run "cooperative-local (100,000 vehicles)" "--time-limit 1" "$work/day.json" --solver cooperative-local --time-limit 1
 for m in 200 400; do
-  run "optimum, dp (N = 64)" "--memory-limit $m" "$work/n64.json" --solver optimum --memory-limit "$m"
+  run "optimum, dp (N = 64)" "--memory-limit $m" "$work/n64.json" --solver optimum --engine dp --memory-limit "$m"
 done
 run "best-response (100,000 vehicles)" "--memory-limit 250" "$work/day.json" --memory-limit 250
