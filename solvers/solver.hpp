@@ -70,6 +70,12 @@ class StopWatch {
   /// True when allocating `bytes` more would take the process above its memory limit
   /// (then reason() is memory_limit): asked before large allocations such as a rehash.
   bool would_exceed_memory(std::size_t bytes);
+  /// True when `more` seconds would take the solve past its time limit (then reason() is
+  /// time_limit): asked by engines that take that long to stop once told to.
+  bool would_exceed_time(double more) {
+    if (limits_.time_seconds > 0 && seconds() + more >= limits_.time_seconds) return stop(StopReason::time_limit);
+    return false;
+  }
   /// Why the last stop was called for, `none` if it was not.
   StopReason reason() const { return reason_; }
   /// A readable reason, e.g. "time limit reached"; empty for none.

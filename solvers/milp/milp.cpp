@@ -2,6 +2,7 @@
 
 #include <CbcEventHandler.hpp>
 #include <CbcModel.hpp>
+#include <ClpEventHandler.hpp>
 #include <CoinMpsIO.hpp>
 #include <CoinPackedMatrix.hpp>
 #include <OsiClpSolverInterface.hpp>
@@ -207,6 +208,30 @@ class StopWatchHandler : public CbcEventHandler {
   StopWatch& watch_;
 };
 
+/// The same inside Clp's simplex, every iteration: CBC looks only between nodes, and a
+/// root LP of 150,000 columns takes minutes. Told to stop, Clp still cleans up (a fresh
+/// factorization and a pass over the values): 0.5 s on Phi's N = 64 model, 7.6 times its
+/// factorizations between iterations (0.066 s), so a 2 s limit ended at 2.5-2.7 s. It is
+/// told that much early.
+class ClpStopWatchHandler : public ClpEventHandler {
+ public:
+  static constexpr double kCleanUp = 8;  // Clp's clean-up after a stop, in factorizations
+
+  explicit ClpStopWatchHandler(StopWatch& watch) : watch_(watch) {}
+  int event(Event which) override {
+    const double now = watch_.seconds();
+    if (which == endOfFactorization && last_ >= 0) factorization_ = std::max(factorization_, now - last_);
+    last_ = now;
+    return watch_.should_stop() || watch_.would_exceed_time(kCleanUp * factorization_) ? 0 : -1;
+  }
+  ClpEventHandler* clone() const override { return new ClpStopWatchHandler(*this); }
+
+ private:
+  StopWatch& watch_;
+  double last_ = -1;          // the watch's seconds at the last event (none yet: -1)
+  double factorization_ = 0;  // the longest factorization so far
+};
+
 void write_mps(const Game& game, const MilpModel& m, const CoinPackedMatrix& matrix, const std::string& file) {
   CoinMpsIO writer;
   // The char* overload: CoinUtils 2.11 leaks the names passed as std::vector<std::string>.
@@ -293,10 +318,11 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, MilpFormulatio
   if (limits.time_seconds > 0) {
     const double left = std::max(0.01, limits.time_seconds - watch.seconds());
     model.setMaximumSeconds(left);
-    // CBC looks at its clock between nodes; the root LP is Clp's and needs its own.
-    if (auto* clp = dynamic_cast<OsiClpSolverInterface*>(model.solver()))
-      clp->getModelPtr()->setMaximumWallSeconds(left);
   }
+  // CBC looks at the watch between nodes; the root LP is Clp's and needs its own look.
+  const ClpStopWatchHandler clp_handler(watch);
+  if (auto* clp = dynamic_cast<OsiClpSolverInterface*>(model.solver()))
+    clp->getModelPtr()->passInEventHandler(&clp_handler);
   StopWatchHandler handler(watch);
   model.passInEventHandler(&handler);
   if (limits.nodes > 0) {
