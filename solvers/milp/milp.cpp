@@ -198,14 +198,19 @@ MilpModel build_model(const Game& game, ExactObjective objective, MilpFormulatio
 }
 
 /// Lets CBC stop on our stop watch (Ctrl-C, wall-clock deadline) between nodes.
+/// CBC calls it only once the root LP is solved: it says so in `root_solved`.
 class StopWatchHandler : public CbcEventHandler {
  public:
-  explicit StopWatchHandler(StopWatch& watch) : watch_(watch) {}
-  CbcAction event(CbcEvent) override { return watch_.should_stop() ? stop : noAction; }
+  StopWatchHandler(StopWatch& watch, bool& root_solved) : watch_(watch), root_solved_(root_solved) {}
+  CbcAction event(CbcEvent) override {
+    root_solved_ = true;
+    return watch_.should_stop() ? stop : noAction;
+  }
   CbcEventHandler* clone() const override { return new StopWatchHandler(*this); }
 
  private:
   StopWatch& watch_;
+  bool& root_solved_;
 };
 
 /// The same inside Clp's simplex, every iteration: CBC looks only between nodes, and a
@@ -217,8 +222,9 @@ class ClpStopWatchHandler : public ClpEventHandler {
  public:
   static constexpr double kCleanUp = 8;  // Clp's clean-up after a stop, in factorizations
 
-  explicit ClpStopWatchHandler(StopWatch& watch) : watch_(watch) {}
+  ClpStopWatchHandler(StopWatch& watch, const bool& root_solved) : watch_(watch), root_solved_(root_solved) {}
   int event(Event which) override {
+    if (root_solved_) return watch_.should_stop() ? 0 : -1;  // node LPs: small, warm, quick to leave
     const double now = watch_.seconds();
     if (which == endOfFactorization && last_ >= 0) factorization_ = std::max(factorization_, now - last_);
     last_ = now;
@@ -228,6 +234,7 @@ class ClpStopWatchHandler : public ClpEventHandler {
 
  private:
   StopWatch& watch_;
+  const bool& root_solved_;
   double last_ = -1;          // the watch's seconds at the last event (none yet: -1)
   double factorization_ = 0;  // the longest factorization so far
 };
@@ -320,10 +327,11 @@ Maximum maximise_milp(const Game& game, ExactObjective objective, MilpFormulatio
     model.setMaximumSeconds(left);
   }
   // CBC looks at the watch between nodes; the root LP is Clp's and needs its own look.
-  const ClpStopWatchHandler clp_handler(watch);
+  bool root_lp_done = false;  // set by CBC's first event
+  const ClpStopWatchHandler clp_handler(watch, root_lp_done);
   if (auto* clp = dynamic_cast<OsiClpSolverInterface*>(model.solver()))
     clp->getModelPtr()->passInEventHandler(&clp_handler);
-  StopWatchHandler handler(watch);
+  StopWatchHandler handler(watch, root_lp_done);
   model.passInEventHandler(&handler);
   if (limits.nodes > 0) {
     model.setMaximumNodes(static_cast<int>(std::clamp<std::int64_t>(limits.nodes - watch.nodes(), 1, 1 << 30)));
