@@ -116,10 +116,11 @@ platoon_solver_family(markov SOURCES solvers/markov/revision_chain.cpp solvers/m
 platoon_solver_family(fleet SOURCES solvers/fleet/fleet_response.cpp solvers/fleet/fleet_dynamics.cpp
                       solvers/fleet/fleet_enumerate.cpp DEPENDS enumeration markov)
 
-# Logit equilibria: the path follower solves its systems with the markov family's UMFPACK;
+# Logit equilibria: the path follower solves its systems by slot blocks (LAPACK's dense LU)
+# and the markov family's UMFPACK;
 # a mixed limit is settled by the best-response family's sweeps.
 platoon_solver_family(logit SOURCES solvers/logit/logit.cpp solvers/logit/logit_path.cpp solvers/logit/qre_points.cpp
-                      DEPENDS markov best_response)
+                      solvers/logit/slot_blocks.cpp DEPENDS markov best_response LIBRARIES lapack)
 # Its engine ipopt (Debian coinor-libipopt-dev) behind its own option; only
 # solvers/logit/logit_ipopt.cpp sees Ipopt's headers.
 option(PLATOON_WITH_IPOPT "Build the logit solver's engine ipopt (Ipopt)" ON)

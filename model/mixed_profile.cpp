@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
+#include <utility>
 
 namespace platoon {
 namespace {
@@ -22,33 +23,46 @@ void add_member(std::vector<double>& d, double q) {
 /// multiplies the error by at most 1: stable for any q.
 void remove_member(const std::vector<double>& d, double q, std::vector<double>& out) {
   const std::size_t k = d.size() - 1;  // members left
-  out.assign(k, 0.0);
+  out.resize(k);
   if (k == 0) return;
+  // Multiplications by the reciprocal: this loop is the mixed game's innermost.
   if (q <= 0.5) {
-    out[0] = d[0] / (1 - q);
-    for (std::size_t m = 1; m < k; ++m) out[m] = (d[m] - q * out[m - 1]) / (1 - q);
+    const double inverse = 1 / (1 - q);
+    out[0] = d[0] * inverse;
+    for (std::size_t m = 1; m < k; ++m) out[m] = (d[m] - q * out[m - 1]) * inverse;
   } else {
-    out[k - 1] = d[k] / q;
-    for (std::size_t m = k - 1; m > 0; --m) out[m - 1] = (d[m] - (1 - q) * out[m]) / q;
+    const double inverse = 1 / q;
+    out[k - 1] = d[k] * inverse;
+    for (std::size_t m = k - 1; m > 0; --m) out[m - 1] = (d[m] - (1 - q) * out[m]) * inverse;
   }
 }
 
 }  // namespace
 
-MixedGame::MixedGame(const Game& game) : game_(&game) {
-  const int n = game.vehicle_count();
+namespace {
+std::vector<int> every_vehicle(const Game& game) {
+  std::vector<int> all(static_cast<std::size_t>(game.vehicle_count()));
+  for (int i = 0; i < game.vehicle_count(); ++i) all[static_cast<std::size_t>(i)] = i;
+  return all;
+}
+}  // namespace
+
+MixedGame::MixedGame(const Game& game) : MixedGame(game, every_vehicle(game)) {}
+
+MixedGame::MixedGame(const Game& game, std::vector<int> vehicles) : game_(&game), vehicles_(std::move(vehicles)) {
+  const int n = players();
   offset_.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     offset_[static_cast<std::size_t>(i)] = size_;
-    size_ += game.action_count(i);
+    size_ += action_count(i);
   }
-  // One cell per (edge, slot) that some vehicle may take, with its members in file order.
+  // One cell per (edge, slot) that some player may take, with its members in order.
   std::unordered_map<long long, int> cell_of;
   const long long slots = game.slot_count();
   for (int i = 0; i < n; ++i) {
-    const auto path = game.path(i);
-    const auto lengths = game.path_lengths(i);
-    for (int s = game.first_slot(i); s <= game.last_slot(i); ++s) {
+    const auto path = game.path(vehicle(i));
+    const auto lengths = game.path_lengths(vehicle(i));
+    for (int s = first_slot(i); s <= last_slot(i); ++s) {
       for (std::size_t k = 0; k < path.size(); ++k) {
         const long long key = static_cast<long long>(path[k]) * slots + s;
         auto [it, fresh] = cell_of.emplace(key, static_cast<int>(cells_.size()));
@@ -76,8 +90,8 @@ MixedGame::MixedGame(const Game& game) : game_(&game) {
 
 std::vector<double> MixedGame::uniform() const {
   std::vector<double> p(static_cast<std::size_t>(size_));
-  for (int i = 0; i < game_->vehicle_count(); ++i) {
-    const int k = game_->action_count(i);
+  for (int i = 0; i < players(); ++i) {
+    const int k = action_count(i);
     for (int a = 0; a < k; ++a) p[slot_index(offset(i) + a)] = 1.0 / k;
   }
   return p;
@@ -85,7 +99,7 @@ std::vector<double> MixedGame::uniform() const {
 
 std::vector<double> MixedGame::pure(const Profile& profile) const {
   std::vector<double> p(static_cast<std::size_t>(size_), 0.0);
-  for (int i = 0; i < game_->vehicle_count(); ++i) p[static_cast<std::size_t>(index(i, profile[i]))] = 1;
+  for (int i = 0; i < players(); ++i) p[static_cast<std::size_t>(index(i, profile[vehicle(i)]))] = 1;
   return p;
 }
 
@@ -142,9 +156,9 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
       }
     }
   }
-  for (int i = 0; i < g.vehicle_count(); ++i) {
-    for (int s = g.first_slot(i); s <= g.last_slot(i); ++s)
-      utilities[static_cast<std::size_t>(index(i, s))] -= g.deviation(i, s);
+  for (int i = 0; i < players(); ++i) {
+    for (int s = first_slot(i); s <= last_slot(i); ++s)
+      utilities[static_cast<std::size_t>(index(i, s))] -= g.deviation(vehicle(i), s);
   }
 }
 
@@ -163,9 +177,9 @@ MixedFigures MixedGame::expected_figures(const std::vector<double>& p) const {
     out.fuel_saving += cell.length * fuel;
     out.potential += cell.length * potential;
   }
-  for (int i = 0; i < g.vehicle_count(); ++i) {
-    for (int s = g.first_slot(i); s <= g.last_slot(i); ++s) {
-      out.deviation_cost += p[static_cast<std::size_t>(index(i, s))] * g.deviation(i, s);
+  for (int i = 0; i < players(); ++i) {
+    for (int s = first_slot(i); s <= last_slot(i); ++s) {
+      out.deviation_cost += p[static_cast<std::size_t>(index(i, s))] * g.deviation(vehicle(i), s);
     }
   }
   out.welfare = out.fuel_saving - out.deviation_cost;

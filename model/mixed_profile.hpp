@@ -27,22 +27,35 @@ struct MixedFigures {
   double deviation_cost = 0;  ///< E[D]
 };
 
-/// The game's mixed extension. A mixed profile is one flat vector: vehicle i's
-/// probabilities of its slots first_slot(i)..last_slot(i), at offset(i), vehicles in
-/// file order.
+/// The mixed extension of a game, or of one of its independent sub-games (a set of
+/// vehicles that meet no one outside it: independent_subgames). Its players are numbered
+/// 0..players()-1, player k being the game's vehicle vehicle(k). A mixed profile is one
+/// flat vector: player k's probabilities of its slots first_slot(k)..last_slot(k), at
+/// offset(k), players in order.
 class MixedGame {
  public:
+  /// The whole game: player k is vehicle k.
   explicit MixedGame(const Game& game);
+  /// The sub-game of `vehicles` (ascending). Their utilities are those of the whole game
+  /// only when no one outside the set shares a slot and an edge with them.
+  MixedGame(const Game& game, std::vector<int> vehicles);
 
   const Game& game() const { return *game_; }
-  /// Sum over vehicles of |S_i|: the length of a flat mixed profile.
+  int players() const { return static_cast<int>(vehicles_.size()); }
+  /// The game's index of player k.
+  int vehicle(int k) const { return vehicles_[static_cast<std::size_t>(k)]; }
+  const std::vector<int>& vehicles() const { return vehicles_; }
+  int first_slot(int k) const { return game_->first_slot(vehicle(k)); }
+  int last_slot(int k) const { return game_->last_slot(vehicle(k)); }
+  int action_count(int k) const { return game_->action_count(vehicle(k)); }
+  /// Sum over players of |S_i|: the length of a flat mixed profile.
   int size() const { return size_; }
-  int offset(int i) const { return offset_[static_cast<std::size_t>(i)]; }
-  /// Flat index of (i, slot); slot must be in S_i.
-  int index(int i, int slot) const { return offset(i) + slot - game_->first_slot(i); }
-  /// Every vehicle uniform on its slots (the logit branch at lambda = 0).
+  int offset(int k) const { return offset_[static_cast<std::size_t>(k)]; }
+  /// Flat index of (player k, slot); slot must be in S_i.
+  int index(int k, int slot) const { return offset(k) + slot - first_slot(k); }
+  /// Every player uniform on its slots (the logit branch at lambda = 0).
   std::vector<double> uniform() const;
-  /// The pure profile as a mixed one.
+  /// The players' slots of a pure profile of the whole game, as a mixed profile.
   std::vector<double> pure(const Profile& profile) const;
 
   /// Every pair whose slope can be nonzero, fixed by the game (the Jacobian's pattern).
@@ -53,7 +66,8 @@ class MixedGame {
   /// slopes (up to O(k^3) where many of them play the slot with nearly equal probability).
   void expected_utilities(const std::vector<double>& p, std::vector<double>& utilities,
                           std::vector<double>* slopes = nullptr) const;
-  /// E[W], E[Phi], E[F], E[D] of the mixed profile.
+  /// E[W], E[Phi], E[F], E[D] of the mixed profile (of the players' share: over the
+  /// cells they use and their deviations).
   MixedFigures expected_figures(const std::vector<double>& p) const;
 
  private:
@@ -64,6 +78,7 @@ class MixedGame {
     std::vector<int> pairs;    ///< members a < b (positions) in row order: the index into pairs_
   };
   const Game* game_;
+  std::vector<int> vehicles_;
   std::vector<int> offset_;
   int size_ = 0;
   std::vector<Cell> cells_;

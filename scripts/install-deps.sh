@@ -16,6 +16,7 @@ packages=(
   libopenmpi-dev openmpi-bin  # studies over MPI ranks (mpirun)
   libnlopt-cxx-dev         # NLopt: the worst-case instance search's global algorithms
   clang libclang-rt-14-dev clang-tidy  # fuzzing (libFuzzer) and static analysis in CI
+  liblapack-dev libopenblas0-serial  # dense LU of the logit path's slot blocks; OpenBLAS (one thread) as the BLAS of UMFPACK and LAPACK
   python3 python3-matplotlib  # plots of the study
 )
 

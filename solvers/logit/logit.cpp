@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "model/errors.hpp"
+#include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/report_format.hpp"
 
@@ -16,15 +17,40 @@ namespace {
 /// end: all of them while their total stays under this many numbers.
 constexpr double kListedProbabilities = 1e6;
 
+/// One point of a branch whose flat layout is `vehicles`' slots in that order, with their
+/// probabilities when `listed`.
+nlohmann::ordered_json point_json(const Game& game, const std::vector<int>& vehicles, const QrePoint& p, bool listed) {
+  nlohmann::ordered_json point{{"lambda", p.lambda},     {"expected_welfare", p.welfare},
+                               {"expected_potential", p.potential}, {"regret", p.regret},
+                               {"residual", p.residual}, {"requested", p.requested}};
+  if (!listed) return point;
+  nlohmann::ordered_json probabilities = nlohmann::ordered_json::object();
+  auto first = p.p.begin();
+  for (int i : vehicles) {
+    const auto last = first + game.action_count(i);
+    probabilities[game.vehicle(i).id] = std::vector<double>(first, last);
+    first = last;
+  }
+  point["probabilities"] = probabilities;
+  return point;
+}
+
+/// A branch's points: every one with its probabilities while `all`, otherwise only the
+/// requested ones and the last.
+nlohmann::ordered_json points_json(const Game& game, const std::vector<int>& vehicles,
+                                   const std::vector<QrePoint>& points, bool all) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const QrePoint& p = points[k];
+    out.push_back(point_json(game, vehicles, p, all || p.requested || k + 1 == points.size()));
+  }
+  return out;
+}
+
 class LogitReport : public SolverReport {
  public:
-  LogitReport(std::string engine, QreBranch branch, const MixedGame& mixed, bool settled_by_sweeps)
-      : engine_(std::move(engine)),
-        branch_(std::move(branch)),
-        size_(mixed.size()),
-        settled_by_sweeps_(settled_by_sweeps) {
-    for (int i = 0; i < mixed.game().vehicle_count(); ++i) offsets_.push_back(mixed.offset(i));
-  }
+  LogitReport(std::string engine, QreBranch branch, bool settled_by_sweeps)
+      : engine_(std::move(engine)), branch_(std::move(branch)), settled_by_sweeps_(settled_by_sweeps) {}
 
   void write_json(const Game& game, nlohmann::ordered_json& solution) const override {
     const QreBranch& b = branch_;
@@ -39,6 +65,7 @@ class LogitReport : public SolverReport {
     out["turning_points"] = b.turning_points;
     if (engine_ == "path") {
       out["newton_iterations"] = b.newton_iterations;
+      out["umfpack_fallbacks"] = b.solver_fallbacks;
     } else {
       out["ipopt_iterations"] = b.newton_iterations;
       out["polished"] = b.polished;
@@ -55,27 +82,35 @@ class LogitReport : public SolverReport {
       slots[game.vehicle(i).id] = times;
     }
     out["slots"] = slots;
-    const bool all = static_cast<double>(size_) * static_cast<double>(b.points.size()) <= kListedProbabilities;
-    nlohmann::ordered_json points = nlohmann::ordered_json::array();
-    for (std::size_t k = 0; k < b.points.size(); ++k) {
-      const QrePoint& p = b.points[k];
-      nlohmann::ordered_json point{
-          {"lambda", p.lambda}, {"expected_welfare", p.welfare}, {"expected_potential", p.potential},
-          {"regret", p.regret}, {"residual", p.residual},        {"requested", p.requested}};
-      if (all || p.requested || k + 1 == b.points.size()) {
-        nlohmann::ordered_json probabilities = nlohmann::ordered_json::object();
-        for (int i = 0; i < game.vehicle_count(); ++i) {
-          const auto first = static_cast<std::size_t>(offsets_[static_cast<std::size_t>(i)]);
-          probabilities[game.vehicle(i).id] =
-              std::vector<double>(p.p.begin() + static_cast<std::ptrdiff_t>(first),
-                                  p.p.begin() + static_cast<std::ptrdiff_t>(first) + game.action_count(i));
-        }
-        point["probabilities"] = probabilities;
-      }
-      points.push_back(point);
+    std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
+    for (int i = 0; i < game.vehicle_count(); ++i) everyone[static_cast<std::size_t>(i)] = i;
+    // Every point's probabilities while the branch (or all sub-games' branches) list no
+    // more than kListedProbabilities numbers.
+    double numbers = 0;
+    for (const QrePoint& p : b.points) numbers += b.subgames.empty() ? static_cast<double>(p.p.size()) : 0.0;
+    for (const QreBranch& part : b.subgames) {
+      for (const QrePoint& p : part.points) numbers += static_cast<double>(p.p.size());
     }
-    out["points"] = points;
+    const bool all = numbers <= kListedProbabilities;
+    out["points"] = points_json(game, everyone, b.points, all || !b.subgames.empty());
     if (!b.message.empty()) out["message"] = b.message;
+    if (!b.subgames.empty()) {
+      nlohmann::ordered_json parts = nlohmann::ordered_json::array();
+      for (std::size_t c = 0; c < b.subgames.size(); ++c) {
+        const QreBranch& part = b.subgames[c];
+        const std::vector<int>& vehicles = b.subgame_vehicles[c];
+        nlohmann::ordered_json ids = nlohmann::ordered_json::array();
+        for (int i : vehicles) ids.push_back(game.vehicle(i).id);
+        parts.push_back({{"vehicles", ids},
+                         {"ended", part.ended},
+                         {"end_lambda", part.points.empty() ? 0.0 : part.points.back().lambda},
+                         {"steps", part.steps},
+                         {"turning_points", part.turning_points},
+                         {"newton_iterations", part.newton_iterations},
+                         {"points", points_json(game, vehicles, part.points, all)}});
+      }
+      out["subgames"] = parts;
+    }
     solution["logit"] = out;
   }
 
@@ -89,7 +124,14 @@ class LogitReport : public SolverReport {
     const QreBranch& b = branch_;
     if (engine_ == "path") {
       out << "logit branch  " << b.steps << " steps, " << b.turning_points << " turning points, " << b.newton_iterations
-          << " Newton iterations\n";
+          << " Newton iterations";
+      if (!b.subgames.empty()) {
+        std::size_t largest = 0;
+        for (const std::vector<int>& vehicles : b.subgame_vehicles) largest = std::max(largest, vehicles.size());
+        out << ", over " << b.subgames.size() << " independent sub-games traced one by one (the largest "
+            << largest << " vehicles)";
+      }
+      out << "\n";
     } else {
       out << "logit grid    " << b.steps << " lambdas by Ipopt, " << b.newton_iterations << " Ipopt iterations, "
           << b.polished << " answers polished by Newton, " << b.jumps << " jumps\n";
@@ -125,8 +167,6 @@ class LogitReport : public SolverReport {
  private:
   std::string engine_;
   QreBranch branch_;
-  std::vector<int> offsets_;
-  int size_;
   bool settled_by_sweeps_;
 };
 
@@ -157,12 +197,22 @@ Result solve_logit(const Game& game, const Options& options, const Hooks& hooks)
   settings.grid_first = options.values.get_real("grid-first");
   settings.grid_ratio = options.values.get_real("grid-ratio");
   const std::string engine = options.values.get_string("engine");
+  const std::string subgames = options.values.get_string("subgames");
+  if (subgames == "separate" && engine != "path") {
+    throw InvalidInput("subgames", "separate needs engine path (the ipopt engine traces the game as a whole)");
+  }
   const MixedGame mixed(game);
+  // auto keeps the whole path where lambdas are requested: it reports every crossing of
+  // each, where the sub-games' product gives the first.
+  const bool separate = subgames == "separate" || (subgames == "auto" && engine == "path" && settings.lambdas.empty());
+  const std::vector<std::vector<int>> groups = separate ? independent_subgames(game) : std::vector<std::vector<int>>{};
 #ifdef PLATOON_WITH_IPOPT
-  QreBranch branch =
-      engine == "ipopt" ? maximise_qre_grid(mixed, settings, watch) : trace_qre_branch(mixed, settings, watch);
+  QreBranch branch = engine == "ipopt"       ? maximise_qre_grid(mixed, settings, watch)
+                     : groups.size() > 1 ? trace_qre_subgames(mixed, groups, settings, watch)
+                                         : trace_qre_branch(mixed, settings, watch);
 #else
-  QreBranch branch = trace_qre_branch(mixed, settings, watch);
+  QreBranch branch =
+      groups.size() > 1 ? trace_qre_subgames(mixed, groups, settings, watch) : trace_qre_branch(mixed, settings, watch);
 #endif
   Result result;
   bool swept = false;
@@ -187,7 +237,7 @@ Result solve_logit(const Game& game, const Options& options, const Hooks& hooks)
   result.stats.nodes = watch.nodes();
   result.stats.rounds = branch.steps;
   result.stats.seconds = watch.seconds();
-  result.report = std::make_shared<LogitReport>(engine, std::move(branch), mixed, swept);
+  result.report = std::make_shared<LogitReport>(engine, std::move(branch), swept);
   return result;
 }
 
@@ -223,6 +273,16 @@ SolverEntry logit_solver() {
        0,
        0,
        {}},
+      {"subgames",
+       "separate: each independent sub-game's branch traced alone, the whole branch's points made of theirs "
+       "(lambda 0, each requested lambda's first crossing, the end; path only); together: the whole game's "
+       "system at once (every crossing of a requested lambda); auto: separate with engine path unless lambdas "
+       "are requested",
+       Type::choice,
+       std::string("auto"),
+       0,
+       0,
+       {"auto", "separate", "together"}},
       {"max-lambda", "stop (lambda-limit) when lambda passes this before the end", Type::real, 1e12, 0, 1e300, {}},
       {"end-regret",
        "end when the mixed regret is below this share of the payoff range and the most likely "

@@ -4,6 +4,7 @@
 /// lambda = 0 (everyone uniform) is traced by predictor-corrector continuation and selects
 /// a pure NE as lambda grows.
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,9 @@ struct QreSettings {
   double max_step = 1e6;
   double min_step = 1e-10;
   int max_newton = 8;
+  /// path: solve the linear systems by slot blocks (SlotBlockSolver), UMFPACK where they
+  /// decline; false: UMFPACK on the whole system always.
+  bool slot_blocks = true;
   // The engine ipopt's grid: first lambda, ratio of consecutive ones, Ipopt's tolerance.
   double grid_first = 0.01;
   double grid_ratio = 1.25;
@@ -41,19 +45,46 @@ struct QreSettings {
 struct QreBranch {
   std::vector<QrePoint> points;  ///< every accepted step, requested lambdas among them, in path order
   bool ended = false;            ///< the end criterion held (and every requested lambda was passed)
-  Profile end_profile;           ///< each vehicle's most likely slot at the last point
+  Profile end_profile;           ///< each player's most likely slot at the last point (a whole-game profile)
   /// end_profile is a pure NE (checked exactly, SPEC's tolerance). When not, the branch
   /// ends at a mixed NE: some vehicles stay indifferent between slots as lambda grows.
   bool end_is_equilibrium = false;
   double payoff_range = 0;      ///< $, what end_regret is relative to
-  std::vector<double> settled;  ///< per vehicle: the lambda from which its most likely slot no longer changes
+  std::vector<double> settled;  ///< per player: the lambda from which its most likely slot no longer changes
   int steps = 0;
   int turning_points = 0;     ///< where lambda turned back (and forward again)
   int newton_iterations = 0;  ///< path: the corrector's; ipopt: Ipopt's iterations
   int polished = 0;           ///< ipopt: points whose answer Newton had to polish
+  int solver_fallbacks = 0;   ///< path: systems the slot blocks declined, solved by UMFPACK whole
   int jumps = 0;              ///< ipopt: moves of more than 0.05 in a probability between lambdas 1e-7 apart
   StopReason stop = StopReason::none;
   std::string message;
+  /// When the game's independent sub-games were traced one by one: each one's branch (in
+  /// its players' layout) and its vehicles. The points above are then the products of
+  /// theirs: lambda = 0, each requested lambda's first crossing, the common end.
+  std::vector<QreBranch> subgames;
+  std::vector<std::vector<int>> subgame_vehicles;
+};
+
+/// The path follower on one (sub-)game, resumable: run(0) traces the branch from
+/// lambda = 0 to its end; run(L) afterwards carries it on to lambda = L exactly (and to the
+/// end criterion there), so that independent sub-games traced one by one can be brought
+/// to one common lambda.
+class QrePathTracer {
+ public:
+  QrePathTracer(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch);
+  ~QrePathTracer();
+  QrePathTracer(const QrePathTracer&) = delete;
+  QrePathTracer& operator=(const QrePathTracer&) = delete;
+  /// Traces on until the end criterion holds at a lambda of at least `until` and past
+  /// every requested lambda (landing on `until` exactly when it is beyond the end), or
+  /// until a stop. Returns the branch so far.
+  const QreBranch& run(double until);
+  const QreBranch& branch() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
 };
 
 /// Traces the principal branch in log-probabilities (Turocy's formulation) by arclength
@@ -62,6 +93,15 @@ struct QreBranch {
 /// range (as Gambit's logit does), after the largest requested lambda. Each step counts
 /// one node of `watch`.
 QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch);
+
+/// The branch of a game that splits into independent sub-games (`groups`, as
+/// independent_subgames gives them): the logit equilibria of a product of games are the
+/// products of theirs, so each sub-game's branch is traced alone and all are then carried
+/// on to the largest end lambda. The whole game's branch first crosses each lambda where
+/// every sub-game's does, and ends where they all have ended. Settings and limits as
+/// trace_qre_branch; steps, turning points and iterations are summed.
+QreBranch trace_qre_subgames(const MixedGame& whole, const std::vector<std::vector<int>>& groups,
+                             const QreSettings& settings, StopWatch& watch);
 
 /// The engine `ipopt`: at lambda = 0, each requested lambda and a geometric grid, the logit
 /// equilibrium as a local maximiser of E_p[Phi] + (1/lambda) sum_i H(p_i), by Ipopt,

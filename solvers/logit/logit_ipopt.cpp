@@ -47,8 +47,8 @@ class EntropicPotential : public Ipopt::TNLP {
  public:
   EntropicPotential(const MixedGame& mixed, StopWatch& watch) : mixed_(mixed), watch_(watch) {
     owner_.resize(static_cast<std::size_t>(mixed.size()));
-    for (int i = 0; i < mixed.game().vehicle_count(); ++i) {
-      for (int a = 0; a < mixed.game().action_count(i); ++a) owner_[at(mixed.offset(i) + a)] = i;
+    for (int i = 0; i < mixed.players(); ++i) {
+      for (int a = 0; a < mixed.action_count(i); ++a) owner_[at(mixed.offset(i) + a)] = i;
     }
   }
 
@@ -60,7 +60,7 @@ class EntropicPotential : public Ipopt::TNLP {
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& style) override {
     n = mixed_.size();
-    m = mixed_.game().vehicle_count();
+    m = mixed_.players();
     nnz_jac_g = n;
     nnz_h_lag = n + static_cast<Index>(mixed_.slot_pairs().size());
     style = C_STYLE;

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include "solvers/logit/logit.hpp"
 #include "solvers/logit/qre_points.hpp"
+#include "solvers/logit/slot_blocks.hpp"
 #include "solvers/markov/sparse_lu.hpp"
 
 namespace platoon {
@@ -30,13 +32,14 @@ constexpr double kMaxProbabilityMove = 0.05;
 /// probabilities are sparse (same slot, shared edge), and so is the Jacobian.
 class LogitSystem {
  public:
-  explicit LogitSystem(const MixedGame& mixed)
-      : mixed_(mixed), n_(mixed.size()), players_(mixed.game().vehicle_count()), m_(n_ + players_) {
-    owner_.resize(static_cast<std::size_t>(n_));
-    for (int i = 0; i < players_; ++i) {
-      for (int a = 0; a < mixed.game().action_count(i); ++a) owner_[slot_index(mixed.offset(i) + a)] = i;
-    }
-  }
+  LogitSystem(const MixedGame& mixed, bool slot_blocks)
+      : mixed_(mixed),
+        n_(mixed.size()),
+        players_(mixed.players()),
+        m_(n_ + players_),
+        owner_(owners(mixed)),
+        slot_blocks_(slot_blocks),
+        blocks_(mixed, owner_) {}
   int equations() const { return m_; }
   int lambda_index() const { return m_; }
 
@@ -44,7 +47,7 @@ class LogitSystem {
   std::vector<double> start() const {
     std::vector<double> x(static_cast<std::size_t>(m_ + 1), 0.0);
     for (int k = 0; k < n_; ++k) {
-      const double count = mixed_.game().action_count(owner_[static_cast<std::size_t>(k)]);
+      const double count = mixed_.action_count(owner_[static_cast<std::size_t>(k)]);
       x[static_cast<std::size_t>(k)] = -std::log(count);
       x[slot_index(n_ + owner_[slot_index(k)])] = std::log(count);
     }
@@ -53,6 +56,7 @@ class LogitSystem {
 
   /// p, u, the slopes and H at x; returns whether every row is within its tolerance.
   bool evaluate(const std::vector<double>& x) {
+    ++evaluations_;
     const double lambda = x[static_cast<std::size_t>(m_)];
     p_.resize(static_cast<std::size_t>(n_));
     for (int k = 0; k < n_; ++k) p_[static_cast<std::size_t>(k)] = std::exp(x[static_cast<std::size_t>(k)]);
@@ -94,23 +98,60 @@ class LogitSystem {
     }
   }
 
-  /// The orderings of the bordered system and of the square one at fixed lambda: their
-  /// patterns stay put along the path (the tangent row's zeros aside), so each is
-  /// analysed once.
-  SymbolicCache& bordered_analysis() const { return bordered_analysis_; }
-  SymbolicCache& square_analysis() const { return square_analysis_; }
+  /// Solves J z = b at the last evaluated point: square, or bordered with the lambda
+  /// column and the row `border`. By slot blocks where they are chosen and succeed
+  /// (SlotBlockSolver), otherwise by UMFPACK on the whole system; std::runtime_error when
+  /// singular.
+  std::vector<double> solve(double lambda, const std::vector<double>* border, const std::vector<double>& b,
+                            std::size_t max_bytes) {
+    if (slot_blocks_) {
+      if (factored_ != evaluations_ || factored_lambda_ != lambda) {
+        blocks_factored_ = blocks_.factor(lambda, p_, slopes_);
+        factored_ = evaluations_;
+        factored_lambda_ = lambda;
+      }
+      std::vector<double> z;
+      if (blocks_factored_ && blocks_.solve(border != nullptr ? &u_ : nullptr, border, b, z, max_bytes)) return z;
+      ++fallbacks_;
+    }
+    SparseMatrix a(m_ + (border != nullptr ? 1 : 0));
+    add_jacobian(a, lambda, border != nullptr);
+    if (border != nullptr) {
+      for (int k = 0; k <= m_; ++k) {
+        if ((*border)[static_cast<std::size_t>(k)] != 0) a.add(m_, k, (*border)[static_cast<std::size_t>(k)]);
+      }
+    }
+    // The patterns stay put along the path (the border's zeros aside): each analysed once.
+    return a.solve(b, max_bytes, nullptr, border != nullptr ? &bordered_analysis_ : &square_analysis_);
+  }
+  /// Solves by UMFPACK where the slot blocks were chosen and declined.
+  int fallbacks() const { return fallbacks_; }
 
   const std::vector<double>& residuals() const { return h_; }
   const std::vector<double>& probabilities() const { return p_; }
   const std::vector<double>& utilities() const { return u_; }
 
  private:
+  static std::vector<int> owners(const MixedGame& mixed) {
+    std::vector<int> owner(static_cast<std::size_t>(mixed.size()));
+    for (int i = 0; i < mixed.players(); ++i) {
+      for (int a = 0; a < mixed.action_count(i); ++a) owner[slot_index(mixed.offset(i) + a)] = i;
+    }
+    return owner;
+  }
+
   const MixedGame& mixed_;
   int n_, players_, m_;
   std::vector<int> owner_;
   std::vector<double> p_, u_, h_;
   std::vector<double> slopes_;
-  mutable SymbolicCache bordered_analysis_, square_analysis_;
+  bool slot_blocks_;
+  SlotBlockSolver blocks_;
+  long long evaluations_ = 0, factored_ = -1;
+  double factored_lambda_ = 0;
+  bool blocks_factored_ = false;
+  int fallbacks_ = 0;
+  SymbolicCache bordered_analysis_, square_analysis_;
 };
 
 double norm2(const std::vector<double>& v) {
@@ -125,19 +166,13 @@ std::size_t solver_bytes(const StopWatch& watch) {
 }
 
 /// The augmented system [J; t^T] z = b.
-std::vector<double> solve_augmented(const LogitSystem& system, double lambda, const std::vector<double>& t,
+std::vector<double> solve_augmented(LogitSystem& system, double lambda, const std::vector<double>& t,
                                     const std::vector<double>& b, const StopWatch& watch) {
-  const int m = system.equations();
-  SparseMatrix a(m + 1);
-  system.add_jacobian(a, lambda, true);
-  for (int k = 0; k <= m; ++k) {
-    if (t[static_cast<std::size_t>(k)] != 0) a.add(m, k, t[static_cast<std::size_t>(k)]);
-  }
-  return a.solve(b, solver_bytes(watch), nullptr, &system.bordered_analysis());
+  return system.solve(lambda, &t, b, solver_bytes(watch));
 }
 
 /// The unit tangent at the last evaluated point, oriented along `previous`.
-std::vector<double> tangent(const LogitSystem& system, double lambda, const std::vector<double>& previous,
+std::vector<double> tangent(LogitSystem& system, double lambda, const std::vector<double>& previous,
                             const StopWatch& watch) {
   std::vector<double> e(previous.size(), 0.0);
   e.back() = 1;
@@ -158,13 +193,11 @@ bool solve_at_lambda(LogitSystem& system, std::vector<double>& x, const StopWatc
   const double lambda = x[static_cast<std::size_t>(m)];
   for (int it = 0; it < 30; ++it) {
     if (system.evaluate(x)) return true;
-    SparseMatrix a(m);
-    system.add_jacobian(a, lambda, false);
     std::vector<double> b = system.residuals();
     for (double& v : b) v = -v;
     std::vector<double> step;
     try {
-      step = a.solve(b, solver_bytes(watch), nullptr, &system.square_analysis());
+      step = system.solve(lambda, nullptr, b, solver_bytes(watch));
     } catch (const SparseTooLarge&) {
       throw;
     } catch (const std::runtime_error&) {
@@ -178,16 +211,15 @@ bool solve_at_lambda(LogitSystem& system, std::vector<double>& x, const StopWatc
 }  // namespace
 
 bool polish_qre(const MixedGame& mixed, double lambda, std::vector<double>& p, const StopWatch& watch) {
-  LogitSystem system(mixed);
+  LogitSystem system(mixed, true);
   const int m = system.equations();
   std::vector<double> x(static_cast<std::size_t>(m + 1));
   std::vector<double> u;
   mixed.expected_utilities(p, u);
-  const Game& game = mixed.game();
-  for (int i = 0; i < game.vehicle_count(); ++i) {
-    // Each normaliser from the vehicle's most likely slot, whose equation then holds.
+  for (int i = 0; i < mixed.players(); ++i) {
+    // Each normaliser from the player's most likely slot, whose equation then holds.
     int top = mixed.offset(i);
-    for (int a = 0; a < game.action_count(i); ++a) {
+    for (int a = 0; a < mixed.action_count(i); ++a) {
       const int k = mixed.offset(i) + a;
       x[slot_index(k)] = std::log(std::max(p[slot_index(k)], 1e-300));
       if (p[slot_index(k)] > p[slot_index(top)]) top = k;
@@ -200,16 +232,40 @@ bool polish_qre(const MixedGame& mixed, double lambda, std::vector<double>& p, c
   return true;
 }
 
-QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch) {
-  const Game& game = mixed.game();
+/// The path follower's state between runs: the last point x, its tangent t and the next
+/// step h, so that a traced branch can be carried on to a larger lambda (the sub-games of
+/// a game are traced one by one and then brought to a common end).
+struct QrePathTracer::State {
+  State(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch)
+      : mixed(mixed), settings(settings), watch(watch), system(mixed, settings.slot_blocks), recorder(mixed, branch) {
+    targets = settings.lambdas;
+    std::sort(targets.begin(), targets.end());
+  }
+  const MixedGame& mixed;
+  const QreSettings& settings;
+  StopWatch& watch;
+  LogitSystem system;
   QreBranch branch;
-  branch.payoff_range = payoff_range(game);
-  const double range = branch.payoff_range > 0 ? branch.payoff_range : 1.0;
-  std::vector<double> targets = settings.lambdas;
-  std::sort(targets.begin(), targets.end());
-  const double last_target = targets.empty() ? 0 : targets.back();
+  BranchRecorder recorder;
+  std::vector<double> targets;  ///< the requested lambdas, ascending
+  std::vector<double> x, t;
+  double h = 0;
+  bool started = false;
+  bool closed = false;  ///< stopped or lost: nothing more to trace
 
-  LogitSystem system(mixed);
+  void finish(StopReason stop, const std::string& message) {
+    branch.solver_fallbacks = system.fallbacks();
+    (void)recorder.finish(stop, message);
+    if (stop != StopReason::none) closed = true;
+  }
+  /// Starts the branch at lambda = 0; false when refused (memory, a stop).
+  bool start();
+  void run(double until);
+};
+
+bool QrePathTracer::State::start() {
+  started = true;
+  branch.payoff_range = payoff_range(mixed.game());
   const int m = system.equations();
   const auto lam = static_cast<std::size_t>(m);
   // Unknowns, the Jacobian's entries and UMFPACK's factors: refuse before allocating.
@@ -217,132 +273,295 @@ QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, 
   if (watch.would_exceed_memory(estimate) || watch.should_stop()) {
     branch.stop = watch.reason();
     branch.message = watch.message();
-    return branch;
+    closed = true;
+    return false;
   }
-  std::vector<double> x = system.start();
+  x = system.start();
   (void)system.evaluate(x);
-  std::vector<double> t(x.size(), 0.0);
+  t.assign(x.size(), 0.0);
   t[lam] = 1;
-  BranchRecorder recorder(mixed, branch);
-  const auto record = [&](QrePoint point) { recorder.record(std::move(point)); };
-  const auto finish = [&](StopReason stop, const std::string& message) { return recorder.finish(stop, message); };
+  t = tangent(system, 0.0, t, watch);
+  recorder.record(point_of(mixed, system, 0.0, !targets.empty() && targets.front() == 0));
+  h = settings.first_step;
+  return true;
+}
 
-  try {
-    t = tangent(system, 0.0, t, watch);
-    record(point_of(mixed, system, 0.0, !targets.empty() && targets.front() == 0));
-    double h = settings.first_step;
-    for (;;) {
-      if (watch.count_node() || watch.should_stop()) return finish(watch.reason(), watch.message());
-      // A requested lambda within the predictor's reach: the step lands on it exactly (the
-      // predictor to it along the tangent, the corrector on the hyperplane lambda = aim),
-      // so that each crossing is solved on the sheet the path is on, also by a fold.
-      double aim = std::numeric_limits<double>::quiet_NaN();
-      const double reach = x[lam] + h * t[lam];
-      for (double target : targets) {
-        const bool ahead = t[lam] > 0 ? (x[lam] < target && target <= reach) : (reach <= target && target < x[lam]);
-        if (ahead && (std::isnan(aim) || std::abs(target - x[lam]) < std::abs(aim - x[lam]))) aim = target;
-      }
-      const bool aimed = !std::isnan(aim);
-      const double step = aimed ? (aim - x[lam]) / t[lam] : h;
-      std::vector<double> row = t;
-      if (aimed) {
-        std::fill(row.begin(), row.end(), 0.0);
-        row[lam] = 1;
-      }
-      // Predictor along the tangent, corrector by Newton on [H; row.(x - predicted)] = 0.
-      std::vector<double> predicted(x.size());
-      for (std::size_t k = 0; k < x.size(); ++k) predicted[k] = x[k] + step * t[k];
-      if (aimed) predicted[lam] = aim;
-      std::vector<double> corrected = predicted;
-      bool converged = false;
-      int iterations = 0;
-      double previous_move = 0;
-      for (; iterations < settings.max_newton; ++iterations) {
-        const bool within = system.evaluate(corrected);
-        double offset = 0;
-        for (std::size_t k = 0; k < x.size(); ++k) offset += row[k] * (corrected[k] - predicted[k]);
-        if (within && std::abs(offset) <= 1e-12 * (1 + step)) {
-          converged = true;
-          break;
-        }
-        std::vector<double> b = system.residuals();
-        b.push_back(offset);
-        for (double& v : b) v = -v;
-        std::vector<double> move;
-        try {
-          move = solve_augmented(system, corrected[lam], row, b, watch);
-        } catch (const SparseTooLarge&) {
-          throw;
-        } catch (const std::runtime_error&) {
-          break;  // singular here: a shorter step
-        }
-        const double length = norm2(move);
-        // A corrector that moves far against the step, or contracts slowly, may be
-        // converging to another branch near by: the step is retried shorter.
-        if ((iterations == 0 && length > std::max(kMaxFirstMove * std::abs(step), 1e-10)) ||
-            (iterations > 0 && length > kMaxContraction * previous_move)) {
-          break;
-        }
-        previous_move = length;
-        for (std::size_t k = 0; k < x.size(); ++k) corrected[k] += move[k];
-      }
-      branch.newton_iterations += iterations;
-      if (!converged || !std::isfinite(corrected[lam])) {
-        h /= 2;
-        if (h < settings.min_step) {
-          return finish(StopReason::path_lost, "the path was lost at lambda " + std::to_string(x[lam]) +
-                                                   ": the corrector failed down to the smallest step");
-        }
-        continue;
-      }
-      const std::vector<double> next_t = tangent(system, corrected[lam], t, watch);
-      double cosine = 0;
-      for (std::size_t k = 0; k < t.size(); ++k) cosine += t[k] * next_t[k];
-      // Where the branch bends sharply (near a turning point, or where another branch
-      // passes close), a long step could cut the corner onto the other branch.
-      // In log-probabilities a jump to a nearby branch can look smooth (the dominated
-      // slots' coordinates swamp the norm), but the probabilities themselves jump: no step
-      // may move any probability by more than kMaxProbabilityMove.
-      double p_move = 0;
-      for (std::size_t k = 0; k < static_cast<std::size_t>(mixed.size()); ++k) {
-        p_move = std::max(p_move, std::abs(std::exp(corrected[k]) - std::exp(x[k])));
-      }
-      if ((cosine < kMinCosine || p_move > kMaxProbabilityMove) && h > settings.min_step) {
-        h /= 2;
-        continue;
-      }
-      // A requested lambda the corrector carried the step across: retried shorter, until
-      // the predictor reaches it and the step lands on it.
-      const bool missed = !aimed && std::any_of(targets.begin(), targets.end(), [&](double target) {
-        return (x[lam] < target && target <= corrected[lam]) || (corrected[lam] <= target && target < x[lam]);
-      });
-      if (missed && h > settings.min_step) {
-        h /= 2;
-        continue;
-      }
-      ++branch.steps;
-      if ((next_t[lam] > 0) != (t[lam] > 0)) ++branch.turning_points;
-      (void)system.evaluate(corrected);
-      x = corrected;
-      t = next_t;
-      record(point_of(mixed, system, x[lam], aimed));
-      const QrePoint& here = branch.points.back();
-      if (x[lam] >= last_target && here.regret <= settings.end_regret * range) {
-        branch.ended = true;
-        return finish(StopReason::none, "");
-      }
-      if (x[lam] >= settings.max_lambda) {
-        return finish(StopReason::lambda_limit,
-                      "lambda reached max-lambda " + std::to_string(settings.max_lambda) + " before the end regret");
-      }
-      h = std::min(settings.max_step, iterations <= 2 ? 2 * h : iterations <= 4 ? 1.25 * h : 0.75 * h);
+void QrePathTracer::State::run(double until) {
+  const double range = branch.payoff_range > 0 ? branch.payoff_range : 1.0;
+  const int m = system.equations();
+  const auto lam = static_cast<std::size_t>(m);
+  const double last_target = std::max(targets.empty() ? 0 : targets.back(), until);
+  // Where the step may land exactly: the requested lambdas and the end asked for.
+  std::vector<double> aims = targets;
+  if (until > 0) aims.push_back(until);
+  branch.ended = false;
+  if (branch.steps > 0 && x[lam] >= last_target && branch.points.back().regret <= settings.end_regret * range) {
+    branch.ended = true;  // already there
+    return finish(StopReason::none, "");
+  }
+  for (;;) {
+    if (watch.count_node() || watch.should_stop()) return finish(watch.reason(), watch.message());
+    // A requested lambda within the predictor's reach: the step lands on it exactly (the
+    // predictor to it along the tangent, the corrector on the hyperplane lambda = aim),
+    // so that each crossing is solved on the sheet the path is on, also by a fold.
+    double aim = std::numeric_limits<double>::quiet_NaN();
+    const double reach = x[lam] + h * t[lam];
+    for (double target : aims) {
+      const bool ahead = t[lam] > 0 ? (x[lam] < target && target <= reach) : (reach <= target && target < x[lam]);
+      if (ahead && (std::isnan(aim) || std::abs(target - x[lam]) < std::abs(aim - x[lam]))) aim = target;
     }
+    const bool aimed = !std::isnan(aim);
+    const double step = aimed ? (aim - x[lam]) / t[lam] : h;
+    std::vector<double> row = t;
+    if (aimed) {
+      std::fill(row.begin(), row.end(), 0.0);
+      row[lam] = 1;
+    }
+    // Predictor along the tangent, corrector by Newton on [H; row.(x - predicted)] = 0.
+    std::vector<double> predicted(x.size());
+    for (std::size_t k = 0; k < x.size(); ++k) predicted[k] = x[k] + step * t[k];
+    if (aimed) predicted[lam] = aim;
+    std::vector<double> corrected = predicted;
+    bool converged = false;
+    int iterations = 0;
+    double previous_move = 0;
+    for (; iterations < settings.max_newton; ++iterations) {
+      const bool within = system.evaluate(corrected);
+      double offset = 0;
+      for (std::size_t k = 0; k < x.size(); ++k) offset += row[k] * (corrected[k] - predicted[k]);
+      if (within && std::abs(offset) <= 1e-12 * (1 + step)) {
+        converged = true;
+        break;
+      }
+      std::vector<double> b = system.residuals();
+      b.push_back(offset);
+      for (double& v : b) v = -v;
+      std::vector<double> move;
+      try {
+        move = solve_augmented(system, corrected[lam], row, b, watch);
+      } catch (const SparseTooLarge&) {
+        throw;
+      } catch (const std::runtime_error&) {
+        break;  // singular here: a shorter step
+      }
+      const double length = norm2(move);
+      // A corrector that moves far against the step, or contracts slowly, may be
+      // converging to another branch near by: the step is retried shorter.
+      if ((iterations == 0 && length > std::max(kMaxFirstMove * std::abs(step), 1e-10)) ||
+          (iterations > 0 && length > kMaxContraction * previous_move)) {
+        break;
+      }
+      previous_move = length;
+      for (std::size_t k = 0; k < x.size(); ++k) corrected[k] += move[k];
+      if (aimed) corrected[lam] = aim;  // on the hyperplane exactly, not to rounding
+    }
+    branch.newton_iterations += iterations;
+    if (!converged || !std::isfinite(corrected[lam])) {
+      h /= 2;
+      if (h < settings.min_step) {
+        return finish(StopReason::path_lost, "the path was lost at lambda " + std::to_string(x[lam]) +
+                                                 ": the corrector failed down to the smallest step");
+      }
+      continue;
+    }
+    const std::vector<double> next_t = tangent(system, corrected[lam], t, watch);
+    double cosine = 0;
+    for (std::size_t k = 0; k < t.size(); ++k) cosine += t[k] * next_t[k];
+    // Where the branch bends sharply (near a turning point, or where another branch
+    // passes close), a long step could cut the corner onto the other branch.
+    // In log-probabilities a jump to a nearby branch can look smooth (the dominated
+    // slots' coordinates swamp the norm), but the probabilities themselves jump: no step
+    // may move any probability by more than kMaxProbabilityMove.
+    double p_move = 0;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(mixed.size()); ++k) {
+      p_move = std::max(p_move, std::abs(std::exp(corrected[k]) - std::exp(x[k])));
+    }
+    if ((cosine < kMinCosine || p_move > kMaxProbabilityMove) && h > settings.min_step) {
+      h /= 2;
+      continue;
+    }
+    // A requested lambda the corrector carried the step across: retried shorter, until
+    // the predictor reaches it and the step lands on it.
+    const bool missed = !aimed && std::any_of(aims.begin(), aims.end(), [&](double target) {
+      return (x[lam] < target && target <= corrected[lam]) || (corrected[lam] <= target && target < x[lam]);
+    });
+    if (missed && h > settings.min_step) {
+      h /= 2;
+      continue;
+    }
+    ++branch.steps;
+    if ((next_t[lam] > 0) != (t[lam] > 0)) ++branch.turning_points;
+    (void)system.evaluate(corrected);
+    x = corrected;
+    t = next_t;
+    const bool requested = aimed && std::binary_search(targets.begin(), targets.end(), aim);
+    recorder.record(point_of(mixed, system, x[lam], requested));
+    h = std::min(settings.max_step, iterations <= 2 ? 2 * h : iterations <= 4 ? 1.25 * h : 0.75 * h);
+    const QrePoint& here = branch.points.back();
+    if (x[lam] >= last_target && here.regret <= settings.end_regret * range) {
+      branch.ended = true;
+      return finish(StopReason::none, "");
+    }
+    if (x[lam] >= settings.max_lambda) {
+      return finish(StopReason::lambda_limit,
+                    "lambda reached max-lambda " + std::to_string(settings.max_lambda) + " before the end regret");
+    }
+  }
+}
+
+QrePathTracer::QrePathTracer(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch)
+    : state_(std::make_unique<State>(mixed, settings, watch)) {}
+
+QrePathTracer::~QrePathTracer() = default;
+
+const QreBranch& QrePathTracer::run(double until) {
+  State& s = *state_;
+  if (s.closed) return s.branch;
+  try {
+    if (!s.started && !s.start()) return s.branch;
+    s.run(until);
   } catch (const SparseTooLarge& e) {
-    return finish(StopReason::memory_limit, e.what());
+    s.finish(StopReason::memory_limit, e.what());
   } catch (const std::runtime_error& e) {
     // A singular tangent system: the branch bifurcates or the game is degenerate here.
-    return finish(StopReason::path_lost, std::string("the path was lost: ") + e.what());
+    s.finish(StopReason::path_lost, std::string("the path was lost: ") + e.what());
   }
+  return s.branch;
+}
+
+const QreBranch& QrePathTracer::branch() const { return state_->branch; }
+
+QreBranch trace_qre_branch(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch) {
+  QrePathTracer tracer(mixed, settings, watch);
+  return tracer.run(0);
+}
+
+namespace {
+
+/// The product of one point of each sub-game (all at lambda, or near it) in the whole
+/// game's layout: figures add up, regrets and residuals are the largest.
+QrePoint product_point(const MixedGame& whole, const std::vector<MixedGame>& parts,
+                       const std::vector<const QrePoint*>& points, bool requested) {
+  QrePoint out;
+  out.p.assign(static_cast<std::size_t>(whole.size()), 0.0);
+  out.requested = requested;
+  for (std::size_t c = 0; c < parts.size(); ++c) {
+    const QrePoint& q = *points[c];
+    const MixedGame& part = parts[c];
+    for (int k = 0; k < part.players(); ++k) {
+      // Sub-game players are whole-game vehicles, and the whole game's players are its vehicles.
+      const int first = whole.offset(part.vehicle(k));
+      for (int a = 0; a < part.action_count(k); ++a) {
+        out.p[static_cast<std::size_t>(first + a)] = q.p[static_cast<std::size_t>(part.offset(k) + a)];
+      }
+    }
+    out.lambda = std::max(out.lambda, q.lambda);
+    out.welfare += q.welfare;
+    out.potential += q.potential;
+    out.regret = std::max(out.regret, q.regret);
+    out.residual = std::max(out.residual, q.residual);
+  }
+  return out;
+}
+
+}  // namespace
+
+QreBranch trace_qre_subgames(const MixedGame& whole, const std::vector<std::vector<int>>& groups,
+                             const QreSettings& settings, StopWatch& watch) {
+  std::vector<MixedGame> parts;
+  parts.reserve(groups.size());
+  for (const std::vector<int>& group : groups) parts.emplace_back(whole.game(), group);
+  std::vector<std::unique_ptr<QrePathTracer>> tracers;
+  for (const MixedGame& part : parts) tracers.push_back(std::make_unique<QrePathTracer>(part, settings, watch));
+
+  // Each to its own end, then all to the largest end lambda (a sub-game carried on may end
+  // later still, when its regret is not yet small enough there: a few rounds at most).
+  double common = 0;
+  for (int round = 0; round < 8; ++round) {
+    const bool stopped = std::any_of(tracers.begin(), tracers.end(), [&](const auto& t) { return !t->run(common).ended; });
+    if (stopped) break;
+    double largest = 0;
+    for (const auto& tracer : tracers) largest = std::max(largest, tracer->branch().points.back().lambda);
+    if (std::all_of(tracers.begin(), tracers.end(),
+                    [&](const auto& t) { return t->branch().points.back().lambda == largest; })) {
+      break;
+    }
+    common = largest;
+  }
+
+  QreBranch out;
+  out.payoff_range = payoff_range(whole.game());
+  out.end_profile = whole.game().preferred_profile();
+  out.end_is_equilibrium = true;
+  out.ended = true;
+  out.settled.assign(static_cast<std::size_t>(whole.players()), 0.0);
+  for (std::size_t c = 0; c < parts.size(); ++c) {
+    const QreBranch& b = tracers[c]->branch();
+    out.steps += b.steps;
+    out.turning_points += b.turning_points;
+    out.newton_iterations += b.newton_iterations;
+    out.solver_fallbacks += b.solver_fallbacks;
+    out.ended = out.ended && b.ended;
+    if (out.stop == StopReason::none && b.stop != StopReason::none) {
+      out.stop = b.stop;
+      out.message = b.message + " (in the sub-game of " + std::to_string(parts[c].players()) + " vehicles from " +
+                    whole.game().vehicle(parts[c].vehicle(0)).id + ")";
+    }
+    if (b.points.empty()) {
+      out.end_is_equilibrium = false;
+      continue;
+    }
+    out.end_is_equilibrium = out.end_is_equilibrium && b.end_is_equilibrium;
+    for (int k = 0; k < parts[c].players(); ++k) {
+      const auto i = static_cast<std::size_t>(parts[c].vehicle(k));
+      out.end_profile[i] = b.end_profile[i];
+      out.settled[i] = b.settled[static_cast<std::size_t>(k)];
+    }
+  }
+  if (out.ended && std::any_of(tracers.begin(), tracers.end(), [&](const auto& t) {
+        return t->branch().points.back().lambda != tracers.front()->branch().points.back().lambda;
+      })) {
+    out.ended = false;
+    out.stop = StopReason::path_lost;
+    out.message = "the sub-games' branches did not come to a common end lambda";
+  }
+  // The whole branch's points: lambda = 0, each requested lambda where every sub-game
+  // crosses it first, and the end.
+  const bool started = std::all_of(tracers.begin(), tracers.end(), [](const auto& t) { return !t->branch().points.empty(); });
+  if (started) {
+    std::vector<const QrePoint*> at(parts.size());
+    for (std::size_t c = 0; c < parts.size(); ++c) at[c] = &tracers[c]->branch().points.front();
+    out.points.push_back(product_point(whole, parts, at, at.front()->requested));
+    std::vector<double> targets = settings.lambdas;
+    std::sort(targets.begin(), targets.end());
+    targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
+    for (double target : targets) {
+      if (target == 0) continue;
+      bool everywhere = true;
+      for (std::size_t c = 0; c < parts.size() && everywhere; ++c) {
+        const std::vector<QrePoint>& points = tracers[c]->branch().points;
+        const auto first = std::find_if(points.begin(), points.end(),
+                                        [&](const QrePoint& p) { return p.requested && p.lambda == target; });
+        everywhere = first != points.end();
+        if (everywhere) at[c] = &*first;
+      }
+      if (everywhere) out.points.push_back(product_point(whole, parts, at, true));
+    }
+    if (out.ended) {
+      for (std::size_t c = 0; c < parts.size(); ++c) at[c] = &tracers[c]->branch().points.back();
+      QrePoint end = product_point(whole, parts, at, false);
+      if (end.lambda != out.points.back().lambda) {
+        out.points.push_back(std::move(end));
+      } else {
+        out.points.back().regret = end.regret;
+      }
+    }
+  }
+  for (std::size_t c = 0; c < parts.size(); ++c) {
+    out.subgames.push_back(tracers[c]->branch());
+    out.subgame_vehicles.push_back(parts[c].vehicles());
+  }
+  return out;
 }
 
 }  // namespace platoon

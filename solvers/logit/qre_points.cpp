@@ -10,9 +10,10 @@ namespace {
 
 std::size_t slot_index(int k) { return static_cast<std::size_t>(k); }
 
-bool is_equilibrium(const Game& game, const Profile& s) {
-  const GameState state(game, s);
-  for (int i = 0; i < game.vehicle_count(); ++i) {
+/// Whether no player of `mixed` has a better reply to s (a profile of the whole game).
+bool is_equilibrium(const MixedGame& mixed, const Profile& s) {
+  const GameState state(mixed.game(), s);
+  for (int i : mixed.vehicles()) {
     if (state.best_response(i, Objective::utility).slot != s[static_cast<std::size_t>(i)]) return false;
   }
   return true;
@@ -22,7 +23,6 @@ bool is_equilibrium(const Game& game, const Profile& s) {
 
 QrePoint qre_point(const MixedGame& mixed, const std::vector<double>& p, const std::vector<double>& u, double lambda,
                    bool requested) {
-  const Game& g = mixed.game();
   QrePoint out;
   out.lambda = lambda;
   out.p = p;
@@ -30,9 +30,9 @@ QrePoint qre_point(const MixedGame& mixed, const std::vector<double>& p, const s
   const MixedFigures f = mixed.expected_figures(out.p);
   out.welfare = f.welfare;
   out.potential = f.potential;
-  for (int i = 0; i < g.vehicle_count(); ++i) {
+  for (int i = 0; i < mixed.players(); ++i) {
     const int first = mixed.offset(i);
-    const int k = g.action_count(i);
+    const int k = mixed.action_count(i);
     double best = -1e300, mean = 0, top = -1e300;
     for (int a = 0; a < k; ++a) {
       const auto idx = slot_index(first + a);
@@ -52,16 +52,15 @@ QrePoint qre_point(const MixedGame& mixed, const std::vector<double>& p, const s
 }
 
 Profile most_likely(const MixedGame& mixed, const std::vector<double>& p) {
-  const Game& g = mixed.game();
-  Profile s(static_cast<std::size_t>(g.vehicle_count()));
-  for (int i = 0; i < g.vehicle_count(); ++i) {
-    int best = g.first_slot(i);
-    for (int a = g.first_slot(i); a <= g.last_slot(i); ++a) {
+  Profile s = mixed.game().preferred_profile();
+  for (int i = 0; i < mixed.players(); ++i) {
+    int best = mixed.first_slot(i);
+    for (int a = mixed.first_slot(i); a <= mixed.last_slot(i); ++a) {
       // Exact ties (a vehicle indifferent for ever, e.g. between two slots it values the
       // same) go to the earliest slot, whatever the rounding of 0.5 against 0.5.
       if (p[slot_index(mixed.index(i, a))] > p[slot_index(mixed.index(i, best))] + 1e-9) best = a;
     }
-    s[static_cast<std::size_t>(i)] = best;
+    s[static_cast<std::size_t>(mixed.vehicle(i))] = best;
   }
   return s;
 }
@@ -79,23 +78,24 @@ void BranchRecorder::record(QrePoint point) {
   const Profile s = most_likely(mixed_, point.p);
   if (last_.empty()) {
     last_ = s;
-    changed_at_.assign(s.size(), 0.0);
+    changed_at_.assign(static_cast<std::size_t>(mixed_.players()), 0.0);
   }
-  for (std::size_t i = 0; i < s.size(); ++i) {
+  for (int k = 0; k < mixed_.players(); ++k) {
+    const auto i = static_cast<std::size_t>(mixed_.vehicle(k));
     if (s[i] != last_[i]) {
       last_[i] = s[i];
-      changed_at_[i] = point.lambda;
+      changed_at_[static_cast<std::size_t>(k)] = point.lambda;
     }
   }
   branch_.points.push_back(std::move(point));
 }
 
-QreBranch BranchRecorder::finish(StopReason stop, const std::string& message) {
+const QreBranch& BranchRecorder::finish(StopReason stop, const std::string& message) {
   branch_.stop = stop;
   branch_.message = message;
   if (!branch_.points.empty()) {
     branch_.end_profile = most_likely(mixed_, branch_.points.back().p);
-    branch_.end_is_equilibrium = is_equilibrium(mixed_.game(), branch_.end_profile);
+    branch_.end_is_equilibrium = is_equilibrium(mixed_, branch_.end_profile);
     branch_.settled = changed_at_;
   }
   return branch_;

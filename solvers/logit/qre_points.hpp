@@ -13,7 +13,8 @@ namespace platoon {
 QrePoint qre_point(const MixedGame& mixed, const std::vector<double>& p, const std::vector<double>& u, double lambda,
                    bool requested);
 
-/// Each vehicle's most likely slot; exact ties go to the earliest.
+/// Each player's most likely slot, in a profile of the whole game whose other vehicles
+/// keep their preferred slots; exact ties go to the earliest.
 Profile most_likely(const MixedGame& mixed, const std::vector<double>& p);
 
 /// The largest utility any vehicle can make minus the smallest: what regrets are relative to.
@@ -23,14 +24,14 @@ double payoff_range(const Game& game);
 /// requested lambdas): p becomes the logit equilibrium there; false when Newton fails.
 bool polish_qre(const MixedGame& mixed, double lambda, std::vector<double>& p, const StopWatch& watch);
 
-/// Appends points to a branch, tracking when each vehicle's most likely slot last changed,
-/// and closes it: the end's most likely profile, whether it is a pure NE, the settling
-/// lambdas.
+/// Appends points to a branch, tracking when each player's most likely slot last changed,
+/// and closes it: the end's most likely profile, whether the players' part of it is a pure
+/// NE, the settling lambdas (per player).
 class BranchRecorder {
  public:
   BranchRecorder(const MixedGame& mixed, QreBranch& branch) : mixed_(mixed), branch_(branch) {}
   void record(QrePoint point);
-  QreBranch finish(StopReason stop, const std::string& message);
+  const QreBranch& finish(StopReason stop, const std::string& message);
 
  private:
   const MixedGame& mixed_;
