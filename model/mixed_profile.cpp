@@ -55,6 +55,7 @@ MixedGame::MixedGame(const Game& game, std::vector<int> vehicles) : game_(&game)
   for (int i = 0; i < n; ++i) {
     offset_[static_cast<std::size_t>(i)] = size_;
     size_ += action_count(i);
+    for (int s = first_slot(i); s <= last_slot(i); ++s) deviation_.push_back(game.deviation(vehicle(i), s));
   }
   // One cell per (edge, slot) that some player may take, with its members in order.
   std::unordered_map<long long, int> cell_of;
@@ -66,7 +67,7 @@ MixedGame::MixedGame(const Game& game, std::vector<int> vehicles) : game_(&game)
       for (std::size_t k = 0; k < path.size(); ++k) {
         const long long key = static_cast<long long>(path[k]) * slots + s;
         auto [it, fresh] = cell_of.emplace(key, static_cast<int>(cells_.size()));
-        if (fresh) cells_.push_back({s, lengths[k], {}, {}});
+        if (fresh) cells_.push_back({s, lengths[k], {}, {}, {}});
         cells_[static_cast<std::size_t>(it->second)].members.push_back(i);
       }
     }
@@ -74,6 +75,7 @@ MixedGame::MixedGame(const Game& game, std::vector<int> vehicles) : game_(&game)
   // The pairs that meet in some cell, each once however many edges they share.
   std::unordered_map<long long, int> pair_of;
   for (Cell& cell : cells_) {
+    for (int i : cell.members) cell.flat.push_back(index(i, cell.slot));
     const std::size_t k = cell.members.size();
     cell.pairs.reserve(k * (k - 1) / 2);
     for (std::size_t a = 0; a < k; ++a) {
@@ -112,12 +114,12 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
   for (const Cell& cell : cells_) {
     const std::size_t k = cell.members.size();
     all.assign(1, 1.0);
-    for (int j : cell.members) add_member(all, p[static_cast<std::size_t>(index(j, cell.slot))]);
+    for (int k : cell.flat) add_member(all, p[static_cast<std::size_t>(k)]);
     // Row a of `without`: the count of the others without member a (k entries, 0..k-1).
     without.resize(k * k);
     weight.resize(k);
     for (std::size_t a = 0; a < k; ++a) {
-      const auto flat = static_cast<std::size_t>(index(cell.members[a], cell.slot));
+      const auto flat = static_cast<std::size_t>(cell.flat[a]);
       remove_member(all, p[flat], row);
       std::copy(row.begin(), row.end(), without.begin() + static_cast<std::ptrdiff_t>(a * k));
       // a's saving per metre on this edge: f(1 + the others there).
@@ -138,9 +140,9 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
     // difference cancels, and the pair is removed directly instead (O(k)).
     std::size_t next = 0;
     for (std::size_t a = 0; a < k; ++a) {
-      const double pa = p[static_cast<std::size_t>(index(cell.members[a], cell.slot))];
+      const double pa = p[static_cast<std::size_t>(cell.flat[a])];
       for (std::size_t b = a + 1; b < k; ++b) {
-        const double pb = p[static_cast<std::size_t>(index(cell.members[b], cell.slot))];
+        const double pb = p[static_cast<std::size_t>(cell.flat[b])];
         double slope = 0;
         if (std::abs(pa - pb) > 1e-3 * std::max(pa, pb)) {
           slope = (pa * weight[a] - pb * weight[b]) / (pa - pb);
@@ -156,10 +158,7 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
       }
     }
   }
-  for (int i = 0; i < players(); ++i) {
-    for (int s = first_slot(i); s <= last_slot(i); ++s)
-      utilities[static_cast<std::size_t>(index(i, s))] -= g.deviation(vehicle(i), s);
-  }
+  for (std::size_t k = 0; k < deviation_.size(); ++k) utilities[k] -= deviation_[k];
 }
 
 MixedFigures MixedGame::expected_figures(const std::vector<double>& p) const {
@@ -168,7 +167,7 @@ MixedFigures MixedGame::expected_figures(const std::vector<double>& p) const {
   std::vector<double> all;
   for (const Cell& cell : cells_) {
     all.assign(1, 1.0);
-    for (int j : cell.members) add_member(all, p[static_cast<std::size_t>(index(j, cell.slot))]);
+    for (int k : cell.flat) add_member(all, p[static_cast<std::size_t>(k)]);
     double fuel = 0, potential = 0;
     for (std::size_t m = 1; m < all.size(); ++m) {
       fuel += all[m] * g.welfare_term(static_cast<int>(m));
@@ -177,11 +176,7 @@ MixedFigures MixedGame::expected_figures(const std::vector<double>& p) const {
     out.fuel_saving += cell.length * fuel;
     out.potential += cell.length * potential;
   }
-  for (int i = 0; i < players(); ++i) {
-    for (int s = first_slot(i); s <= last_slot(i); ++s) {
-      out.deviation_cost += p[static_cast<std::size_t>(index(i, s))] * g.deviation(vehicle(i), s);
-    }
-  }
+  for (std::size_t k = 0; k < deviation_.size(); ++k) out.deviation_cost += p[k] * deviation_[k];
   out.welfare = out.fuel_saving - out.deviation_cost;
   out.potential -= out.deviation_cost;
   return out;

@@ -74,12 +74,14 @@ class MixedGame {
   struct Cell {
     int slot;
     double length;             ///< d(e)
-    std::vector<int> members;  ///< vehicles whose window holds the slot and whose path has the edge
+    std::vector<int> members;  ///< players whose window holds the slot and whose path has the edge
+    std::vector<int> flat;     ///< their flat indices at the slot (the hot loops read these)
     std::vector<int> pairs;    ///< members a < b (positions) in row order: the index into pairs_
   };
   const Game* game_;
   std::vector<int> vehicles_;
   std::vector<int> offset_;
+  std::vector<double> deviation_;  ///< beta per flat index
   int size_ = 0;
   std::vector<Cell> cells_;
   std::vector<SlotPair> pairs_;

@@ -23,6 +23,8 @@ constexpr double kMaxFirstMove = 0.25;
 constexpr double kMaxContraction = 0.5;
 constexpr double kMinCosine = 0.99;
 constexpr double kMaxProbabilityMove = 0.05;
+const double kMaxTurn = std::acos(kMinCosine);
+constexpr double kStepMargin = 0.8;
 
 /// The logit equations H(y, c, lambda) = 0 in the unknowns y (log-probabilities, flat),
 /// c (one normaliser per vehicle) and lambda:
@@ -376,8 +378,14 @@ void QrePathTracer::State::run(double until) {
     for (std::size_t k = 0; k < static_cast<std::size_t>(mixed.size()); ++k) {
       p_move = std::max(p_move, std::abs(std::exp(corrected[k]) - std::exp(x[k])));
     }
+    // The turn and the probabilities' move grow about linearly with the step: the next
+    // step is scaled to bring both to kStepMargin of their limits (which halving and
+    // doubling alone overshoot, one rejected step in three).
+    const double turn = std::acos(std::clamp(cosine, -1.0, 1.0));
+    const double fits = std::min(turn > 0 ? kStepMargin * kMaxTurn / turn : 1e300,
+                                 p_move > 0 ? kStepMargin * kMaxProbabilityMove / p_move : 1e300);
     if ((cosine < kMinCosine || p_move > kMaxProbabilityMove) && h > settings.min_step) {
-      h /= 2;
+      h *= std::clamp(fits, 0.1, 0.5);
       continue;
     }
     // A requested lambda the corrector carried the step across: retried shorter, until
@@ -396,7 +404,8 @@ void QrePathTracer::State::run(double until) {
     t = next_t;
     const bool requested = aimed && std::binary_search(targets.begin(), targets.end(), aim);
     recorder.record(point_of(mixed, system, x[lam], requested));
-    h = std::min(settings.max_step, iterations <= 2 ? 2 * h : iterations <= 4 ? 1.25 * h : 0.75 * h);
+    const double growth = iterations <= 2 ? 2 : iterations <= 4 ? 1.25 : 0.75;
+    if (!aimed) h = std::min(settings.max_step, h * std::max(0.5, std::min(growth, fits)));
     const QrePoint& here = branch.points.back();
     if (x[lam] >= last_target && here.regret <= settings.end_regret * range) {
       branch.ended = true;

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <cstdio>
-#include <cstdlib>
 
 extern "C" {
 void dgetrf_(const int* m, const int* n, double* a, const int* lda, int* ipiv, int* info);
@@ -238,7 +236,6 @@ bool SlotBlockSolver::solve(const std::vector<double>* u, const std::vector<doub
   }
   for (std::size_t k = 0; k < b.size(); ++k) {
     if (!(std::abs(residual[k]) <= kBackwardError * (row_size[k] * x_max + std::abs(b[k])))) {
-      if (getenv("SBDBG")) fprintf(stderr, "declined lambda %g row %zu of %zu: %g vs %g\n", lambda_, k, b.size(), residual[k], row_size[k]*x_max);
       ++declined_;
       return false;
     }

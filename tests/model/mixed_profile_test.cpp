@@ -8,6 +8,7 @@
 
 #include "model/evaluation.hpp"
 #include "model/generator.hpp"
+#include "model/subgames.hpp"
 #include "tests/support.hpp"
 
 namespace platoon {
@@ -171,6 +172,55 @@ TEST(MixedProfile, PureProfilesGiveTheirOwnFigures) {
   for (int i = 0; i < game.vehicle_count(); ++i) {
     EXPECT_DOUBLE_EQ(uniform[mixed.index(i, game.first_slot(i))], 1.0 / game.action_count(i));
   }
+}
+
+}  // namespace
+}  // namespace platoon
+
+namespace platoon {
+namespace {
+
+TEST(MixedProfile, AnIndependentSubgamesFiguresAreTheWholeGamesShare) {
+  // Each independent sub-game's mixed game gives its players the whole game's utilities,
+  // and the sub-games' E[W] and E[Phi] add up to the whole game's.
+  Rng rng(2718);
+  int split = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const Game game(testing::random_small_instance(rng, 8, 7));
+    const std::vector<std::vector<int>> groups = independent_subgames(game);
+    if (groups.size() < 2) continue;
+    ++split;
+    const MixedGame whole(game);
+    const std::vector<double> p = random_mix(whole, rng);
+    std::vector<double> u;
+    whole.expected_utilities(p, u);
+    double welfare = 0, potential = 0;
+    for (const std::vector<int>& group : groups) {
+      const MixedGame part(game, group);
+      ASSERT_EQ(part.players(), static_cast<int>(group.size()));
+      std::vector<double> q(static_cast<std::size_t>(part.size()));
+      for (int k = 0; k < part.players(); ++k) {
+        for (int s = part.first_slot(k); s <= part.last_slot(k); ++s) {
+          q[static_cast<std::size_t>(part.index(k, s))] = p[static_cast<std::size_t>(whole.index(part.vehicle(k), s))];
+        }
+      }
+      std::vector<double> v;
+      part.expected_utilities(q, v);
+      for (int k = 0; k < part.players(); ++k) {
+        for (int s = part.first_slot(k); s <= part.last_slot(k); ++s) {
+          EXPECT_NEAR(v[static_cast<std::size_t>(part.index(k, s))],
+                      u[static_cast<std::size_t>(whole.index(part.vehicle(k), s))], 1e-12);
+        }
+      }
+      const MixedFigures f = part.expected_figures(q);
+      welfare += f.welfare;
+      potential += f.potential;
+    }
+    const MixedFigures all = whole.expected_figures(p);
+    EXPECT_NEAR(welfare, all.welfare, 1e-9 * (1 + std::abs(all.welfare)));
+    EXPECT_NEAR(potential, all.potential, 1e-9 * (1 + std::abs(all.potential)));
+  }
+  EXPECT_GT(split, 5);
 }
 
 }  // namespace

@@ -14,7 +14,9 @@
 #include "model/errors.hpp"
 #include "model/generator.hpp"
 #include "model/instance.hpp"
+#include "model/subgames.hpp"
 #include "solvers/enumeration/enumerate.hpp"
+#include "solvers/logit/slot_blocks.hpp"
 #include "tests/support.hpp"
 
 namespace platoon {
@@ -149,6 +151,206 @@ TEST(Logit, BadLambdasAreRefusedByName) {
       ADD_FAILURE() << bad;
     } catch (const InvalidInput& e) {
       EXPECT_EQ(e.path(), "lambdas") << bad;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// The slot-block solves and the sub-games traced one by one.
+
+/// H(y, c, lambda) of the logit equations (logit_path.cpp), written out here afresh.
+std::vector<double> logit_equations(const MixedGame& mixed, const std::vector<double>& x) {
+  const int n = mixed.size();
+  const auto lambda = x[static_cast<std::size_t>(n + mixed.players())];
+  std::vector<double> p(static_cast<std::size_t>(n)), u;
+  for (int k = 0; k < n; ++k) p[static_cast<std::size_t>(k)] = std::exp(x[static_cast<std::size_t>(k)]);
+  mixed.expected_utilities(p, u);
+  std::vector<double> h(static_cast<std::size_t>(n + mixed.players()), 0.0);
+  for (int i = 0; i < mixed.players(); ++i) {
+    double& total = h[static_cast<std::size_t>(n + i)];
+    total = -1;
+    for (int a = 0; a < mixed.action_count(i); ++a) {
+      const auto k = static_cast<std::size_t>(mixed.offset(i) + a);
+      h[k] = x[k] - lambda * u[k] + x[static_cast<std::size_t>(n + i)];
+      total += p[k];
+    }
+  }
+  return h;
+}
+
+TEST(LogitSlotBlocks, SolvesTheLogitEquationsJacobianSquareAndBordered) {
+  // J z = b checked by central differences of H along z: independent of the solver's own
+  // residual test. Mixes with probabilities down to 1e-12, lambda from 0.05 to 60.
+  Rng rng(515);
+  int solved = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const Game game = testing::paper_game(4 + static_cast<int>(rng.below(12)), 1500, 1 + rng.below(1000));
+    const MixedGame mixed(game);
+    const int n = mixed.size(), m = n + mixed.players();
+    std::vector<double> x(static_cast<std::size_t>(m + 1));
+    std::vector<double> p(static_cast<std::size_t>(n));
+    for (int i = 0; i < mixed.players(); ++i) {
+      double total = 0;
+      for (int a = 0; a < mixed.action_count(i); ++a) {
+        const auto k = static_cast<std::size_t>(mixed.offset(i) + a);
+        p[k] = std::pow(10.0, -rng.uniform(0, 12));
+        total += p[k];
+      }
+      for (int a = 0; a < mixed.action_count(i); ++a) p[static_cast<std::size_t>(mixed.offset(i) + a)] /= total;
+    }
+    for (int k = 0; k < n; ++k) x[static_cast<std::size_t>(k)] = std::log(p[static_cast<std::size_t>(k)]);
+    for (int i = 0; i < mixed.players(); ++i) x[static_cast<std::size_t>(n + i)] = rng.uniform(-3, 3);
+    const double lambda = 0.05 * std::pow(1200.0, rng.uniform(0, 1));
+    x[static_cast<std::size_t>(m)] = lambda;
+    std::vector<double> u, slopes;
+    mixed.expected_utilities(p, u, &slopes);
+    std::vector<int> owner(static_cast<std::size_t>(n));
+    for (int i = 0; i < mixed.players(); ++i) {
+      for (int a = 0; a < mixed.action_count(i); ++a) owner[static_cast<std::size_t>(mixed.offset(i) + a)] = i;
+    }
+    SlotBlockSolver blocks(mixed, owner);
+    if (!blocks.factor(lambda, p, slopes)) continue;
+    for (const bool bordered : {false, true}) {
+      SCOPED_TRACE(::testing::Message() << "trial " << trial << (bordered ? " bordered" : " square"));
+      const int size = bordered ? m + 1 : m;
+      std::vector<double> b(static_cast<std::size_t>(size)), t(static_cast<std::size_t>(m + 1));
+      for (double& v : b) v = rng.uniform(-1, 1);
+      for (double& v : t) v = rng.uniform(-1, 1);
+      std::vector<double> z;
+      if (!blocks.solve(bordered ? &u : nullptr, bordered ? &t : nullptr, b, z, std::size_t(1) << 32)) continue;
+      ASSERT_EQ(z.size(), b.size());
+      double z_max = 0;
+      for (double v : z) z_max = std::max(z_max, std::abs(v));
+      const double e = 1e-5 / std::max(1.0, z_max);
+      std::vector<double> ahead = x, behind = x;
+      for (int k = 0; k < size; ++k) {
+        ahead[static_cast<std::size_t>(k)] += e * z[static_cast<std::size_t>(k)];
+        behind[static_cast<std::size_t>(k)] -= e * z[static_cast<std::size_t>(k)];
+      }
+      const std::vector<double> ha = logit_equations(mixed, ahead), hb = logit_equations(mixed, behind);
+      for (int k = 0; k < m; ++k) {
+        const double jz = (ha[static_cast<std::size_t>(k)] - hb[static_cast<std::size_t>(k)]) / (2 * e);
+        // The differences' rounding (terms of H as large as lambda u, over 2e) and truncation.
+        const double rounding = 1e-14 * (1 + std::abs(ha[static_cast<std::size_t>(k)]) + lambda * 30) / e;
+        EXPECT_NEAR(jz, b[static_cast<std::size_t>(k)], 1e-6 * (1 + std::abs(b[static_cast<std::size_t>(k)])) + rounding)
+            << "row " << k;
+      }
+      if (bordered) {
+        double tz = 0;
+        for (int k = 0; k <= m; ++k) tz += t[static_cast<std::size_t>(k)] * z[static_cast<std::size_t>(k)];
+        EXPECT_NEAR(tz, b[static_cast<std::size_t>(m)], 1e-9 * (1 + z_max));
+      }
+      ++solved;
+    }
+  }
+  EXPECT_GT(solved, 40);
+}
+
+TEST(Logit, SlotBlocksAndUmfpackTraceTheSameBranch) {
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    SCOPED_TRACE(seed);
+    const Game game = testing::paper_game(12, 1500, seed);
+    QreSettings s;
+    s.lambdas = {0.2, 1, 5};
+    const QreBranch blocks = trace(game, s);
+    s.slot_blocks = false;
+    const QreBranch whole = trace(game, s);
+    ASSERT_TRUE(blocks.ended && whole.ended);
+    EXPECT_EQ(blocks.end_profile, whole.end_profile);
+    EXPECT_EQ(blocks.turning_points, whole.turning_points);
+    EXPECT_EQ(whole.solver_fallbacks, 0);
+    std::vector<const QrePoint*> a, b;
+    for (const QrePoint& p : blocks.points) if (p.requested) a.push_back(&p);
+    for (const QrePoint& p : whole.points) if (p.requested) b.push_back(&p);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(a[k]->lambda, b[k]->lambda);
+      for (std::size_t j = 0; j < a[k]->p.size(); ++j) EXPECT_NEAR(a[k]->p[j], b[k]->p[j], 1e-9);
+    }
+  }
+}
+
+TEST(Logit, SubgamesTracedOneByOneGiveTheWholeBranch) {
+  // The whole game's path against its independent sub-games' paths: the same selected
+  // profile, and at requested lambdas (crossed once: no turning point) the same mix and
+  // expected figures; each sub-game's points are logit equilibria, and all end together.
+  Rng rng(8080);
+  int compared = 0;
+  for (int trial = 0; trial < 40 && compared < 8; ++trial) {
+    const Game game(testing::random_small_instance(rng, 9, 7));
+    const std::vector<std::vector<int>> groups = independent_subgames(game);
+    if (groups.size() < 2) continue;
+    SCOPED_TRACE(trial);
+    QreSettings s;
+    s.lambdas = {0.1, 0.7, 3};
+    const QreBranch whole = trace(game, s);
+    if (!whole.ended || whole.turning_points > 0) continue;
+    const MixedGame mixed(game);
+    StopWatch watch(Limits{0, 0, 0}, nullptr);
+    const QreBranch split = trace_qre_subgames(mixed, groups, s, watch);
+    ASSERT_TRUE(split.ended) << split.message;
+    ASSERT_EQ(split.subgames.size(), groups.size());
+    EXPECT_EQ(split.end_profile, whole.end_profile);
+    const double end = split.points.back().lambda;
+    for (const QreBranch& part : split.subgames) {
+      EXPECT_EQ(part.points.back().lambda, end);
+      for (const QrePoint& p : part.points) EXPECT_LT(p.residual, 1e-8);
+    }
+    EXPECT_LE(split.points.back().regret, 1e-8 * split.payoff_range + 1e-15);
+    // lambda 0, the three requested, the end (unless it is the last requested one)
+    ASSERT_GE(split.points.size(), 4U);
+    ASSERT_LE(split.points.size(), 5U);
+    for (double lambda : s.lambdas) {
+      const auto at = [&](const QreBranch& b) {
+        return std::find_if(b.points.begin(), b.points.end(),
+                            [&](const QrePoint& p) { return p.requested && p.lambda == lambda; });
+      };
+      ASSERT_NE(at(split), split.points.end());
+      ASSERT_NE(at(whole), whole.points.end());
+      const QrePoint& a = *at(split);
+      const QrePoint& b = *at(whole);
+      EXPECT_NEAR(a.welfare, b.welfare, 1e-7 * (1 + std::abs(b.welfare)));
+      EXPECT_NEAR(a.potential, b.potential, 1e-7 * (1 + std::abs(b.potential)));
+      for (std::size_t k = 0; k < a.p.size(); ++k) EXPECT_NEAR(a.p[k], b.p[k], 1e-8);
+    }
+    ++compared;
+  }
+  EXPECT_GE(compared, 4);
+}
+
+TEST(Logit, TheSubgamesOptionChoosesTheTracing) {
+  // paper-5-vehicles splits in two: by default (no lambdas) traced one by one, with
+  // lambdas whole; separate is refused with the ipopt engine.
+  const Game game(load_instance(std::string(PLATOON_SOURCE_DIR) + "/instances/paper-5-vehicles.json"));
+  ASSERT_EQ(independent_subgames(game).size(), 2U);
+  const auto run = [&](const std::string& subgames, const std::string& lambdas) {
+    Options o;
+    o.values.set("subgames", subgames);
+    if (!lambdas.empty()) o.values.set("lambdas", lambdas);
+    const Result r = logit_solver().solve(game, o);
+    nlohmann::ordered_json j;
+    r.report->write_json(game, j);
+    EXPECT_EQ(r.status, Status::equilibrium);
+    return std::make_pair(r.profile, j["logit"]);
+  };
+  const auto [separate, separate_json] = run("auto", "");
+  const auto [together, together_json] = run("together", "");
+  EXPECT_EQ(separate, together);
+  ASSERT_TRUE(separate_json.contains("subgames"));
+  EXPECT_EQ(separate_json["subgames"].size(), 2U);
+  EXPECT_FALSE(together_json.contains("subgames"));
+  EXPECT_FALSE(run("auto", "0.5").second.contains("subgames"));
+  EXPECT_TRUE(run("separate", "0.5").second.contains("subgames"));
+  if (std::find(logit_solver().option("engine")->choices.begin(), logit_solver().option("engine")->choices.end(),
+                "ipopt") != logit_solver().option("engine")->choices.end()) {
+    Options o;
+    o.values.set("engine", std::string("ipopt"));
+    o.values.set("subgames", std::string("separate"));
+    try {
+      (void)logit_solver().solve(game, o);
+      ADD_FAILURE() << "separate with ipopt accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_EQ(e.path(), "subgames");
     }
   }
 }
