@@ -21,7 +21,8 @@ Game paper(int vehicles, double alpha, double window, std::uint64_t seed) {
   return Game(generate_instance(o));
 }
 
-void branch(benchmark::State& state, const Game& game, const std::string& engine) {
+void branch(benchmark::State& state, const Game& game, const std::string& engine,
+            const std::string& linear_solver = "slot-blocks") {
   const SolverEntry solver = logit_solver();
   const auto& choices = solver.option("engine")->choices;
   if (std::find(choices.begin(), choices.end(), engine) == choices.end()) {
@@ -30,6 +31,7 @@ void branch(benchmark::State& state, const Game& game, const std::string& engine
   }
   Options options;
   options.values.set("engine", engine);
+  if (engine == "path") options.values.set("linear-solver", linear_solver);
   options.limits.time_seconds = 120;
   Result result;
   for (auto _ : state) result = solver.solve(game, options);
@@ -44,6 +46,19 @@ void BM_LogitBranchPath(benchmark::State& state) {
 BENCHMARK(BM_LogitBranchPath)
     ->Arg(5)
     ->Arg(10)
+    ->Arg(20)
+    ->Arg(50)
+    ->Arg(100)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+
+/// The same with every system solved whole by UMFPACK (the slot blocks' baseline).
+void BM_LogitBranchPathUmfpack(benchmark::State& state) {
+  branch(state, paper(static_cast<int>(state.range(0)), 1500, 500, 1), "path", "umfpack");
+}
+BENCHMARK(BM_LogitBranchPathUmfpack)
     ->Arg(20)
     ->Arg(50)
     ->Unit(benchmark::kMillisecond)

@@ -4,12 +4,15 @@
 usage: plot_logit.py SOLUTION.json [--csv BRANCH.csv] [--png BRANCH.png] [--title TEXT]
 
 BRANCH.csv: one row per point of the branch and slot of a vehicle (long format):
-point, lambda, requested, expected_welfare, expected_potential, regret, residual, vehicle,
-slot (departure time, s), probability. Points listed without probabilities (large
-branches list them only at requested lambdas and at the end) give one row with the
-vehicle columns empty.
+subgame, point, lambda, requested, expected_welfare, expected_potential, regret, residual,
+vehicle, slot (departure time, s), probability. When the game's independent sub-games
+were traced one by one (the solution's logit.subgames), the rows are theirs: subgame is
+its index and the figures are the sub-game's own; otherwise subgame is empty. Points
+listed without probabilities (large branches list them only at requested lambdas and at
+the end) give one row with the vehicle columns empty.
 BRANCH.png: each vehicle's probability of its final slot (the solution's departure)
-against lambda (log scale), in path order: where the branch turns back the lines fold.
+against lambda (log scale), in path order (its sub-game's path): where the branch turns
+back the lines fold.
 """
 import argparse
 import csv
@@ -33,22 +36,25 @@ def main():
     if not isinstance(logit, dict) or "points" not in logit or "slots" not in logit:
         sys.exit(f"plot_logit.py: {args.solution}: no logit branch (solve with --solver logit)")
     slots = logit["slots"]
-    points = logit["points"]
+    # (subgame index or "", its points): the whole branch, or each sub-game's.
+    branches = [(c, part["points"]) for c, part in enumerate(logit["subgames"])] \
+        if logit.get("subgames") else [("", logit["points"])]
 
     if args.csv:
         with open(args.csv, "w", newline="") as f:
             out = csv.writer(f)
-            out.writerow(["point", "lambda", "requested", "expected_welfare", "expected_potential", "regret",
-                          "residual", "vehicle", "slot", "probability"])
-            for k, p in enumerate(points):
-                head = [k, repr(p["lambda"]), int(p["requested"]), repr(p["expected_welfare"]),
-                        repr(p["expected_potential"]), repr(p["regret"]), repr(p["residual"])]
-                if "probabilities" not in p:
-                    out.writerow(head + ["", "", ""])
-                    continue
-                for vehicle, probabilities in p["probabilities"].items():
-                    for t, q in zip(slots[vehicle], probabilities):
-                        out.writerow(head + [vehicle, repr(t), repr(q)])
+            out.writerow(["subgame", "point", "lambda", "requested", "expected_welfare", "expected_potential",
+                          "regret", "residual", "vehicle", "slot", "probability"])
+            for subgame, points in branches:
+                for k, p in enumerate(points):
+                    head = [subgame, k, repr(p["lambda"]), int(p["requested"]), repr(p["expected_welfare"]),
+                            repr(p["expected_potential"]), repr(p["regret"]), repr(p["residual"])]
+                    if "probabilities" not in p:
+                        out.writerow(head + ["", "", ""])
+                        continue
+                    for vehicle, probabilities in p["probabilities"].items():
+                        for t, q in zip(slots[vehicle], probabilities):
+                            out.writerow(head + [vehicle, repr(t), repr(q)])
 
     if args.png:
         try:
@@ -58,15 +64,17 @@ def main():
         except ImportError:
             sys.exit(f"plot_logit.py: matplotlib is missing for {sys.executable} (Debian: python3-matplotlib)")
         departures = solution.get("departures", {})
-        listed = [p for p in points if "probabilities" in p and p["lambda"] > 0]
         fig, ax = plt.subplots(figsize=(8, 5))
-        for vehicle, times in slots.items():
-            final = departures.get(vehicle)
-            if final is None or final not in times:
-                continue
-            a = times.index(final)
-            ax.plot([p["lambda"] for p in listed], [p["probabilities"][vehicle][a] for p in listed],
-                    linewidth=1, label=vehicle)
+        for _, points in branches:
+            listed = [p for p in points if "probabilities" in p and p["lambda"] > 0]
+            for vehicle in (listed[0]["probabilities"] if listed else {}):
+                times = slots[vehicle]
+                final = departures.get(vehicle)
+                if final is None or final not in times:
+                    continue
+                a = times.index(final)
+                ax.plot([p["lambda"] for p in listed], [p["probabilities"][vehicle][a] for p in listed],
+                        linewidth=1, label=vehicle)
         ax.set_xscale("log")
         ax.set_xlabel("lambda (1/$)")
         ax.set_ylabel("probability of the final slot")

@@ -328,35 +328,43 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
   return sets;
 }
 
+/// For each edge of member k's path (origin first), how many other members `slots` puts
+/// at `slot` on it.
+std::vector<int> others_on_path(const Game& game, const std::vector<int>& members, const std::vector<int>& slots,
+                                std::size_t k, int slot) {
+  std::vector<int> others;
+  for (int e : game.path(members[k])) {
+    int count = 0;
+    for (std::size_t j = 0; j < members.size(); ++j) {
+      if (j != k && slots[j] == slot && game.network().on_path(e, game.vehicle(members[j]).destination)) ++count;
+    }
+    others.push_back(count);
+  }
+  return others;
+}
+
 /// A member's value of `slot` with the other members where `slots` puts them: the sum
-/// over its path of f(others there + 1) d(e), less its deviation cost; `exact` in
-/// rationals, otherwise in doubles by the sum every solver uses.
+/// over its path of f(others there + 1) d(e), less its deviation cost, in doubles by the
+/// sum every solver uses.
 double member_value(const Game& game, const std::vector<int>& members, const std::vector<int>& slots, std::size_t k,
                     int slot) {
   const int i = members[k];
   const std::vector<double>& f = game.marginals(Objective::utility);
+  const std::vector<int> others = others_on_path(game, members, slots, k, slot);
+  const auto path = game.path(i);
   double value = 0;
-  for (int e : game.path(i)) {
-    int others = 0;
-    for (std::size_t j = 0; j < members.size(); ++j) {
-      if (j != k && slots[j] == slot && game.network().on_path(e, game.vehicle(members[j]).destination)) ++others;
-    }
-    value += f[static_cast<std::size_t>(others)] * game.edge_length(e);
-  }
+  for (std::size_t e = 0; e < path.size(); ++e) value += f[static_cast<std::size_t>(others[e])] * game.edge_length(path[e]);
   return value - game.deviation(i, slot);
 }
 
+/// The same in rationals of the file's decimals.
 Rational exact_member_value(const Game& game, const ExactPayoffs& exact, const std::vector<int>& members,
                             const std::vector<int>& slots, std::size_t k, int slot) {
   const int i = members[k];
+  const std::vector<int> others = others_on_path(game, members, slots, k, slot);
+  const auto path = game.path(i);
   Rational value = -exact.deviation(i, slot);
-  for (int e : game.path(i)) {
-    int others = 0;
-    for (std::size_t j = 0; j < members.size(); ++j) {
-      if (j != k && slots[j] == slot && game.network().on_path(e, game.vehicle(members[j]).destination)) ++others;
-    }
-    value += exact.saving(e, others + 1);
-  }
+  for (std::size_t e = 0; e < path.size(); ++e) value += exact.saving(path[e], others[e] + 1);
   return value;
 }
 

@@ -197,6 +197,7 @@ Result solve_logit(const Game& game, const Options& options, const Hooks& hooks)
   settings.grid_first = options.values.get_real("grid-first");
   settings.grid_ratio = options.values.get_real("grid-ratio");
   const std::string engine = options.values.get_string("engine");
+  settings.slot_blocks = options.values.get_string("linear-solver") == "slot-blocks";
   const std::string subgames = options.values.get_string("subgames");
   if (subgames == "separate" && engine != "path") {
     throw InvalidInput("subgames", "separate needs engine path (the ipopt engine traces the game as a whole)");
@@ -283,6 +284,14 @@ SolverEntry logit_solver() {
        0,
        0,
        {"auto", "separate", "together"}},
+      {"linear-solver",
+       "path: slot-blocks (each slot's block by dense LU, then one unknown per vehicle; UMFPACK where a block is "
+       "nearly singular) or umfpack (the whole bordered system by UMFPACK, for comparison)",
+       Type::choice,
+       std::string("slot-blocks"),
+       0,
+       0,
+       {"slot-blocks", "umfpack"}},
       {"max-lambda", "stop (lambda-limit) when lambda passes this before the end", Type::real, 1e12, 0, 1e300, {}},
       {"end-regret",
        "end when the mixed regret is below this share of the payoff range and the most likely "
