@@ -64,19 +64,28 @@ Evaluation evaluate(const Game& game, const Profile& profile) {
   return out;
 }
 
-double plain_value(const Game& game, const Profile& profile, int i, int slot, Objective objective) {
-  const std::vector<double>& h = game.marginals(objective);
-  const auto& path = game.path(i);
-  double value = 0;
-  for (int e : path) {
-    int others = 0;
+std::vector<int> others_on_path(const Game& game, const Profile& profile, int i, int slot) {
+  std::vector<int> others;
+  for (int e : game.path(i)) {
+    int count = 0;
     for (int j = 0; j < game.vehicle_count(); ++j) {
       if (j != i && profile[static_cast<std::size_t>(j)] == slot &&
           game.network().on_path(e, game.vehicle(j).destination)) {
-        ++others;
+        ++count;
       }
     }
-    value += h[static_cast<std::size_t>(others)] * game.edge_length(e);
+    others.push_back(count);
+  }
+  return others;
+}
+
+double plain_value(const Game& game, const Profile& profile, int i, int slot, Objective objective) {
+  const std::vector<double>& h = game.marginals(objective);
+  const auto path = game.path(i);
+  const std::vector<int> others = others_on_path(game, profile, i, slot);
+  double value = 0;
+  for (std::size_t e = 0; e < path.size(); ++e) {
+    value += h[static_cast<std::size_t>(others[e])] * game.edge_length(path[e]);
   }
   return value - game.deviation(i, slot);
 }

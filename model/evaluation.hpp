@@ -43,6 +43,10 @@ struct Improvement {
   double gain = 0;  ///< value at `slot` minus the value now
 };
 
+/// For each edge of P(i) (origin first), how many other vehicles `profile` puts at `slot`
+/// on it, counted from scratch over all vehicles.
+std::vector<int> others_on_path(const Game& game, const Profile& profile, int i, int slot);
+
 /// Value of `slot` for vehicle `i` with the others fixed at `profile`, computed from
 /// scratch over all vehicles: u_i for Objective::utility, the change in W relative to
 /// i's absence for Objective::welfare.

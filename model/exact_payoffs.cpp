@@ -5,6 +5,7 @@
 
 #include "model/deviation_cost.hpp"
 #include "model/errors.hpp"
+#include "model/evaluation.hpp"
 #include "model/number_text.hpp"
 #include "model/saving_model.hpp"
 
@@ -102,6 +103,24 @@ ExactPayoffs::ExactPayoffs(const Game& game) {
           exact_deviation(*game.instance().deviation, decimal_value(game.slot_time(t)), preferred));
     }
   }
+}
+
+Rational exact_value(const Game& game, const ExactPayoffs& exact, const Profile& profile, int i, int slot,
+                     Objective objective) {
+  const auto path = game.path(i);
+  const std::vector<int> others = others_on_path(game, profile, i, slot);
+  Rational value = -exact.deviation(i, slot);
+  for (std::size_t e = 0; e < path.size(); ++e) {
+    const int m = others[e];
+    if (objective == Objective::utility) {
+      value += exact.saving(path[e], m + 1);
+    } else {
+      // (m + 1) f(m + 1) - m f(m), each times d(e): what i adds to the edge's saving.
+      value += Rational(m + 1) * exact.saving(path[e], m + 1);
+      if (m > 0) value -= Rational(m) * exact.saving(path[e], m);
+    }
+  }
+  return value;
 }
 
 }  // namespace platoon

@@ -4,6 +4,7 @@
 /// differ in the last place, as rationals both are 3.
 
 #include <boost/multiprecision/cpp_int.hpp>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,20 @@ class ExactPayoffs {
   std::vector<Rational> saving_;
   std::vector<std::vector<Rational>> deviation_;
   std::vector<int> first_slot_;
+};
+
+/// Vehicle i's value of `slot` with the others at `profile`, exactly: u_i for
+/// Objective::utility, its marginal welfare (SPEC's h for W) for Objective::welfare.
+Rational exact_value(const Game& game, const ExactPayoffs& exact, const Profile& profile, int i, int slot,
+                     Objective objective);
+
+/// What the arithmetic `exact` of a solver did: `decisions` made, `fallbacks` among them
+/// that the doubles could not settle (within 1e-9) and rationals did, and `dropped`
+/// answers that were right only within the tolerance.
+struct ExactDecisions {
+  std::int64_t decisions = 0;
+  std::int64_t fallbacks = 0;
+  std::int64_t dropped = 0;
 };
 
 }  // namespace platoon

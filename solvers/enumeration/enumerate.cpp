@@ -353,7 +353,8 @@ double member_value(const Game& game, const std::vector<int>& members, const std
   const std::vector<int> others = others_on_path(game, members, slots, k, slot);
   const auto path = game.path(i);
   double value = 0;
-  for (std::size_t e = 0; e < path.size(); ++e) value += f[static_cast<std::size_t>(others[e])] * game.edge_length(path[e]);
+  for (std::size_t e = 0; e < path.size(); ++e)
+    value += f[static_cast<std::size_t>(others[e])] * game.edge_length(path[e]);
   return value - game.deviation(i, slot);
 }
 

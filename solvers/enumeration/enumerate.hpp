@@ -4,6 +4,7 @@
 #include <optional>
 #include <vector>
 
+#include "model/exact_payoffs.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/report_format.hpp"
 
@@ -16,15 +17,9 @@ inline constexpr std::size_t kMaxListedEquilibria = 10000;
 /// (option `frontier-from`); the listing search needs one bit per member.
 inline constexpr std::int64_t kCountFrom = 65;
 
-/// What `enumerate` reports besides its profile (Result::report).
-/// What arithmetic `exact` did: NE decisions (one per member of each listed sub-game NE),
-/// how many needed rationals, and how many NE within the tolerance failed exactly.
-struct ExactDecisions {
-  std::int64_t decisions = 0;
-  std::int64_t fallbacks = 0;
-  std::int64_t dropped = 0;
-};
-
+/// What `enumerate` reports besides its profile (Result::report). With arithmetic `exact`,
+/// exact_decisions counts NE decisions (one per member of each listed sub-game NE), how
+/// many needed rationals, and how many NE within the tolerance failed exactly.
 class EquilibriumSummary : public SolverReport {
  public:
   std::vector<Equilibrium> equilibria;  ///< listed ones (may be capped, see count)

@@ -20,9 +20,9 @@ constexpr double kListedProbabilities = 1e6;
 /// One point of a branch whose flat layout is `vehicles`' slots in that order, with their
 /// probabilities when `listed`.
 nlohmann::ordered_json point_json(const Game& game, const std::vector<int>& vehicles, const QrePoint& p, bool listed) {
-  nlohmann::ordered_json point{{"lambda", p.lambda},     {"expected_welfare", p.welfare},
-                               {"expected_potential", p.potential}, {"regret", p.regret},
-                               {"residual", p.residual}, {"requested", p.requested}};
+  nlohmann::ordered_json point{
+      {"lambda", p.lambda}, {"expected_welfare", p.welfare}, {"expected_potential", p.potential},
+      {"regret", p.regret}, {"residual", p.residual},        {"requested", p.requested}};
   if (!listed) return point;
   nlohmann::ordered_json probabilities = nlohmann::ordered_json::object();
   auto first = p.p.begin();
@@ -128,8 +128,8 @@ class LogitReport : public SolverReport {
       if (!b.subgames.empty()) {
         std::size_t largest = 0;
         for (const std::vector<int>& vehicles : b.subgame_vehicles) largest = std::max(largest, vehicles.size());
-        out << ", over " << b.subgames.size() << " independent sub-games traced one by one (the largest "
-            << largest << " vehicles)";
+        out << ", over " << b.subgames.size() << " independent sub-games traced one by one (the largest " << largest
+            << " vehicles)";
       }
       out << "\n";
     } else {
@@ -208,7 +208,7 @@ Result solve_logit(const Game& game, const Options& options, const Hooks& hooks)
   const bool separate = subgames == "separate" || (subgames == "auto" && engine == "path" && settings.lambdas.empty());
   const std::vector<std::vector<int>> groups = separate ? independent_subgames(game) : std::vector<std::vector<int>>{};
 #ifdef PLATOON_WITH_IPOPT
-  QreBranch branch = engine == "ipopt"       ? maximise_qre_grid(mixed, settings, watch)
+  QreBranch branch = engine == "ipopt"   ? maximise_qre_grid(mixed, settings, watch)
                      : groups.size() > 1 ? trace_qre_subgames(mixed, groups, settings, watch)
                                          : trace_qre_branch(mixed, settings, watch);
 #else

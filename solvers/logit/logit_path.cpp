@@ -487,7 +487,8 @@ QreBranch trace_qre_subgames(const MixedGame& whole, const std::vector<std::vect
   // later still, when its regret is not yet small enough there: a few rounds at most).
   double common = 0;
   for (int round = 0; round < 8; ++round) {
-    const bool stopped = std::any_of(tracers.begin(), tracers.end(), [&](const auto& t) { return !t->run(common).ended; });
+    const bool stopped =
+        std::any_of(tracers.begin(), tracers.end(), [&](const auto& t) { return !t->run(common).ended; });
     if (stopped) break;
     double largest = 0;
     for (const auto& tracer : tracers) largest = std::max(largest, tracer->branch().points.back().lambda);
@@ -536,7 +537,8 @@ QreBranch trace_qre_subgames(const MixedGame& whole, const std::vector<std::vect
   }
   // The whole branch's points: lambda = 0, each requested lambda where every sub-game
   // crosses it first, and the end.
-  const bool started = std::all_of(tracers.begin(), tracers.end(), [](const auto& t) { return !t->branch().points.empty(); });
+  const bool started =
+      std::all_of(tracers.begin(), tracers.end(), [](const auto& t) { return !t->branch().points.empty(); });
   if (started) {
     std::vector<const QrePoint*> at(parts.size());
     for (std::size_t c = 0; c < parts.size(); ++c) at[c] = &tracers[c]->branch().points.front();

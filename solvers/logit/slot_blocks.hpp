@@ -41,8 +41,8 @@ class SlotBlockSolver {
 
  private:
   struct Block {
-    std::vector<int> members;  ///< flat indices k, ascending
-    std::vector<int> pairs;    ///< indices into MixedGame::slot_pairs() within this block
+    std::vector<int> members;     ///< flat indices k, ascending
+    std::vector<int> pairs;       ///< indices into MixedGame::slot_pairs() within this block
     std::vector<double> inverse;  ///< the factorised block's inverse, column-major
   };
   const MixedGame& mixed_;
@@ -53,7 +53,7 @@ class SlotBlockSolver {
   double lambda_ = 0;
   const std::vector<double>* p_ = nullptr;
   const std::vector<double>* slopes_ = nullptr;
-  std::vector<double> reduced_;  ///< the reduced system, dense, column-major
+  std::vector<double> reduced_;                       ///< the reduced system, dense, column-major
   std::vector<std::pair<int, int>> reduced_pattern_;  ///< its structural entries among the players
   SymbolicCache square_analysis_, bordered_analysis_;
   int declined_ = 0;

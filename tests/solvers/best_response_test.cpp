@@ -2,7 +2,10 @@
 // single change raises it, the fast and from-scratch paths agree move for move.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "model/evaluation.hpp"
+#include "model/exact_payoffs.hpp"
 #include "model/game_state.hpp"
 #include "solvers/registry.hpp"
 #include "tests/support.hpp"
@@ -118,6 +121,101 @@ TEST(Registry, NamesRoundTrip) {
   for (const SolverEntry& e : registered_solvers()) EXPECT_EQ(find_solver(e.name), &e);
   EXPECT_EQ(find_solver("no-such-solver"), nullptr);
   EXPECT_NE(solver_names().find("best-response"), std::string::npos);
+}
+
+/// Algorithm 1 (or the cooperative sweeps) in rationals, written out afresh: from s = t,
+/// vehicles in file order, each moving only to a slot worth exactly more than its own,
+/// the earliest of exactly the best value.
+std::pair<Profile, std::int64_t> rational_sweeps(const Game& game, Objective objective) {
+  const ExactPayoffs exact(game);
+  auto value = [&](const Profile& s, int i, int slot) {
+    Rational v = -exact.deviation(i, slot);
+    for (int e : game.path(i)) {
+      int m = 0;  // the others there
+      for (int j = 0; j < game.vehicle_count(); ++j) {
+        if (j != i && s[static_cast<std::size_t>(j)] == slot && game.network().on_path(e, game.vehicle(j).destination))
+          ++m;
+      }
+      if (objective == Objective::utility) {
+        v += exact.saving(e, m + 1);
+      } else {
+        v += Rational(m + 1) * exact.saving(e, m + 1) - (m > 0 ? Rational(m) * exact.saving(e, m) : Rational(0));
+      }
+    }
+    return v;
+  };
+  Profile s = game.preferred_profile();
+  std::int64_t moves = 0;
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      const int now = s[static_cast<std::size_t>(i)];
+      Rational best = value(s, i, now);
+      int to = now;
+      for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
+        const Rational v = value(s, i, t);
+        if (v > best) {
+          best = v;
+          to = t;
+        }
+      }
+      if (to != now) {
+        s[static_cast<std::size_t>(i)] = to;
+        ++moves;
+        changed = true;
+      }
+    }
+  }
+  return {s, moves};
+}
+
+Options exact_arithmetic(bool incremental = true) {
+  Options o;
+  o.values.set("arithmetic", std::string("exact"));
+  o.values.set("incremental", incremental);
+  return o;
+}
+
+TEST(BestResponse, ExactArithmeticFollowsTheRationalRuleMoveForMove) {
+  Rng rng(77);
+  std::int64_t fallbacks = 0;
+  for (int g = 0; g < 150; ++g) {
+    const Game game(testing::random_small_instance(rng, 8, 8));
+    for (const auto& [name, objective] :
+         {std::pair{"best-response", Objective::utility}, std::pair{"cooperative-local", Objective::welfare}}) {
+      SCOPED_TRACE(::testing::Message() << name << " game " << g);
+      const auto [profile, moves] = rational_sweeps(game, objective);
+      for (const bool incremental : {true, false}) {
+        const Result r = find_solver(name)->solve(game, exact_arithmetic(incremental), Hooks{});
+        EXPECT_EQ(r.profile, profile);
+        EXPECT_EQ(r.stats.moves, moves);
+        nlohmann::ordered_json j;
+        ASSERT_NE(r.report, nullptr);
+        r.report->write_json(game, j);
+        fallbacks += j["exact_arithmetic"]["fallbacks"].get<std::int64_t>();
+      }
+    }
+  }
+  EXPECT_GT(fallbacks, 0) << "some near-tie was met (a vehicle staying put is one)";
+}
+
+TEST(BestResponse, ExactArithmeticTakesAMoveTheToleranceRefuses) {
+  // A joining B at slot 3 gains 5e-10: SPEC's tolerance keeps (0, 3), exactly A moves.
+  const Game game = testing::game_from_json(R"({"format":"platoon-instance/1",
+    "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":3000.000005}]},
+    "saving":{"model":"follower","kp":0.0002},"deviation":{"model":"linear","kt":0.1},
+    "vehicles":[{"id":"A","destination":"v2","preferred":0,"window":[0,3]},
+                {"id":"B","destination":"v2","preferred":3,"window":[0,3]}]})");
+  const Result tolerant = find_solver("best-response")->solve(game, Options{}, Hooks{});
+  EXPECT_EQ(tolerant.profile, game.preferred_profile());
+  EXPECT_EQ(tolerant.stats.moves, 0);
+  const Result exact = find_solver("best-response")->solve(game, exact_arithmetic(), Hooks{});
+  ASSERT_EQ(exact.status, Status::equilibrium);
+  EXPECT_EQ(exact.profile[0], exact.profile[1]);
+  EXPECT_EQ(exact.stats.moves, 1);
+  nlohmann::ordered_json j;
+  exact.report->write_json(game, j);
+  EXPECT_GE(j["exact_arithmetic"]["fallbacks"].get<int>(), 1);
 }
 
 }  // namespace

@@ -232,7 +232,8 @@ TEST(LogitSlotBlocks, SolvesTheLogitEquationsJacobianSquareAndBordered) {
         const double jz = (ha[static_cast<std::size_t>(k)] - hb[static_cast<std::size_t>(k)]) / (2 * e);
         // The differences' rounding (terms of H as large as lambda u, over 2e) and truncation.
         const double rounding = 1e-14 * (1 + std::abs(ha[static_cast<std::size_t>(k)]) + lambda * 30) / e;
-        EXPECT_NEAR(jz, b[static_cast<std::size_t>(k)], 1e-6 * (1 + std::abs(b[static_cast<std::size_t>(k)])) + rounding)
+        EXPECT_NEAR(jz, b[static_cast<std::size_t>(k)],
+                    1e-6 * (1 + std::abs(b[static_cast<std::size_t>(k)])) + rounding)
             << "row " << k;
       }
       if (bordered) {
@@ -260,8 +261,10 @@ TEST(Logit, SlotBlocksAndUmfpackTraceTheSameBranch) {
     EXPECT_EQ(blocks.turning_points, whole.turning_points);
     EXPECT_EQ(whole.solver_fallbacks, 0);
     std::vector<const QrePoint*> a, b;
-    for (const QrePoint& p : blocks.points) if (p.requested) a.push_back(&p);
-    for (const QrePoint& p : whole.points) if (p.requested) b.push_back(&p);
+    for (const QrePoint& p : blocks.points)
+      if (p.requested) a.push_back(&p);
+    for (const QrePoint& p : whole.points)
+      if (p.requested) b.push_back(&p);
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t k = 0; k < a.size(); ++k) {
       EXPECT_EQ(a[k]->lambda, b[k]->lambda);
