@@ -459,10 +459,9 @@ QrePoint product_point(const MixedGame& whole, const std::vector<MixedGame>& par
     const MixedGame& part = parts[c];
     for (int k = 0; k < part.players(); ++k) {
       // Sub-game players are whole-game vehicles, and the whole game's players are its vehicles.
-      const int first = whole.offset(part.vehicle(k));
-      for (int a = 0; a < part.action_count(k); ++a) {
-        out.p[static_cast<std::size_t>(first + a)] = q.p[static_cast<std::size_t>(part.offset(k) + a)];
-      }
+      const auto to = static_cast<std::ptrdiff_t>(whole.offset(part.vehicle(k)));
+      const auto from = q.p.begin() + part.offset(k);
+      std::copy(from, from + part.action_count(k), out.p.begin() + to);
     }
     out.lambda = std::max(out.lambda, q.lambda);
     out.welfare += q.welfare;
@@ -481,6 +480,7 @@ QreBranch trace_qre_subgames(const MixedGame& whole, const std::vector<std::vect
   parts.reserve(groups.size());
   for (const std::vector<int>& group : groups) parts.emplace_back(whole.game(), group);
   std::vector<std::unique_ptr<QrePathTracer>> tracers;
+  tracers.reserve(parts.size());
   for (const MixedGame& part : parts) tracers.push_back(std::make_unique<QrePathTracer>(part, settings, watch));
 
   // Each to its own end, then all to the largest end lambda (a sub-game carried on may end
