@@ -321,43 +321,6 @@ TEST(Logit, SubgamesTracedOneByOneGiveTheWholeBranch) {
   EXPECT_GE(compared, 4);
 }
 
-TEST(Logit, TheSubgamesOptionChoosesTheTracing) {
-  // paper-5-vehicles splits in two: by default (no lambdas) traced one by one, with
-  // lambdas whole; separate is refused with the ipopt engine.
-  const Game game(load_instance(std::string(PLATOON_SOURCE_DIR) + "/instances/paper-5-vehicles.json"));
-  ASSERT_EQ(independent_subgames(game).size(), 2U);
-  const auto run = [&](const std::string& subgames, const std::string& lambdas) {
-    Options o;
-    o.values.set("subgames", subgames);
-    if (!lambdas.empty()) o.values.set("lambdas", lambdas);
-    const Result r = logit_solver().solve(game, o);
-    nlohmann::ordered_json j;
-    r.report->write_json(game, j);
-    EXPECT_EQ(r.status, Status::equilibrium);
-    return std::make_pair(r.profile, j["logit"]);
-  };
-  const auto [separate, separate_json] = run("auto", "");
-  const auto [together, together_json] = run("together", "");
-  EXPECT_EQ(separate, together);
-  ASSERT_TRUE(separate_json.contains("subgames"));
-  EXPECT_EQ(separate_json["subgames"].size(), 2U);
-  EXPECT_FALSE(together_json.contains("subgames"));
-  EXPECT_FALSE(run("auto", "0.5").second.contains("subgames"));
-  EXPECT_TRUE(run("separate", "0.5").second.contains("subgames"));
-  if (std::find(logit_solver().option("engine")->choices.begin(), logit_solver().option("engine")->choices.end(),
-                "ipopt") != logit_solver().option("engine")->choices.end()) {
-    Options o;
-    o.values.set("engine", std::string("ipopt"));
-    o.values.set("subgames", std::string("separate"));
-    try {
-      (void)logit_solver().solve(game, o);
-      ADD_FAILURE() << "separate with ipopt accepted";
-    } catch (const InvalidInput& e) {
-      EXPECT_EQ(e.path(), "subgames");
-    }
-  }
-}
-
 // ---------------------------------------------------------------------------------------
 // The engine ipopt, against the path follower.
 
@@ -368,9 +331,11 @@ bool has_ipopt() {
 }
 
 /// The logit members of a solve's JSON.
-nlohmann::ordered_json logit_json(const Game& game, const std::string& engine, const std::string& lambdas) {
+nlohmann::ordered_json logit_json(const Game& game, const std::string& engine, const std::string& lambdas,
+                                  const std::string& subgames = "auto") {
   Options o;
   o.values.set("engine", engine);
+  o.values.set("subgames", subgames);
   if (!lambdas.empty()) o.values.set("lambdas", lambdas);
   const Result r = logit_solver().solve(game, o);
   nlohmann::ordered_json j;
@@ -387,6 +352,30 @@ std::vector<double> flat_probabilities(const Game& game, const nlohmann::ordered
     for (double p : point["probabilities"][game.vehicle(i).id]) out.push_back(p);
   }
   return out;
+}
+
+TEST(Logit, TheSubgamesOptionChoosesTheTracing) {
+  // paper-5-vehicles splits in two: by default (no lambdas) traced one by one, with
+  // lambdas whole; separate is refused with the ipopt engine.
+  const Game game(load_instance(std::string(PLATOON_SOURCE_DIR) + "/instances/paper-5-vehicles.json"));
+  ASSERT_EQ(independent_subgames(game).size(), 2U);
+  const nlohmann::ordered_json separate = logit_json(game, "path", "", "auto");
+  const nlohmann::ordered_json together = logit_json(game, "path", "", "together");
+  EXPECT_EQ(separate["status"], "equilibrium");
+  EXPECT_EQ(separate["departures"], together["departures"]);
+  ASSERT_TRUE(separate.contains("subgames"));
+  EXPECT_EQ(separate["subgames"].size(), 2U);
+  EXPECT_FALSE(together.contains("subgames"));
+  EXPECT_FALSE(logit_json(game, "path", "0.5", "auto").contains("subgames"));
+  EXPECT_TRUE(logit_json(game, "path", "0.5", "separate").contains("subgames"));
+  if (has_ipopt()) {
+    try {
+      (void)logit_json(game, "ipopt", "", "separate");
+      ADD_FAILURE() << "separate with ipopt accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_EQ(e.path(), "subgames");
+    }
+  }
 }
 
 TEST(LogitIpopt, AgreesWithThePathWhereTheBranchDoesNotTurn) {
