@@ -13,17 +13,13 @@
 namespace platoon {
 namespace {
 
-/// Points whose probabilities the JSON lists in full beyond the requested ones and the
-/// end: all of them while their total stays under this many numbers.
-constexpr double kListedProbabilities = 1e6;
-
 /// One point of a branch whose flat layout is `vehicles`' slots in that order, with their
 /// probabilities when `listed`.
 nlohmann::ordered_json point_json(const Game& game, const std::vector<int>& vehicles, const QrePoint& p, bool listed) {
   nlohmann::ordered_json point{
       {"lambda", p.lambda}, {"expected_welfare", p.welfare}, {"expected_potential", p.potential},
       {"regret", p.regret}, {"residual", p.residual},        {"requested", p.requested}};
-  if (!listed) return point;
+  if (!listed || p.p.empty()) return point;  // a thinned point (QreSettings::listed_probabilities)
   nlohmann::ordered_json probabilities = nlohmann::ordered_json::object();
   auto first = p.p.begin();
   for (int i : vehicles) {
@@ -84,14 +80,15 @@ class LogitReport : public SolverReport {
     out["slots"] = slots;
     std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
     for (int i = 0; i < game.vehicle_count(); ++i) everyone[static_cast<std::size_t>(i)] = i;
-    // Every point's probabilities while the branch (or all sub-games' branches) list no
-    // more than kListedProbabilities numbers.
-    double numbers = 0;
-    for (const QrePoint& p : b.points) numbers += b.subgames.empty() ? static_cast<double>(p.p.size()) : 0.0;
+    // Every point's probabilities while the branch (or all sub-games' branches together)
+    // hold no more than listed_probabilities numbers.
+    double numbers = b.subgames.empty() ? static_cast<double>(b.points.size()) * b.mix_size : 0.0;
+    double limit = b.listed_probabilities;
     for (const QreBranch& part : b.subgames) {
-      for (const QrePoint& p : part.points) numbers += static_cast<double>(p.p.size());
+      numbers += static_cast<double>(part.points.size()) * part.mix_size;
+      limit = part.listed_probabilities;
     }
-    const bool all = numbers <= kListedProbabilities;
+    const bool all = numbers <= limit;
     out["points"] = points_json(game, everyone, b.points, all || !b.subgames.empty());
     if (!b.message.empty()) out["message"] = b.message;
     if (!b.subgames.empty()) {

@@ -32,6 +32,10 @@ struct QreSettings {
   double max_step = 1e6;
   double min_step = 1e-10;
   int max_newton = 8;
+  /// A branch keeps (and the solution lists) every point's probabilities while it holds at
+  /// most this many numbers; beyond, only the first point, the requested ones and the last
+  /// keep theirs (a long branch of a large game would otherwise fill the memory).
+  double listed_probabilities = 1e6;
   /// path: solve the linear systems by slot blocks (SlotBlockSolver), UMFPACK where they
   /// decline; false: UMFPACK on the whole system always.
   bool slot_blocks = true;
@@ -52,11 +56,13 @@ struct QreBranch {
   double payoff_range = 0;      ///< $, what end_regret is relative to
   std::vector<double> settled;  ///< per player: the lambda from which its most likely slot no longer changes
   int steps = 0;
-  int turning_points = 0;     ///< where lambda turned back (and forward again)
-  int newton_iterations = 0;  ///< path: the corrector's; ipopt: Ipopt's iterations
-  int polished = 0;           ///< ipopt: points whose answer Newton had to polish
-  int solver_fallbacks = 0;   ///< path: systems the slot blocks declined, solved by UMFPACK whole
-  int jumps = 0;              ///< ipopt: moves of more than 0.05 in a probability between lambdas 1e-7 apart
+  int turning_points = 0;             ///< where lambda turned back (and forward again)
+  int newton_iterations = 0;          ///< path: the corrector's; ipopt: Ipopt's iterations
+  int polished = 0;                   ///< ipopt: points whose answer Newton had to polish
+  int solver_fallbacks = 0;           ///< path: systems the slot blocks declined, solved by UMFPACK whole
+  double listed_probabilities = 1e6;  ///< QreSettings::listed_probabilities of the run
+  int mix_size = 0;                   ///< probabilities per point (the mix's flat length)
+  int jumps = 0;                      ///< ipopt: moves of more than 0.05 in a probability between lambdas 1e-7 apart
   StopReason stop = StopReason::none;
   std::string message;
   /// When the game's independent sub-games were traced one by one: each one's branch (in

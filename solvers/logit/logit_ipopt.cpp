@@ -197,7 +197,7 @@ QreBranch maximise_qre_grid(const MixedGame& mixed, const QreSettings& settings,
   QreBranch branch;
   branch.payoff_range = payoff_range(game);
   const double range = branch.payoff_range > 0 ? branch.payoff_range : 1.0;
-  BranchRecorder recorder(mixed, branch);
+  BranchRecorder recorder(mixed, branch, settings);
   // Ipopt's KKT system (the Hessian's pattern twice over) and MUMPS's factors.
   const std::size_t estimate = (static_cast<std::size_t>(mixed.size()) + mixed.slot_pairs().size()) * 200 + 4096;
   if (watch.would_exceed_memory(estimate) || watch.should_stop())

@@ -239,7 +239,11 @@ bool polish_qre(const MixedGame& mixed, double lambda, std::vector<double>& p, c
 /// a game are traced one by one and then brought to a common end).
 struct QrePathTracer::State {
   State(const MixedGame& mixed, const QreSettings& settings, StopWatch& watch)
-      : mixed(mixed), settings(settings), watch(watch), system(mixed, settings.slot_blocks), recorder(mixed, branch) {
+      : mixed(mixed),
+        settings(settings),
+        watch(watch),
+        system(mixed, settings.slot_blocks),
+        recorder(mixed, branch, settings) {
     targets = settings.lambdas;
     std::sort(targets.begin(), targets.end());
   }

@@ -74,6 +74,12 @@ double payoff_range(const Game& g) {
   return save + cost;
 }
 
+BranchRecorder::BranchRecorder(const MixedGame& mixed, QreBranch& branch, const QreSettings& settings)
+    : mixed_(mixed), branch_(branch) {
+  branch_.listed_probabilities = settings.listed_probabilities;
+  branch_.mix_size = mixed.size();
+}
+
 void BranchRecorder::record(QrePoint point) {
   const Profile s = most_likely(mixed_, point.p);
   if (last_.empty()) {
@@ -88,6 +94,13 @@ void BranchRecorder::record(QrePoint point) {
     }
   }
   branch_.points.push_back(std::move(point));
+  std::vector<QrePoint>& points = branch_.points;
+  if (static_cast<double>(points.size()) * mixed_.size() > branch_.listed_probabilities) {
+    for (; thinned_to_ + 1 < points.size(); ++thinned_to_) {
+      QrePoint& old = points[thinned_to_];
+      if (!old.requested) std::vector<double>().swap(old.p);
+    }
+  }
 }
 
 const QreBranch& BranchRecorder::finish(StopReason stop, const std::string& message) {

@@ -29,7 +29,8 @@ bool polish_qre(const MixedGame& mixed, double lambda, std::vector<double>& p, c
 /// NE, the settling lambdas (per player).
 class BranchRecorder {
  public:
-  BranchRecorder(const MixedGame& mixed, QreBranch& branch) : mixed_(mixed), branch_(branch) {}
+  /// Thins the points' probabilities past settings.listed_probabilities (QreSettings).
+  BranchRecorder(const MixedGame& mixed, QreBranch& branch, const QreSettings& settings);
   void record(QrePoint point);
   const QreBranch& finish(StopReason stop, const std::string& message);
 
@@ -38,6 +39,7 @@ class BranchRecorder {
   QreBranch& branch_;
   Profile last_;
   std::vector<double> changed_at_;
+  std::size_t thinned_to_ = 1;  ///< points before this index are thinned (the first never is)
 };
 
 }  // namespace platoon

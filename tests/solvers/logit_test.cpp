@@ -98,6 +98,32 @@ TEST(Logit, RequestedLambdasAreSolvedExactlyThere) {
   EXPECT_GE(b.points.back().lambda, 200);
 }
 
+TEST(Logit, ALongBranchKeepsOnlyTheProbabilitiesItLists) {
+  // Past listed_probabilities numbers, interior points drop their mixes: the first, the
+  // requested ones and the last keep theirs, and the branch is traced the same.
+  const Game game = testing::paper_game(8, 1500, 4);
+  QreSettings s;
+  s.lambdas = {0.5, 2};
+  const QreBranch full = trace(game, s);
+  s.listed_probabilities = 500;
+  const QreBranch thin = trace(game, s);
+  ASSERT_TRUE(full.ended && thin.ended);
+  ASSERT_EQ(thin.points.size(), full.points.size());
+  EXPECT_EQ(thin.end_profile, full.end_profile);
+  const auto size = static_cast<std::size_t>(MixedGame(game).size());
+  int dropped = 0;
+  for (std::size_t k = 0; k < thin.points.size(); ++k) {
+    const QrePoint& p = thin.points[k];
+    EXPECT_EQ(full.points[k].p.size(), size);
+    if (k == 0 || p.requested || k + 1 == thin.points.size()) {
+      EXPECT_EQ(p.p, full.points[k].p) << k;
+    } else {
+      dropped += p.p.empty() ? 1 : 0;
+    }
+  }
+  EXPECT_GT(dropped, 10);
+}
+
 TEST(Logit, TheBranchPassesTurningPoints) {
   // The paper's 5-vehicle example: lambda rises, falls back and rises again (two turns of
   // the branch) before the branch selects a pure NE.
