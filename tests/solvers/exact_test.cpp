@@ -184,7 +184,10 @@ TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
     const Game game = testing::paper_game(20, 1500, seed);
     const Result envelope = solve(game, "optimum", milp_options("envelope"));
     Options limited = milp_options("indicator");
-    limited.limits.time_seconds = 0.3;  // its root LP is solved in milliseconds; the search is not
+    // Its root LP takes milliseconds (Release) and the search does not end: the limit only
+    // has to leave the root LP done, also under the sanitizers on a loaded machine (at
+    // 0.3 s one such run stopped inside it and had no root bound).
+    limited.limits.time_seconds = 2;
     const Result indicator = solve(game, "optimum", limited);
     ASSERT_EQ(envelope.status, Status::optimal) << seed;
     const double optimum = evaluate(game, envelope.profile).welfare;
