@@ -85,19 +85,8 @@ class LogitSystem {
   /// J at the last evaluated point into `a` (rows 0..m-1), with its lambda column when
   /// `lambda_column`.
   void add_jacobian(SparseMatrix& a, double lambda, bool lambda_column) const {
-    for (int k = 0; k < n_; ++k) {
-      const auto kk = static_cast<std::size_t>(k);
-      a.add(k, k, 1.0);
-      a.add(k, n_ + owner_[kk], 1.0);
-      if (lambda_column) a.add(k, m_, -u_[kk]);
-      a.add(n_ + owner_[kk], k, p_[kk]);
-    }
-    const std::vector<SlotPair>& pairs = mixed_.slot_pairs();
-    for (std::size_t e = 0; e < pairs.size(); ++e) {
-      const SlotPair pair = pairs[e];
-      a.add(pair.first, pair.second, -lambda * slopes_[e] * p_[slot_index(pair.second)]);
-      a.add(pair.second, pair.first, -lambda * slopes_[e] * p_[slot_index(pair.first)]);
-    }
+    for_each_jacobian_entry(mixed_, owner_, lambda, p_, slopes_, lambda_column ? &u_ : nullptr,
+                            [&](int row, int column, double value) { a.add(row, column, value); });
   }
 
   /// Solves J z = b at the last evaluated point: square, or bordered with the lambda

@@ -214,25 +214,13 @@ bool SlotBlockSolver::solve(const std::vector<double>* u, const std::vector<doub
   for (double v : x) x_max = std::max(x_max, std::abs(v));
   std::vector<double> residual(b.size()), row_size(b.size(), 0.0);
   for (std::size_t k = 0; k < b.size(); ++k) residual[k] = -b[k];
-  const auto add = [&](int row, double coefficient, double value) {
-    residual[at(row)] += coefficient * value;
+  const auto add = [&](int row, int column, double coefficient) {
+    residual[at(row)] += coefficient * x[at(column)];
     row_size[at(row)] += std::abs(coefficient);
   };
-  for (int k = 0; k < n_; ++k) {
-    add(k, 1.0, x[at(k)]);
-    add(k, 1.0, x[at(n_ + owner_[at(k)])]);
-    if (bordered) add(k, -(*u)[at(k)], l);
-    add(n_ + owner_[at(k)], p[at(k)], x[at(k)]);
-  }
-  const std::vector<SlotPair>& pairs = mixed_.slot_pairs();
-  for (std::size_t e = 0; e < pairs.size(); ++e) {
-    const SlotPair pair = pairs[e];
-    const double slope = (*slopes_)[e];
-    add(pair.first, -lambda_ * slope * p[at(pair.second)], x[at(pair.second)]);
-    add(pair.second, -lambda_ * slope * p[at(pair.first)], x[at(pair.first)]);
-  }
+  for_each_jacobian_entry(mixed_, owner_, lambda_, p, *slopes_, bordered ? u : nullptr, add);
   if (bordered) {
-    for (std::size_t k = 0; k < x.size(); ++k) add(m, (*t)[k], x[k]);
+    for (std::size_t k = 0; k < x.size(); ++k) add(m, static_cast<int>(k), (*t)[k]);
   }
   for (std::size_t k = 0; k < b.size(); ++k) {
     if (!(std::abs(residual[k]) <= kBackwardError * (row_size[k] * x_max + std::abs(b[k])))) {

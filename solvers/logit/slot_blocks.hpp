@@ -16,6 +16,32 @@
 
 namespace platoon {
 
+/// Calls visit(row, column, value) for every entry of the Jacobian of H(y, c, lambda)
+/// (logit_path.cpp) at probabilities p with the slopes MixedGame::expected_utilities
+/// gives: rows 0..n-1 the slot equations, n + i player i's normaliser, columns y then c
+/// then, when `u` is given, lambda (column n + players, entries -u). The one statement of
+/// the entries, for the matrix UMFPACK factorises and the residual check alike.
+template <class Visit>
+void for_each_jacobian_entry(const MixedGame& mixed, const std::vector<int>& owner, double lambda,
+                             const std::vector<double>& p, const std::vector<double>& slopes,
+                             const std::vector<double>* u, Visit&& visit) {
+  const int n = mixed.size();
+  const int lambda_column = n + mixed.players();
+  for (int k = 0; k < n; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    visit(k, k, 1.0);
+    visit(k, n + owner[kk], 1.0);
+    if (u != nullptr) visit(k, lambda_column, -(*u)[kk]);
+    visit(n + owner[kk], k, p[kk]);
+  }
+  const std::vector<SlotPair>& pairs = mixed.slot_pairs();
+  for (std::size_t e = 0; e < pairs.size(); ++e) {
+    const SlotPair pair = pairs[e];
+    visit(pair.first, pair.second, -lambda * slopes[e] * p[static_cast<std::size_t>(pair.second)]);
+    visit(pair.second, pair.first, -lambda * slopes[e] * p[static_cast<std::size_t>(pair.first)]);
+  }
+}
+
 /// The Jacobian of H(y, c, lambda) (logit_path.cpp): rows y_k - lambda u_k + c_owner(k)
 /// (k over the flat slots) and sum_k exp(y_k) - 1 (per player), unknowns y, c and, when
 /// bordered, lambda, with one more row t. Not shared between threads.
