@@ -16,17 +16,23 @@ namespace {
 
 class SubgameSearch {
  public:
-  SubgameSearch(const Game& game, const Subgame& sub, StopWatch& watch, std::size_t max_listed)
+  /// With `count_past_list` the search lists max_listed NE and counts the rest; otherwise
+  /// it gives up at the first NE past the list (`overflowed`).
+  SubgameSearch(const Game& game, const Subgame& sub, StopWatch& watch, std::size_t max_listed,
+                bool count_past_list = false)
       : game_(game),
         sub_(sub),
         watch_(watch),
         max_listed_(max_listed),
+        count_past_list_(count_past_list),
         f_(game.marginals(Objective::utility)),
         counts_(static_cast<std::size_t>(sub.slot_span()) * static_cast<std::size_t>(sub.edge_count), 0),
         slot_(static_cast<std::size_t>(sub.size()), -1),
         stay_(static_cast<std::size_t>(sub.size()), 0.0) {}
 
-  /// Fills `out`; false when a limit stopped the search (the watch says which).
+  /// Fills `out`; false when a limit stopped the search (the watch says which) or when
+  /// more than max-listed NE were found (then `overflowed`, and `out` lists the first
+  /// max-listed of them).
   bool run(LocalSet& out) {
     out_ = &out;
     undecided_ = sub_.all;
@@ -187,10 +193,7 @@ class SubgameSearch {
   double least_cost_after(int m, int k) const { return sub_.least_cost(m, k + 1); }
 
   bool at_slot(int k, std::uint64_t waiting) {
-    if (k == sub_.slot_span()) {
-      record();
-      return true;
-    }
+    if (k == sub_.slot_span()) return record();
     const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
     const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
     std::vector<int> free;
@@ -246,7 +249,12 @@ class SubgameSearch {
     return true;
   }
 
-  void record() {
+  bool record() {
+    // Past the list, the frontier counts far faster than one leaf per NE.
+    if (static_cast<std::size_t>(out_->count) >= max_listed_ && !count_past_list_) {
+      overflowed_ = true;
+      return false;
+    }
     LocalEquilibrium e;
     e.slots.resize(static_cast<std::size_t>(sub_.size()));
     for (int m = 0; m < sub_.size(); ++m)
@@ -271,12 +279,18 @@ class SubgameSearch {
     if (e.welfare > out_->best.welfare) out_->best = e;
     if (e.welfare < out_->worst.welfare) out_->worst = e;
     if (out_->listed.size() < max_listed_) out_->listed.push_back(std::move(e));
+    return true;
   }
 
+ public:
+  bool overflowed() const { return overflowed_; }
+
+ private:
   const Game& game_;
   const Subgame& sub_;
   StopWatch& watch_;
   const std::size_t max_listed_;
+  const bool count_past_list_;
   const std::vector<double>& f_;  // f(m + 1) at index m
   std::vector<int> counts_;       // per slot index and local edge
   std::vector<int> slot_;         // per member: slot index, -1 undecided
@@ -289,9 +303,36 @@ class SubgameSearch {
   std::vector<double> off_path_;
   std::vector<double> suffix_;
   LocalSet* out_ = nullptr;
+  bool overflowed_ = false;
 };
 
+/// The sub-game's exact count and its best and worst NE by the frontier program (its
+/// width already checked), into `set`; what `set` lists already stays (the listing search
+/// gave up after max_listed NE), otherwise the best NE stands for the sub-game in listed
+/// products. False when a limit stopped it.
+bool count_over_frontier(const Game& game, const std::vector<int>& group, StopWatch& watch, std::size_t max_listed,
+                         LocalSet& set) {
+  const Subgame sub = make_subgame(game, group, true);
+  FrontierEquilibria counted;
+  if (!count_equilibria(game, sub, watch, counted)) return false;
+  set.count = counted.count.approximate();
+  set.exact = counted.count;
+  if (!counted.count.is_zero()) {
+    set.best = counted.best;
+    set.worst = counted.worst;
+    if (max_listed > 0 && set.listed.empty()) set.listed.push_back(counted.best);
+  }
+  return true;
+}
+
+/// A listed sub-game whose frontier is at most this wide and which has more than
+/// max-listed NE is counted over the frontier once the list is full (widths measured:
+/// 8-12 on the hub day's sub-games, 14-17 on N = 20 in alpha 1500).
+constexpr int kHandOverWidth = 12;
+
 /// Every sub-game searched as far as the limits allow; `stopped` tells whether one was cut.
+/// A listed sub-game with more than max_listed NE is counted over the frontier instead
+/// when its frontier is narrow (kHandOverWidth).
 std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups, StopWatch& watch,
                                       std::size_t max_listed, std::int64_t count_from, Result& result) {
   std::vector<LocalSet> sets(groups.size());
@@ -304,26 +345,25 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
         result.message = frontier_message(game, groups[g].size(), width);
         break;
       }
-      const Subgame sub = make_subgame(game, groups[g], true);
-      FrontierEquilibria counted;
-      if (!count_equilibria(game, sub, watch, counted)) {
+      if (!count_over_frontier(game, groups[g], watch, max_listed, sets[g])) {
         mark_stopped(result, watch);
         break;
-      }
-      LocalSet& set = sets[g];
-      set.count = counted.count.approximate();
-      set.exact = counted.count;
-      if (!counted.count.is_zero()) {
-        set.best = counted.best;
-        set.worst = counted.worst;
-        // Listed products need one NE of every sub-game: the best stands for this one.
-        if (max_listed > 0) set.listed.push_back(counted.best);
       }
       continue;
     }
     const Subgame sub = make_subgame(game, groups[g]);
-    SubgameSearch search(game, sub, watch, max_listed);
-    if (!search.run(sets[g])) mark_stopped(result, watch);
+    // Past the list a narrow frontier counts far faster than the listing, leaf by leaf
+    // (the hub day's 400 trucks: 1.2 s against 64 s); a wide one can be far slower
+    // (N = 20 in alpha 1500, seed 6, width 17: 20 s against 1 s).
+    const bool hand_over = frontier_width(game, groups[g]).width <= kHandOverWidth;
+    SubgameSearch search(game, sub, watch, max_listed, /*count_past_list=*/!hand_over);
+    if (search.run(sets[g])) continue;
+    if (!search.overflowed()) {
+      mark_stopped(result, watch);
+    } else if (!count_over_frontier(game, groups[g], watch, max_listed, sets[g])) {
+      mark_stopped(result, watch);
+      break;
+    }
   }
   return sets;
 }

@@ -575,6 +575,42 @@ TEST(FrontierCount, AgreesWithBruteForceOnRandomAndCrowdedGames) {
   }
 }
 
+TEST(FrontierCount, ListingHandsASubgameWithMoreThanMaxListedToTheFrontier) {
+  // With max-listed 2 every sub-game with a third NE is listed to two and then counted
+  // over the frontier: the count, best and worst must still be brute force's, and the two
+  // listed products the first two a full listing gives.
+  Rng rng(1414);
+  std::vector<Game> games;
+  for (int g = 0; g < 120; ++g) games.push_back(small_game(rng));
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) games.push_back(testing::paper_game(7, 300, seed));
+  Options short_list, long_list;
+  short_list.values.set("max-listed", std::int64_t{2});
+  int handed_over = 0;
+  for (std::size_t g = 0; g < games.size(); ++g) {
+    const Game& game = games[g];
+    const BruteForce truth = brute_force(game);
+    const Result r = solve(game, "enumerate", short_list);
+    ASSERT_EQ(r.status, Status::optimal) << "game " << g;
+    const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
+    EXPECT_EQ(sum.exact_count.text(), std::to_string(truth.equilibria.size())) << "game " << g;
+    double worst = 1e308, best = -1e308;
+    for (const Profile& s : truth.equilibria) {
+      worst = std::min(worst, evaluate(game, s).welfare);
+      best = std::max(best, evaluate(game, s).welfare);
+    }
+    EXPECT_NEAR(sum.best_welfare, best, 1e-9) << "game " << g;
+    EXPECT_NEAR(sum.worst_welfare, worst, 1e-9) << "game " << g;
+    EXPECT_TRUE(truth.equilibria.count(sum.worst)) << "game " << g;
+    const Result listed = solve(game, "enumerate", long_list);
+    const EquilibriumSummary& full = *listed.report_as<EquilibriumSummary>();
+    ASSERT_EQ(sum.equilibria.size(), std::min<std::size_t>(2, full.equilibria.size())) << "game " << g;
+    for (std::size_t k = 0; k < sum.equilibria.size(); ++k)
+      EXPECT_EQ(sum.equilibria[k].profile, full.equilibria[k].profile) << "game " << g << ", NE " << k;
+    if (truth.equilibria.size() > 2) ++handed_over;
+  }
+  EXPECT_GE(handed_over, 20) << "too few games exercise the hand-over";
+}
+
 /// A chain of `blocks` pairs, one sub-game: pair j (to v3 for even j, v4 for odd j) wants
 /// slots j T and j T + 60; the first truck's window is its slot and its partner's, the
 /// second's reaches the next pair's first slot, which chains the pairs. Pairs to different
