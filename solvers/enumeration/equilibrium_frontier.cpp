@@ -335,11 +335,38 @@ class FrontierProgram {
     if (next == free_.size()) return settle(group, waiting, prior, after);
     const int lane = free_[next];
     const std::uint64_t bit = std::uint64_t{1} << lane;
-    if (!choose(next + 1, group, waiting, prior, after)) return false;
-    const bool alive = join(lane);
+    // High in the tree of choices, a member left waiting that no later slot can satisfy
+    // any more ends the branch: with a non-decreasing table more joiners only raise what
+    // it passes up here and take away partners later (kPruneDepth: below it the checks
+    // would cost more than the few settles they save: 6 measured best of 1-12 on the hub
+    // day, 1.3-1.5 times faster than none).
+    const bool prune = game_.saving_nondecreasing() && free_.size() - next > kPruneDepth;
+    if (!(prune && unsatisfiable(lane, waiting, after)) && !choose(next + 1, group, waiting, prior, after))
+      return false;
+    bool alive = join(lane);
+    if (alive && prune) {
+      for (std::size_t j = 0; j < next && alive; ++j) {
+        const int other = free_[j];
+        if (((group >> other) & 1) == 0) alive = !unsatisfiable(other, waiting & ~bit, after);
+      }
+    }
     const bool ok = !alive || choose(next + 1, group | bit, waiting & ~bit, prior, after);
     leave(lane);
     return ok;
+  }
+
+  static constexpr std::size_t kPruneDepth = 6;
+
+  /// Whether the member on `lane`, waiting past this slot with the group chosen so far,
+  /// can no longer leave at a utility within the tolerance of the best it passed up (as
+  /// settle's test, with every lane in `waiting` still free later: a relaxation).
+  bool unsatisfiable(int lane, std::uint64_t waiting, const Layer& after) {
+    prepare_possible(waiting, after.carried());
+    const std::size_t m = member(lane);
+    const double here = utility(m, false);
+    const double number = by_lane_[lane];
+    return least_possible(static_cast<int>(m), true,
+                          [&](double v) { return v >= number && !(here > v + kTolerance); }) == kNone;
   }
 
   /// The slot's group is chosen: check every comparison with this slot, then add the

@@ -1,5 +1,6 @@
 // The exact solvers against a plain brute force over every profile of small games.
 #include <gtest/gtest.h>
+#include <tuple>
 
 #include <algorithm>
 #include <filesystem>
@@ -572,6 +573,29 @@ TEST(FrontierCount, AgreesWithBruteForceOnRandomAndCrowdedGames) {
     if (poa) {
       EXPECT_NEAR(*sum.price_of_anarchy, *poa, 1e-9);
     }
+  }
+}
+
+TEST(FrontierCount, AgreesWithTheListingWhereManyMembersAreFreeAtOnce) {
+  // Dense windows leave more than six members free at a slot, where the program prunes a
+  // member left waiting that no later slot can satisfy: brute force cannot reach these
+  // sizes, the listing search (checked against it above) can.
+  Options counted, listed;
+  counted.values.set("frontier-from", std::int64_t{0});
+  listed.values.set("max-listed", std::int64_t{1000000});
+  for (const auto& [n, alpha, seed] : std::vector<std::tuple<int, double, std::uint64_t>>{
+           {10, 100, 1}, {10, 150, 2}, {11, 200, 3}, {11, 200, 4}, {12, 200, 2}}) {
+    const Game game = testing::paper_game(n, alpha, seed);
+    const Result a = solve(game, "enumerate", counted);
+    const Result b = solve(game, "enumerate", listed);
+    ASSERT_EQ(a.status, Status::optimal);
+    ASSERT_EQ(b.status, Status::optimal);
+    const EquilibriumSummary& x = *a.report_as<EquilibriumSummary>();
+    const EquilibriumSummary& y = *b.report_as<EquilibriumSummary>();
+    EXPECT_EQ(x.exact_count.text(), y.exact_count.text()) << "N = " << n << ", seed " << seed;
+    EXPECT_NEAR(x.best_welfare, y.best_welfare, 1e-9) << "N = " << n << ", seed " << seed;
+    EXPECT_NEAR(x.worst_welfare, y.worst_welfare, 1e-9) << "N = " << n << ", seed " << seed;
+    EXPECT_GE(y.count, 10.0) << "meant to have many NE";
   }
 }
 
