@@ -164,6 +164,35 @@ void BM_ExactAtFifty(benchmark::State& state) {
 }
 BENCHMARK(BM_ExactAtFifty)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
+/// `enumerate` on the 400-truck hub day (t ~ U(0, 86400), +-500 s, seeds 1-5): the exact
+/// NE count, best and worst NE, PoA and PoS of each (10^64 NE on seed 1), where listing
+/// the sub-games' NE one by one took 64 s on seed 1 before they were handed over to the
+/// frontier count.
+void BM_EnumerateHubDay400(benchmark::State& state) {
+  std::vector<Game> games;
+  for (int seed = 1; seed <= 5; ++seed) {
+    GeneratorOptions o;
+    o.vehicles = 400;
+    o.alpha = 86400;
+    o.seed = static_cast<std::uint64_t>(seed);
+    games.emplace_back(generate_instance(o));
+  }
+  Options options;
+  options.limits.time_seconds = 60;
+  double exact = 0, slowest = 0;
+  for (auto _ : state) {
+    exact = slowest = 0;
+    for (const Game& game : games) {
+      const Result r = find_solver("enumerate")->solve(game, options, Hooks{});
+      exact += r.status == Status::optimal ? 1 : 0;
+      slowest = std::max(slowest, r.stats.seconds);
+    }
+  }
+  state.counters["exact"] = exact;
+  state.counters["slowest_s"] = slowest;
+}
+BENCHMARK(BM_EnumerateHubDay400)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
+
 /// Every registered solver on the paper's set-up (alpha 1500, seed 1), over N, with a
 /// 10 s limit per solve (a stopped solve is counted in `limit_reached`); solvers with an
 /// `engine` option once per engine (and the MILP once per formulation).
