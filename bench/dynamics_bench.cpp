@@ -135,32 +135,43 @@ void BM_PaperStudyExact(benchmark::State& state) {
 BENCHMARK(BM_PaperStudyExact)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
 /// W* and max Phi proven at N = 50 (alpha 1500) for seeds 1 to 10, each solve with a 60 s
-/// limit: the total time, the slowest solve and how many were proven.
-void BM_ExactAtFifty(benchmark::State& state) {
+/// limit: the total time, the slowest solve and how many were proven (`optimal`).
+/// The paper's set-up with N vehicles in alpha, seeds 1 to `seeds`.
+std::vector<Game> paper_seeds(int vehicles, double alpha, int seeds) {
   std::vector<Game> games;
-  for (int seed = 1; seed <= 10; ++seed) {
+  for (int seed = 1; seed <= seeds; ++seed) {
     GeneratorOptions o;
-    o.vehicles = 50;
-    o.alpha = 1500;
+    o.vehicles = vehicles;
+    o.alpha = alpha;
     o.seed = static_cast<std::uint64_t>(seed);
     games.emplace_back(generate_instance(o));
   }
+  return games;
+}
+
+/// Each game solved by each of `solvers` with a 60 s limit, every iteration: counters
+/// `optimal` (solves that ended optimal), `solves` and `slowest_s`.
+void solve_each(benchmark::State& state, const std::vector<Game>& games, const std::vector<std::string>& solvers) {
   Options options;
   options.limits.time_seconds = 60;
-  double proven = 0, slowest = 0;
+  double optimal = 0, slowest = 0;
   for (auto _ : state) {
-    proven = slowest = 0;
+    optimal = slowest = 0;
     for (const Game& game : games) {
-      for (const char* name : {"optimum", "potential-max"}) {
+      for (const std::string& name : solvers) {
         const Result r = find_solver(name)->solve(game, options, Hooks{});
-        proven += r.status == Status::optimal ? 1 : 0;
+        optimal += r.status == Status::optimal ? 1 : 0;
         slowest = std::max(slowest, r.stats.seconds);
       }
     }
   }
-  state.counters["proven"] = proven;
-  state.counters["solves"] = 2.0 * static_cast<double>(games.size());
+  state.counters["optimal"] = optimal;
+  state.counters["solves"] = static_cast<double>(solvers.size() * games.size());
   state.counters["slowest_s"] = slowest;
+}
+
+void BM_ExactAtFifty(benchmark::State& state) {
+  solve_each(state, paper_seeds(50, 1500, 10), {"optimum", "potential-max"});
 }
 BENCHMARK(BM_ExactAtFifty)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
@@ -168,29 +179,7 @@ BENCHMARK(BM_ExactAtFifty)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions
 /// NE count, best and worst NE, PoA and PoS of each (10^64 NE on seed 1), where listing
 /// the sub-games' NE one by one took 64 s on seed 1 before they were handed over to the
 /// frontier count.
-void BM_EnumerateHubDay400(benchmark::State& state) {
-  std::vector<Game> games;
-  for (int seed = 1; seed <= 5; ++seed) {
-    GeneratorOptions o;
-    o.vehicles = 400;
-    o.alpha = 86400;
-    o.seed = static_cast<std::uint64_t>(seed);
-    games.emplace_back(generate_instance(o));
-  }
-  Options options;
-  options.limits.time_seconds = 60;
-  double exact = 0, slowest = 0;
-  for (auto _ : state) {
-    exact = slowest = 0;
-    for (const Game& game : games) {
-      const Result r = find_solver("enumerate")->solve(game, options, Hooks{});
-      exact += r.status == Status::optimal ? 1 : 0;
-      slowest = std::max(slowest, r.stats.seconds);
-    }
-  }
-  state.counters["exact"] = exact;
-  state.counters["slowest_s"] = slowest;
-}
+void BM_EnumerateHubDay400(benchmark::State& state) { solve_each(state, paper_seeds(400, 86400, 5), {"enumerate"}); }
 BENCHMARK(BM_EnumerateHubDay400)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
 /// Every registered solver on the paper's set-up (alpha 1500, seed 1), over N, with a

@@ -541,6 +541,21 @@ TEST(ExactCount, EnumerateCountsTheProductOfIndependentSubGames) {
 namespace platoon {
 namespace {
 
+/// The count, the best and the worst NE's W of `sum` are brute force's, and its worst NE
+/// is one of brute force's NE.
+void expect_brute_force_equilibria(const Game& game, const BruteForce& truth, const EquilibriumSummary& sum,
+                                   std::size_t g) {
+  EXPECT_EQ(sum.exact_count.text(), std::to_string(truth.equilibria.size())) << "game " << g;
+  double worst = 1e308, best = -1e308;
+  for (const Profile& s : truth.equilibria) {
+    worst = std::min(worst, evaluate(game, s).welfare);
+    best = std::max(best, evaluate(game, s).welfare);
+  }
+  EXPECT_NEAR(sum.best_welfare, best, 1e-9) << "game " << g;
+  EXPECT_NEAR(sum.worst_welfare, worst, 1e-9) << "game " << g;
+  EXPECT_TRUE(truth.equilibria.count(sum.worst)) << "the worst NE is an NE, game " << g;
+}
+
 TEST(FrontierCount, AgreesWithBruteForceOnRandomAndCrowdedGames) {
   // Every sub-game counted over the frontier (frontier-from 0, lanes reused as windows
   // close): the count, the best and the worst NE must be brute force's, on random trees
@@ -558,17 +573,9 @@ TEST(FrontierCount, AgreesWithBruteForceOnRandomAndCrowdedGames) {
     const Result r = solve(game, "enumerate", counted);
     ASSERT_EQ(r.status, Status::optimal) << "game " << g;
     const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
-    EXPECT_EQ(sum.exact_count.text(), std::to_string(truth.equilibria.size())) << "game " << g;
-    double worst = 1e308, best = -1e308;
-    for (const Profile& s : truth.equilibria) {
-      worst = std::min(worst, evaluate(game, s).welfare);
-      best = std::max(best, evaluate(game, s).welfare);
-    }
-    EXPECT_NEAR(sum.best_welfare, best, 1e-9) << "game " << g;
-    EXPECT_NEAR(sum.worst_welfare, worst, 1e-9) << "game " << g;
+    expect_brute_force_equilibria(game, truth, sum, g);
     EXPECT_TRUE(truth.equilibria.count(r.profile)) << "the best NE is an NE, game " << g;
-    EXPECT_TRUE(truth.equilibria.count(sum.worst)) << "the worst NE is an NE, game " << g;
-    const auto poa = welfare_ratio(truth.optimum, worst);
+    const auto poa = welfare_ratio(truth.optimum, sum.worst_welfare);
     ASSERT_EQ(sum.price_of_anarchy.has_value(), poa.has_value()) << "game " << g;
     if (poa) {
       EXPECT_NEAR(*sum.price_of_anarchy, *poa, 1e-9);
@@ -616,15 +623,7 @@ TEST(FrontierCount, ListingHandsASubgameWithMoreThanMaxListedToTheFrontier) {
     const Result r = solve(game, "enumerate", short_list);
     ASSERT_EQ(r.status, Status::optimal) << "game " << g;
     const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
-    EXPECT_EQ(sum.exact_count.text(), std::to_string(truth.equilibria.size())) << "game " << g;
-    double worst = 1e308, best = -1e308;
-    for (const Profile& s : truth.equilibria) {
-      worst = std::min(worst, evaluate(game, s).welfare);
-      best = std::max(best, evaluate(game, s).welfare);
-    }
-    EXPECT_NEAR(sum.best_welfare, best, 1e-9) << "game " << g;
-    EXPECT_NEAR(sum.worst_welfare, worst, 1e-9) << "game " << g;
-    EXPECT_TRUE(truth.equilibria.count(sum.worst)) << "game " << g;
+    expect_brute_force_equilibria(game, truth, sum, g);
     const Result listed = solve(game, "enumerate", long_list);
     const EquilibriumSummary& full = *listed.report_as<EquilibriumSummary>();
     ASSERT_EQ(sum.equilibria.size(), std::min<std::size_t>(2, full.equilibria.size())) << "game " << g;
