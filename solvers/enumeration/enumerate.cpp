@@ -336,7 +336,19 @@ constexpr int kHandOverWidth = 12;
 std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups, StopWatch& watch,
                                       std::size_t max_listed, std::int64_t count_from, Result& result) {
   std::vector<LocalSet> sets(groups.size());
-  for (std::size_t g = 0; g < groups.size() && result.stop == StopReason::none; ++g) {
+  // Narrow sub-games first: when a limit stops the search it stops in the hardest, and
+  // every one searched before it multiplies the count's lower bound.
+  std::vector<int> widths(groups.size());
+  std::vector<std::size_t> order(groups.size());
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    widths[g] = frontier_width(game, groups[g]).width;
+    order[g] = g;
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return std::pair(widths[a], groups[a].size()) < std::pair(widths[b], groups[b].size());
+  });
+  for (std::size_t at = 0; at < order.size() && result.stop == StopReason::none; ++at) {
+    const std::size_t g = order[at];
     if (static_cast<std::int64_t>(groups[g].size()) >= count_from ||
         static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
       const FrontierWidth width = frontier_width(game, groups[g]);
@@ -355,7 +367,7 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
     // Past the list a narrow frontier counts far faster than the listing, leaf by leaf
     // (the hub day's 400 trucks: 1.2 s against 64 s); a wide one can be far slower
     // (N = 20 in alpha 1500, seed 6, width 17: 20 s against 1 s).
-    const bool hand_over = frontier_width(game, groups[g]).width <= kHandOverWidth;
+    const bool hand_over = widths[g] <= kHandOverWidth;
     SubgameSearch search(game, sub, watch, max_listed, /*count_past_list=*/!hand_over);
     if (search.run(sets[g])) continue;
     if (!search.overflowed()) {

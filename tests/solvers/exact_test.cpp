@@ -1,10 +1,11 @@
 // The exact solvers against a plain brute force over every profile of small games.
 #include <gtest/gtest.h>
-#include <tuple>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <set>
+#include <tuple>
 
 #include "model/evaluation.hpp"
 #include "model/exact_payoffs.hpp"
@@ -506,6 +507,21 @@ TEST(ExactCount, ProductsAreExactPastSixtyFourBits) {
   EXPECT_EQ(zero.text(), "0");
 }
 
+/// Copies 1 to `copies` of `block`, each 100,000 s later than the one before (windows of
+/// different copies never meet), appended to `into`'s vehicles.
+void add_far_copies(Instance& into, const std::vector<Vehicle>& block, int copies) {
+  for (int copy = 1; copy <= copies; ++copy) {
+    for (Vehicle v : block) {
+      v.id += "-" + std::to_string(copy);
+      const double shift = 100000.0 * copy;
+      v.preferred += shift;
+      v.earliest += shift;
+      v.latest += shift;
+      into.vehicles.push_back(v);
+    }
+  }
+}
+
 TEST(ExactCount, EnumerateCountsTheProductOfIndependentSubGames) {
   // Far-apart copies of one small game: the count is the product of the copies' counts.
   const Game one = testing::paper_game(4, 300, 5);
@@ -513,17 +529,7 @@ TEST(ExactCount, EnumerateCountsTheProductOfIndependentSubGames) {
   const double per_copy = single.report_as<EquilibriumSummary>()->count;
   ASSERT_GE(per_copy, 3.0);
   Instance many = one.instance();
-  const std::vector<Vehicle> block = many.vehicles;
-  for (int copy = 1; copy < 60; ++copy) {
-    for (Vehicle v : block) {
-      v.id += "-" + std::to_string(copy);
-      const double shift = 100000.0 * copy;  // windows of different copies never meet
-      v.preferred += shift;
-      v.earliest += shift;
-      v.latest += shift;
-      many.vehicles.push_back(v);
-    }
-  }
+  add_far_copies(many, one.instance().vehicles, 59);
   const Game game(many);
   Options options;
   options.values.set("max-listed", std::int64_t{0});
@@ -533,6 +539,25 @@ TEST(ExactCount, EnumerateCountsTheProductOfIndependentSubGames) {
   for (int copy = 0; copy < 60; ++copy) expected.multiply(static_cast<std::uint64_t>(per_copy));
   EXPECT_EQ(r.report_as<EquilibriumSummary>()->exact_count.text(), expected.text());
   EXPECT_FALSE(expected.fits()) << "the check is meant to pass 2^64";
+}
+
+TEST(ExactCount, AStoppedEnumerationCountsEverySubGameEasierThanTheOneItStoppedIn) {
+  // A dense block of 20 trucks (first in the file, so it holds the smallest vehicle index)
+  // and 30 far-apart copies of a small game: under a node limit the search takes the
+  // narrow copies first, so the count's lower bound is their product, not 1.
+  const Game one = testing::paper_game(4, 300, 5);
+  const double per_copy = find_solver("enumerate")->solve(one, Options{}).report_as<EquilibriumSummary>()->count;
+  ASSERT_GE(per_copy, 3.0);
+  Instance many = testing::paper_game(20, 1500, 6).instance();
+  add_far_copies(many, one.instance().vehicles, 30);
+  const Game game(many);
+  Options options;
+  options.limits.nodes = 50000;  // the copies take a few hundred; the block more than 10^6
+  const Result r = find_solver("enumerate")->solve(game, options);
+  ASSERT_EQ(r.status, Status::limit_reached);
+  // The block's own narrow sub-games may multiply it further; taken in file order the
+  // search stopped in the block before any copy (a bound of at most 150).
+  EXPECT_GE(r.report_as<EquilibriumSummary>()->count, std::pow(per_copy, 30));
 }
 
 }  // namespace
