@@ -515,16 +515,17 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
     summary->exact_decisions = ExactDecisions{};
     keep_exact_equilibria(game, groups, sets, result, *summary->exact_decisions);
   }
-  // A sub-game of a potential game has at least one NE: a stopped search still counts 1.
-  const std::optional<Profile> best =
-      join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result, *summary);
-  if (best) {
-    result.profile = *best;
-  } else {
-    // Only reachable when a limit stopped the search: best response still gives an NE.
+  // A sub-game of a potential game has at least one NE: a stopped search still counts 1,
+  // and best response's NE stands in for the groups it found none of.
+  std::optional<Profile> known;
+  if (result.stop != StopReason::none ||
+      std::any_of(sets.begin(), sets.end(), [](const LocalSet& set) { return set.count == 0; })) {
     StopWatch unlimited(Limits{0, 0, 0}, nullptr);
-    result.profile = sweep_dynamics(game, Objective::utility, unlimited).profile;
+    known = sweep_dynamics(game, Objective::utility, unlimited).profile;
   }
+  const std::optional<Profile> best =
+      join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result, *summary, known ? &*known : nullptr);
+  result.profile = best ? *best : *known;
   // A stopped maximiser's "best known" W* is at least the NE being returned.
   if (!summary->optimum_proven)
     summary->social_optimum = std::max(summary->social_optimum, evaluate(game, result.profile).welfare);
@@ -540,10 +541,11 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
 std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::vector<int>>& groups,
                                        const std::vector<LocalSet>& sets, bool at_least_one, std::size_t max_listed,
                                        const Hooks& hooks, StopWatch& watch, Result& result,
-                                       EquilibriumSummary& summary) {
+                                       EquilibriumSummary& summary, const Profile* known) {
   summary.complete = result.stop == StopReason::none;
   summary.count = 1;
-  bool any_missing = false;
+  bool any_missing = false, stood_in = false;
+  const Evaluation known_evaluation = known != nullptr ? evaluate(game, *known) : Evaluation{};
   Profile best = game.preferred_profile();
   Profile worst = best;
   for (std::size_t g = 0; g < groups.size(); ++g) {
@@ -556,17 +558,28 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
     } else {
       summary.exact_count.multiply(static_cast<std::uint64_t>(factor));
     }
-    if (set.count == 0) {
+    // A stopped search's best and worst are only those it saw: the known NE's restriction
+    // (an NE of the group) may be better or worse, and stands in where none was seen.
+    double known_welfare = 0;
+    const bool use_known = known != nullptr && !summary.complete;
+    if (use_known) {
+      for (int v : groups[g]) known_welfare += known_evaluation.utilities[static_cast<std::size_t>(v)];
+    }
+    if (set.count == 0 && !use_known) {
       any_missing = true;
       continue;
     }
+    stood_in = stood_in || set.count == 0;
+    const bool known_best = set.count == 0 || (use_known && known_welfare > set.best.welfare);
+    const bool known_worst = set.count == 0 || (use_known && known_welfare < set.worst.welfare);
     for (std::size_t k = 0; k < groups[g].size(); ++k) {
-      best[static_cast<std::size_t>(groups[g][k])] = set.best.slots[k];
-      worst[static_cast<std::size_t>(groups[g][k])] = set.worst.slots[k];
+      const auto v = static_cast<std::size_t>(groups[g][k]);
+      best[v] = known_best ? (*known)[v] : set.best.slots[k];
+      worst[v] = known_worst ? (*known)[v] : set.worst.slots[k];
     }
   }
   // Products of listed sub-game NE are NE: list the first max_listed of them.
-  if (!any_missing && max_listed > 0) list_products(game, groups, sets, max_listed, hooks, summary);
+  if (!any_missing && !stood_in && max_listed > 0) list_products(game, groups, sets, max_listed, hooks, summary);
   summary.listed_all = summary.complete && summary.count == static_cast<double>(summary.equilibria.size());
 
   // The best NE is within PoS of W*: a far better incumbent than the cooperative sweep.
@@ -585,6 +598,12 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
   if (summary.complete && optimum.proven) {
     summary.price_of_anarchy = welfare_ratio(optimum.value, summary.worst_welfare);
     summary.price_of_stability = welfare_ratio(optimum.value, summary.best_welfare);
+  } else {
+    // The worst NE's W is at most the worst known's, the best NE's at least the best known's.
+    // W* is at least the best known NE's W, whatever the maximiser had time for.
+    const double optimum_at_least = std::max(optimum.value, summary.best_welfare);
+    if (summary.worst_welfare > 0) summary.price_of_anarchy_at_least = optimum_at_least / summary.worst_welfare;
+    if (summary.best_welfare > 0) summary.price_of_stability_at_most = optimum.bound / summary.best_welfare;
   }
   return best;
 }
@@ -610,6 +629,8 @@ void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& ou
   out["social_optimum_proven"] = optimum_proven;
   out["price_of_anarchy"] = price_of_anarchy ? Json(*price_of_anarchy) : Json(nullptr);
   out["price_of_stability"] = price_of_stability ? Json(*price_of_stability) : Json(nullptr);
+  if (price_of_anarchy_at_least) out["price_of_anarchy_at_least"] = *price_of_anarchy_at_least;
+  if (price_of_stability_at_most) out["price_of_stability_at_most"] = *price_of_stability_at_most;
   if (exact_decisions) {
     out["exact_arithmetic"] = {{"decisions", exact_decisions->decisions},
                                {"fallbacks", exact_decisions->fallbacks},
@@ -643,12 +664,16 @@ void EquilibriumSummary::write_text(const Game&, std::ostream& out) const {
   out << "W*       " << format_number(social_optimum) << " $" << (optimum_proven ? "" : " (best known, not proven)")
       << "\n";
   if (!worst.empty()) {
-    out << "best NE  W = " << format_number(best_welfare) << " $, worst NE W = " << format_number(worst_welfare)
-        << " $\n";
+    out << "best NE  W = " << format_number(best_welfare) << " $, worst NE W = " << format_number(worst_welfare) << " $"
+        << (complete ? "" : " (the best and worst known)") << "\n";
   }
   auto ratio = [](const std::optional<double>& r) { return r ? format_number(*r) : std::string("not known"); };
   out << "PoA      " << ratio(price_of_anarchy) << ", PoS " << ratio(price_of_stability)
       << (complete && optimum_proven ? "" : " (given only when every NE was seen and W* is proven)") << "\n";
+  if (price_of_anarchy_at_least || price_of_stability_at_most) {
+    out << "bounds   PoA >= " << ratio(price_of_anarchy_at_least) << ", PoS <= " << ratio(price_of_stability_at_most)
+        << " (from the best and worst NE known)\n";
+  }
   if (exact_decisions) {
     out << "exact    " << exact_decisions->decisions << " NE decisions, " << exact_decisions->fallbacks
         << " in rationals (near-ties), " << exact_decisions->dropped << " NE within the tolerance only, dropped\n";

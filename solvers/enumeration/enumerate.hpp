@@ -37,6 +37,11 @@ class EquilibriumSummary : public SolverReport {
   /// Exact only when complete and W* proven; absent otherwise (never a partial ratio).
   std::optional<double> price_of_anarchy;
   std::optional<double> price_of_stability;
+  /// Where those are absent but an NE of every sub-game is known: PoA >= W* (best known) /
+  /// the worst known NE's W, PoS <= W*'s proven bound / the best known NE's W, each where
+  /// its denominator is positive. Bounds, however the search was stopped.
+  std::optional<double> price_of_anarchy_at_least;
+  std::optional<double> price_of_stability_at_most;
   std::optional<ExactDecisions> exact_decisions;  ///< with arithmetic exact
 
   void write_json(const Game& game, nlohmann::ordered_json& solution) const override;
@@ -71,10 +76,13 @@ struct LocalSet {
 /// PoA and PoS, into `summary`; `result` gets W*'s limit if one stopped it. A stopped group
 /// counts at least 1 when `at_least_one` (true in a potential game). Returns the best NE,
 /// or nullopt when some group has none.
+/// With `known` (an NE of the whole game), a stopped group with no NE found stands in for
+/// the best and the worst by known's slots: the summary then has an NE of the whole game
+/// and the bounds on PoA and PoS (products are listed only from searched groups).
 std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::vector<int>>& groups,
                                        const std::vector<LocalSet>& sets, bool at_least_one, std::size_t max_listed,
                                        const Hooks& hooks, StopWatch& watch, Result& result,
-                                       EquilibriumSummary& summary);
+                                       EquilibriumSummary& summary, const Profile* known = nullptr);
 
 /// `enumerate`: splits the game into independent sub-games (their NE sets multiply) and
 /// searches each over its slots in time order: at each slot a subset of the members whose

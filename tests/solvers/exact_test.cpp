@@ -541,6 +541,36 @@ TEST(ExactCount, EnumerateCountsTheProductOfIndependentSubGames) {
   EXPECT_FALSE(expected.fits()) << "the check is meant to pass 2^64";
 }
 
+TEST(ExactCount, AStoppedEnumerationBoundsThePriceOfAnarchyAndOfStability) {
+  // Stopped inside a dense block, enumerate still returns an NE and bounds PoA from below
+  // and PoS from above; the complete run's PoA and PoS must lie within them.
+  Instance many = testing::paper_game(14, 600, 5).instance();
+  add_far_copies(many, testing::paper_game(4, 300, 5).instance().vehicles, 5);
+  const Game game(many);
+  const Result full = find_solver("enumerate")->solve(game, Options{});
+  ASSERT_EQ(full.status, Status::optimal);
+  const EquilibriumSummary& truth = *full.report_as<EquilibriumSummary>();
+  ASSERT_TRUE(truth.price_of_anarchy && truth.price_of_stability);
+  int stopped = 0;
+  for (std::int64_t nodes : {2000, 20000, 200000}) {
+    Options options;
+    options.limits.nodes = nodes;
+    const Result r = find_solver("enumerate")->solve(game, options);
+    if (r.status == Status::optimal) continue;
+    ++stopped;
+    const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
+    for (int i = 0; i < game.vehicle_count(); ++i)
+      EXPECT_LE(plain_best_response(game, r.profile, i, Objective::utility).gain, kTolerance) << nodes;
+    ASSERT_TRUE(sum.price_of_anarchy_at_least.has_value()) << nodes;
+    EXPECT_LE(*sum.price_of_anarchy_at_least, *truth.price_of_anarchy + 1e-9) << nodes;
+    EXPECT_GE(*sum.price_of_anarchy_at_least, 1.0 - 1e-9) << nodes;
+    if (sum.price_of_stability_at_most) EXPECT_GE(*sum.price_of_stability_at_most, *truth.price_of_stability - 1e-9);
+    EXPECT_LE(sum.worst_welfare, truth.best_welfare + 1e-9) << nodes;
+    EXPECT_GE(sum.worst_welfare, truth.worst_welfare - 1e-9) << nodes;
+  }
+  EXPECT_GE(stopped, 2) << "the limits are meant to stop the search";
+}
+
 TEST(ExactCount, AStoppedEnumerationCountsEverySubGameEasierThanTheOneItStoppedIn) {
   // A dense block of 20 trucks (first in the file, so it holds the smallest vehicle index)
   // and 30 far-apart copies of a small game: under a node limit the search takes the
