@@ -41,6 +41,7 @@ class SubgameSearch {
     prepare_pairs();
     return at_slot(0, 0);
   }
+  bool overflowed() const { return overflowed_; }
 
  private:
   int* counts_at(int k) {
@@ -282,10 +283,6 @@ class SubgameSearch {
     return true;
   }
 
- public:
-  bool overflowed() const { return overflowed_; }
-
- private:
   const Game& game_;
   const Subgame& sub_;
   StopWatch& watch_;
@@ -338,23 +335,22 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
   std::vector<LocalSet> sets(groups.size());
   // Narrow sub-games first: when a limit stops the search it stops in the hardest, and
   // every one searched before it multiplies the count's lower bound.
-  std::vector<int> widths(groups.size());
+  std::vector<FrontierWidth> widths(groups.size());
   std::vector<std::size_t> order(groups.size());
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    widths[g] = frontier_width(game, groups[g]).width;
+    widths[g] = frontier_width(game, groups[g]);
     order[g] = g;
   }
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return std::pair(widths[a], groups[a].size()) < std::pair(widths[b], groups[b].size());
+    return std::pair(widths[a].width, groups[a].size()) < std::pair(widths[b].width, groups[b].size());
   });
   for (std::size_t at = 0; at < order.size() && result.stop == StopReason::none; ++at) {
     const std::size_t g = order[at];
     if (static_cast<std::int64_t>(groups[g].size()) >= count_from ||
         static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
-      const FrontierWidth width = frontier_width(game, groups[g]);
-      if (width.width > kMaxFrontier) {
+      if (widths[g].width > kMaxFrontier) {
         result.stop = StopReason::size_cap;
-        result.message = frontier_message(game, groups[g].size(), width);
+        result.message = frontier_message(game, groups[g].size(), widths[g]);
         break;
       }
       if (!count_over_frontier(game, groups[g], watch, max_listed, sets[g])) {
@@ -367,7 +363,7 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
     // Past the list a narrow frontier counts far faster than the listing, leaf by leaf
     // (the hub day's 400 trucks: 1.2 s against 64 s); a wide one can be far slower
     // (N = 20 in alpha 1500, seed 6, width 17: 20 s against 1 s).
-    const bool hand_over = widths[g] <= kHandOverWidth;
+    const bool hand_over = widths[g].width <= kHandOverWidth;
     SubgameSearch search(game, sub, watch, max_listed, /*count_past_list=*/!hand_over);
     if (search.run(sets[g])) continue;
     if (!search.overflowed()) {
