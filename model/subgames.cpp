@@ -44,25 +44,23 @@ namespace platoon {
 namespace {
 
 /// Members by first slot, then by index.
-std::vector<int> by_first_slot(const Game& game, const std::vector<int>& members) {
-  std::vector<int> order(members.size());
+std::vector<int> by_first_slot(const std::vector<SlotRange>& windows) {
+  std::vector<int> order(windows.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return game.first_slot(members[static_cast<std::size_t>(a)]) <
-           game.first_slot(members[static_cast<std::size_t>(b)]);
+    return windows[static_cast<std::size_t>(a)].first < windows[static_cast<std::size_t>(b)].first;
   });
   return order;
 }
 
 /// Interval colouring in order of first slot: each member takes the lowest lane whose
 /// last member's window has closed, which uses exactly the frontier's width of lanes.
-std::vector<int> assign_lanes(const Game& game, const std::vector<int>& members, const std::vector<int>& order,
-                              int& width) {
-  std::vector<int> lane(members.size(), -1);
+std::vector<int> assign_lanes(const std::vector<SlotRange>& windows, const std::vector<int>& order, int& width) {
+  std::vector<int> lane(windows.size(), -1);
   std::vector<int> lane_last;  // per lane, the last slot of its current member
   width = 0;
   for (int m : order) {
-    const int first = game.first_slot(members[static_cast<std::size_t>(m)]);
+    const int first = windows[static_cast<std::size_t>(m)].first;
     int chosen = -1;
     for (std::size_t l = 0; l < lane_last.size() && chosen < 0; ++l) {
       if (lane_last[l] < first) chosen = static_cast<int>(l);
@@ -71,7 +69,7 @@ std::vector<int> assign_lanes(const Game& game, const std::vector<int>& members,
       chosen = static_cast<int>(lane_last.size());
       lane_last.push_back(0);
     }
-    lane_last[static_cast<std::size_t>(chosen)] = game.last_slot(members[static_cast<std::size_t>(m)]);
+    lane_last[static_cast<std::size_t>(chosen)] = windows[static_cast<std::size_t>(m)].last;
     lane[static_cast<std::size_t>(m)] = chosen;
   }
   width = static_cast<int>(lane_last.size());
@@ -80,13 +78,24 @@ std::vector<int> assign_lanes(const Game& game, const std::vector<int>& members,
 
 }  // namespace
 
+std::vector<SlotRange> action_ranges(const Game& game, const std::vector<int>& members) {
+  std::vector<SlotRange> out;
+  out.reserve(members.size());
+  for (int i : members) out.push_back({game.first_slot(i), game.last_slot(i)});
+  return out;
+}
+
 FrontierWidth frontier_width(const Game& game, const std::vector<int>& members) {
+  return frontier_width(action_ranges(game, members));
+}
+
+FrontierWidth frontier_width(const std::vector<SlotRange>& windows) {
   // +1 where a window opens, -1 after it closes; the running sum is the frontier.
   std::vector<std::pair<int, int>> events;
-  events.reserve(2 * members.size());
-  for (int i : members) {
-    events.emplace_back(game.first_slot(i), 1);
-    events.emplace_back(game.last_slot(i) + 1, -1);
+  events.reserve(2 * windows.size());
+  for (const SlotRange& w : windows) {
+    events.emplace_back(w.first, 1);
+    events.emplace_back(w.last + 1, -1);
   }
   std::sort(events.begin(), events.end());
   FrontierWidth out;
@@ -105,19 +114,24 @@ std::string frontier_message(const Game& game, std::size_t members, const Fronti
 }
 
 Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle) {
+  return make_subgame(game, members, recycle, action_ranges(game, members));
+}
+
+Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle,
+                     const std::vector<SlotRange>& windows) {
   Subgame sub;
   sub.vehicles = members;
   sub.first_slot = game.slot_count();
-  for (int i : members) {
-    sub.first_slot = std::min(sub.first_slot, game.first_slot(i));
-    sub.last_slot = std::max(sub.last_slot, game.last_slot(i));
+  for (const SlotRange& w : windows) {
+    sub.first_slot = std::min(sub.first_slot, w.first);
+    sub.last_slot = std::max(sub.last_slot, w.last);
   }
   const std::size_t n = members.size();
   const std::size_t span = static_cast<std::size_t>(sub.slot_span());
-  sub.by_start = by_first_slot(game, members);
+  sub.by_start = by_first_slot(windows);
   sub.recycled = recycle || n > static_cast<std::size_t>(kMaxSubgameVehicles);
   if (sub.recycled) {
-    sub.lane = assign_lanes(game, members, sub.by_start, sub.width);
+    sub.lane = assign_lanes(windows, sub.by_start, sub.width);
   } else {
     sub.lane.resize(n);
     std::iota(sub.lane.begin(), sub.lane.end(), 0);
@@ -153,8 +167,8 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members, bool rec
   std::vector<std::vector<int>> present(span);
   for (std::size_t k = 0; k < n; ++k) {
     const int i = members[k];
-    const int lo = game.first_slot(i) - sub.first_slot;
-    const int hi = game.last_slot(i) - sub.first_slot;
+    const int lo = windows[k].first - sub.first_slot;
+    const int hi = windows[k].last - sub.first_slot;
     const std::uint64_t bit = std::uint64_t{1} << sub.lane[k];
     sub.all |= bit;
     sub.window_first.push_back(lo);

@@ -111,6 +111,13 @@ inline constexpr int kMaxFrontier = 64;
 /// Largest sub-game whose lanes can be its members (one bit per member).
 inline constexpr int kMaxSubgameVehicles = 64;
 
+/// A member's window as global slots, first to last.
+struct SlotRange {
+  int first, last;
+};
+/// The members' action sets S_i.
+std::vector<SlotRange> action_ranges(const Game& game, const std::vector<int>& members);
+
 /// The frontier's width of `members` (the most windows that hold one slot) and the first
 /// slot where it is reached.
 struct FrontierWidth {
@@ -118,6 +125,7 @@ struct FrontierWidth {
   int slot = 0;
 };
 FrontierWidth frontier_width(const Game& game, const std::vector<int>& members);
+FrontierWidth frontier_width(const std::vector<SlotRange>& windows);
 
 /// The one message for a sub-game whose frontier is wider than kMaxFrontier.
 std::string frontier_message(const Game& game, std::size_t members, const FrontierWidth& width);
@@ -128,5 +136,9 @@ std::string subgame_size_message(std::size_t members);
 /// at most kMaxSubgameVehicles of them and `recycle` is false; otherwise lanes are reused
 /// as windows close, and the frontier must be at most kMaxFrontier wide.
 Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle = false);
+/// The same with member k's window narrowed to windows[k] (inside S_i): the search over a
+/// neighbourhood of a profile, where the members held fixed get their own slot alone.
+Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle,
+                     const std::vector<SlotRange>& windows);
 
 }  // namespace platoon

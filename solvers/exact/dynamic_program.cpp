@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <optional>
@@ -31,6 +32,14 @@ constexpr int kPriceIterations = 300;
 constexpr std::size_t kBeamWidth = 50;
 constexpr double kBeamSlack = 0.002;
 constexpr std::int64_t kBeamNodesPerSlot = 10000;
+/// The incumbent's neighbourhood search (reoptimise_neighbourhoods): how many members are
+/// set free at once, in rounds of growing size (small ones are cheap and make the large
+/// ones' start better), and the transitions one neighbourhood's program may try. Measured
+/// on the hub days (1,000 trucks, ±500 and ±1,800 s): up to 40 every W* and max Phi of
+/// seven days proven, up to 20 not; a budget of 20,000 leaves one unproven, 200,000 is
+/// slower than 100,000.
+constexpr std::array<int, 3> kNeighbourhoods{10, 20, 40};
+constexpr std::int64_t kNeighbourhoodNodes = 100000;
 
 /// The reachable waiting sets after one slot.
 using Layer = StateTable<Reached>;
@@ -83,10 +92,13 @@ class SubgameProgram {
   /// bound() still holds.
   bool run(std::vector<int>& best, double& value, std::string& where) {
     double floor = incumbent(best);
-    // Where the program is large, the same program kept to its most promising states
-    // first: a far better incumbent than local moves find, which the exact pass then
-    // needs to beat (a chain of hundreds prunes little against a poor one).
-    if (priced_ && !beam_search(best, floor)) {
+    // Where the program is large, a far better incumbent than one-member moves find
+    // first, which the exact pass then needs to beat (a chain of hundreds prunes little
+    // against a poor one): neighbourhoods solved exactly, then, while the bound is not
+    // reached, the same program kept to its most promising states.
+    const bool found = !priced_ || nested_ ||
+                       (reoptimise_neighbourhoods(best, floor) && (!below_bound(floor) || beam_search(best, floor)));
+    if (!found) {
       where = " (while looking for an incumbent in a sub-game of " + std::to_string(sub_.size()) + " vehicles)";
       return false;
     }
@@ -121,19 +133,19 @@ class SubgameProgram {
     layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
     // Dense windows make even a narrow beam costly: past its budget of transitions the
     // exact pass starts from what the local moves found.
-    beam_budget_ = watch_.nodes() + kBeamNodesPerSlot * sub_.slot_span();
+    node_budget_ = watch_.nodes() + kBeamNodesPerSlot * sub_.slot_span();
     double promise = 1e308;  // the best value plus bound of the layer before
     for (int k = 0; k < sub_.slot_span(); ++k) {
       const double slack = kBeamSlack * std::max(1.0, std::abs(promise));
       const bool expanded =
           expand_slot(k, promise < 1e307 ? std::max(floor - margin, promise - slack) : floor - margin);
-      if (!expanded || watch_.nodes() > beam_budget_) {
-        beam_budget_ = 0;
+      if (!expanded || watch_.nodes() > node_budget_) {
+        node_budget_ = 0;
         return expanded || watch_.reason() == StopReason::none;
       }
       if (k + 1 < sub_.slot_span()) promise = keep_most_promising(k);
     }
-    beam_budget_ = 0;
+    node_budget_ = 0;
     const Reached* final = layers_.back().find(0);
     if (final == nullptr) return true;
     std::vector<int> found = best;
@@ -144,6 +156,106 @@ class SubgameProgram {
       best = std::move(found);
     }
     return true;
+  }
+
+  /// Large-neighbourhood search: members consecutive by window start (kNeighbourhoods of
+  /// them) are set free, everyone else held at their slots in `best`, and that neighbourhood is solved
+  /// exactly by this program (members held at slots outside the free windows are left out:
+  /// they share no slot with the free ones). Where windows are wide a platoon's best shape
+  /// needs many members to move at once, which neither one-member moves nor a beam cut to
+  /// 50 states find (the ±1,800 s hub day: best response's NE 4.6 % below W*). Raises
+  /// `floor` and `best`; false when a limit stopped it.
+  bool reoptimise_neighbourhoods(std::vector<int>& best, double& floor) {
+    const int n = sub_.size();
+    // A neighbourhood is solved again only when a slot its windows hold has changed hands
+    // since it was last solved: `touched` holds, per slot, the last solve that moved a
+    // member from or to it.
+    std::vector<int> touched(static_cast<std::size_t>(sub_.slot_span()), -1);
+    int solves = 0;
+    for (int size : kNeighbourhoods) {
+      // A neighbourhood of everyone is the exact pass itself.
+      if (n <= size || !below_bound(floor)) break;
+      std::vector<std::pair<int, int>> members;  // by_start ranges
+      for (int begin = 0; begin == 0 || begin + size / 2 < n; begin += size / 2)
+        members.emplace_back(begin, std::min(n, begin + size));
+      std::vector<int> solved_at(members.size(), -1);
+      for (bool again = true; again && below_bound(floor);) {
+        again = false;
+        for (std::size_t j = 0; j < members.size(); ++j) {
+          if (watch_.should_stop()) return false;
+          const auto [lo, hi] = window_span(members[j].first, members[j].second);
+          if (solved_at[j] >= 0 && *std::max_element(touched.begin() + lo, touched.begin() + hi + 1) <= solved_at[j])
+            continue;
+          solved_at[j] = ++solves;
+          const double gain = reoptimise(best, members[j].first, members[j].second, lo, hi, solves, touched);
+          if (gain > 0) {
+            floor += gain;
+            again = true;
+          }
+        }
+      }
+    }
+    floor = value_of(best);
+    return !watch_.should_stop();
+  }
+
+  /// Whether `floor` is still below the relaxation's bound (beyond rounding).
+  bool below_bound(double floor) const { return floor < bound() - 1e-9 * std::max(1.0, std::abs(floor)); }
+
+  /// The slot indices the windows of members by_start[begin..end) cover, first and last.
+  std::pair<int, int> window_span(int begin, int end) const {
+    int lo = sub_.slot_span();
+    int hi = -1;
+    for (int j = begin; j < end; ++j) {
+      const int m = sub_.by_start[static_cast<std::size_t>(j)];
+      lo = std::min(lo, sub_.window_start(m));
+      hi = std::max(hi, sub_.window_end(m));
+    }
+    return {lo, hi};
+  }
+
+  /// One neighbourhood of reoptimise_neighbourhoods: members by_start[begin..end) free in
+  /// the slot indices [lo, hi]. Returns what its exact solution gains over `best` (and
+  /// writes it there, marking the slots that changed hands with `solve`, when positive).
+  double reoptimise(std::vector<int>& best, int begin, int end, int lo, int hi, int solve, std::vector<int>& touched) {
+    std::vector<char> free(static_cast<std::size_t>(sub_.size()), 0);
+    for (int j = begin; j < end; ++j) free[static_cast<std::size_t>(sub_.by_start[static_cast<std::size_t>(j)])] = 1;
+    std::vector<int> local;  // members of sub_ in the neighbourhood's game, ascending
+    std::vector<int> vehicles;
+    std::vector<SlotRange> windows;
+    std::vector<int> slots;
+    for (int m = 0; m < sub_.size(); ++m) {
+      const int slot = best[static_cast<std::size_t>(m)];
+      const bool inside = lo <= slot - sub_.first_slot && slot - sub_.first_slot <= hi;
+      if (!free[static_cast<std::size_t>(m)] && !inside) continue;
+      local.push_back(m);
+      vehicles.push_back(sub_.vehicles[static_cast<std::size_t>(m)]);
+      windows.push_back(free[static_cast<std::size_t>(m)]
+                            ? SlotRange{sub_.first_slot + sub_.window_start(m), sub_.first_slot + sub_.window_end(m)}
+                            : SlotRange{slot, slot});
+      slots.push_back(slot);
+    }
+    if (frontier_width(windows).width > kMaxFrontier) return 0;
+    const Subgame neighbourhood = make_subgame(game_, vehicles, true, windows);
+    std::size_t stored = 0;
+    SubgameProgram program(game_, neighbourhood, h_, watch_, stored, pricing_from_);
+    program.nested_ = true;
+    program.node_budget_ = watch_.nodes() + kNeighbourhoodNodes;
+    const double before = program.value_of(slots);
+    double value = before;
+    std::string where;
+    // A neighbourhood's program stopped by its budget keeps the incumbent it had.
+    const bool solved = program.run(slots, value, where);
+    if (!solved) value = program.value_of(slots);
+    if (value <= before + 1e-9 * std::max(1.0, std::abs(before))) return 0;
+    for (std::size_t j = 0; j < local.size(); ++j) {
+      int& slot = best[static_cast<std::size_t>(local[j])];
+      if (slot == slots[j]) continue;
+      touched[static_cast<std::size_t>(slot - sub_.first_slot)] = solve;
+      touched[static_cast<std::size_t>(slots[j] - sub_.first_slot)] = solve;
+      slot = slots[j];
+    }
+    return value - before;
   }
 
   /// Cuts layer k to the kBeamWidth states whose value plus bound on the rest is highest.
@@ -198,7 +310,12 @@ class SubgameProgram {
     relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
       std::vector<int> repaired(slot_of.size());
       for (std::size_t m = 0; m < slot_of.size(); ++m) {
-        repaired[m] = slot_of[m] >= 0 ? sub_.first_slot + slot_of[m] : game_.preferred_slot(sub_.vehicles[m]);
+        // A member no slot chose keeps its preferred slot (or, where its window was
+        // narrowed to a neighbourhood's, the nearest it has).
+        const int k = static_cast<int>(m);
+        const int preferred = std::clamp(game_.preferred_slot(sub_.vehicles[m]) - sub_.first_slot, sub_.window_start(k),
+                                         sub_.window_end(k));
+        repaired[m] = sub_.first_slot + (slot_of[m] >= 0 ? slot_of[m] : preferred);
       }
       const double v = value_of(repaired);
       if (v > floor) {
@@ -340,7 +457,7 @@ class SubgameProgram {
 
   bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, Rest rest) {
     if (next == free_.size()) {
-      if (watch_.count_node() || (beam_budget_ > 0 && watch_.nodes() > beam_budget_)) return false;
+      if (watch_.count_node() || (node_budget_ > 0 && watch_.nodes() > node_budget_)) return false;
       const double value = base_ + group;
       // Growing briefly holds the old table and the new one: ask before it grows.
       // and a growth of millions of states takes long: not after the deadline.
@@ -451,7 +568,8 @@ class SubgameProgram {
   std::size_t& stored_;
   const double pricing_from_;
   bool priced_ = false;
-  std::int64_t beam_budget_ = 0;  // while the beam search runs: the node count it stops at
+  bool nested_ = false;           // a neighbourhood's program: no neighbourhood search of its own
+  std::int64_t node_budget_ = 0;  // while the beam search or a neighbourhood runs: the node count it stops at
   std::uint64_t cuts_ = 0;        // internal nodes of the choices, for the limit checks
   std::vector<int> counts_;
   std::optional<SlotRelaxation> relaxation_;
