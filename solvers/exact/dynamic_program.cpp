@@ -96,12 +96,10 @@ class SubgameProgram {
     // first, which the exact pass then needs to beat (a chain of hundreds prunes little
     // against a poor one): neighbourhoods solved exactly, then, while the bound is not
     // reached, the same program kept to its most promising states.
-    const bool found = !priced_ || nested_ ||
-                       (reoptimise_neighbourhoods(best, floor) && (!below_bound(floor) || beam_search(best, floor)));
-    if (!found) {
-      where = " (while looking for an incumbent in a sub-game of " + std::to_string(sub_.size()) + " vehicles)";
-      return false;
-    }
+    const bool large = priced_ && !nested_;
+    if (large && !reoptimise_neighbourhoods(best, floor)) return incumbent_stopped(where);
+    if (!exact_pass_) return false;
+    if (large && below_bound(floor) && !beam_search(best, floor)) return incumbent_stopped(where);
     value = floor;
     const double margin = 1e-9 * std::max(1.0, std::abs(floor));
     start_ = Layer{};
@@ -286,6 +284,15 @@ class SubgameProgram {
     for (std::uint64_t present : sub_.in_window) total += std::ldexp(1.0, std::popcount(present));
     return total;
   }
+
+  /// run()'s answer where a limit stopped the search for an incumbent.
+  bool incumbent_stopped(std::string& where) const {
+    where = " (while looking for an incumbent in a sub-game of " + std::to_string(sub_.size()) + " vehicles)";
+    return false;
+  }
+
+  /// Whether run() goes on past the neighbourhood search (DpSettings::exact_pass).
+  void set_exact_pass(bool on) { exact_pass_ = on; }
 
   /// A proven upper bound on the sub-game's objective (once run() has started).
   double bound() const { return relaxation_ ? relaxation_->total_bound() : 1e308; }
@@ -569,6 +576,7 @@ class SubgameProgram {
   const double pricing_from_;
   bool priced_ = false;
   bool nested_ = false;           // a neighbourhood's program: no neighbourhood search of its own
+  bool exact_pass_ = true;        // false: run() stops after the neighbourhood search
   std::int64_t node_budget_ = 0;  // while the beam search or a neighbourhood runs: the node count it stops at
   std::uint64_t cuts_ = 0;        // internal nodes of the choices, for the limit checks
   std::vector<int> counts_;
@@ -607,6 +615,7 @@ double solve_subgame(const Game& game, const std::vector<int>& members, const st
                      const DpSettings& settings, std::vector<int>& best, bool& solved, std::string& where) {
   const Subgame sub = make_subgame(game, members, static_cast<int>(members.size()) >= settings.frontier_from);
   SubgameProgram program(game, sub, marginal, watch, stored, settings.pricing_from);
+  program.set_exact_pass(settings.exact_pass);
   for (const Profile& profile : known) {
     std::vector<int> slots = restrict_to(profile, members);
     if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);

@@ -20,6 +20,9 @@ struct DpSettings {
   /// Sub-games of at least this many vehicles get lanes reused as windows close (above 64
   /// always); tests set 0 to check the reuse on games brute force can solve.
   int frontier_from = 65;
+  /// False stops each sub-game's program after the neighbourhood search that starts its
+  /// incumbent (not proven): tests check that search's profile alone.
+  bool exact_pass = true;
 };
 
 /// The dynamic program: the game is split into independent sub-games, and each is solved

@@ -11,6 +11,7 @@
 #include "model/exact_payoffs.hpp"
 #include "model/game_state.hpp"
 #include "model/subgames.hpp"
+#include "solvers/best_response/best_response.hpp"
 #include "solvers/enumeration/enumerate.hpp"
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
@@ -384,6 +385,75 @@ TEST(Exact, PricedAndPlainProgramsAgreeBeyondBruteForce) {
       EXPECT_NEAR(objective == ExactObjective::welfare ? ev.welfare : ev.potential, priced.value, 1e-9) << "game " << g;
     }
   }
+}
+
+TEST(Exact, TheIncumbentIsOptimalInEveryNeighbourhoodOfTenConsecutiveMembers) {
+  // The program's incumbent alone (no exact pass), on chains of 14 to 22 trucks in narrow
+  // windows: every block of ten members consecutive by first slot (the neighbourhood
+  // search's smallest, at every fifth member), searched by brute force with the others
+  // held, gains nothing over it; and it is at least as good as both sweeps' outcomes.
+  DpSettings incumbent_only{0, 65};
+  incumbent_only.exact_pass = false;
+  StopWatch watch(Limits{}, nullptr);
+  int blocks = 0;
+  int improved_on_sweeps = 0;
+  Rng rng(31);
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    GeneratorOptions o;
+    o.vehicles = 14 + static_cast<int>(seed % 9);
+    o.seed = seed;
+    // The paper's trucks, destinations and tables, but one unbroken chain: a truck every
+    // 30 to 40 s, each window holding its neighbours' times and at most one more.
+    Instance instance = generate_instance(o);
+    double t = 0;
+    for (Vehicle& v : instance.vehicles) {
+      t += rng.uniform(30, 40);
+      v.preferred = t;
+      v.earliest = t - 45;
+      v.latest = t + 45;
+    }
+    const Game game(std::move(instance));
+    for (ExactObjective objective : {ExactObjective::welfare, ExactObjective::potential}) {
+      const auto value = [&](const Profile& s) {
+        const Evaluation ev = evaluate(game, s);
+        return objective == ExactObjective::welfare ? ev.welfare : ev.potential;
+      };
+      const Maximum found = maximise(game, objective, watch, nullptr, incumbent_only);
+      game.check_profile(found.profile);
+      const double sweeps = std::max(value(sweep_dynamics(game, Objective::utility, watch).profile),
+                                     value(sweep_dynamics(game, Objective::welfare, watch).profile));
+      EXPECT_GE(found.value, sweeps - 1e-9) << "seed " << seed;
+      if (found.value > sweeps + 1e-6) ++improved_on_sweeps;
+      for (const std::vector<int>& members : independent_subgames(game)) {
+        if (members.size() <= 10) continue;
+        std::vector<int> order = members;  // by first slot, ties by index, as the search takes them
+        std::stable_sort(order.begin(), order.end(),
+                         [&](int a, int b) { return game.first_slot(a) < game.first_slot(b); });
+        for (std::size_t begin = 0; begin == 0 || begin + 5 < order.size(); begin += 5) {
+          const std::vector<int> block(order.begin() + static_cast<std::ptrdiff_t>(begin),
+                                       order.begin() + static_cast<std::ptrdiff_t>(std::min(order.size(), begin + 10)));
+          long long profiles = 1;
+          for (int i : block) profiles *= game.action_count(i);
+          if (profiles > 300000) continue;
+          ++blocks;
+          Profile s = found.profile;
+          double best = -1e308;
+          for (long long code = 0; code < profiles; ++code) {
+            long long rest = code;
+            for (int i : block) {
+              s[static_cast<std::size_t>(i)] = game.first_slot(i) + static_cast<int>(rest % game.action_count(i));
+              rest /= game.action_count(i);
+            }
+            best = std::max(best, value(s));
+          }
+          EXPECT_LE(best, found.value + 1e-9 * std::max(1.0, std::abs(found.value)))
+              << "seed " << seed << " block from " << begin;
+        }
+      }
+    }
+  }
+  EXPECT_GE(blocks, 40);
+  EXPECT_GE(improved_on_sweeps, 3);
 }
 
 TEST(Exact, IndependentSubgamesNeverShareASlotAndAnEdge) {
