@@ -92,25 +92,48 @@ class SubgameProgram {
   /// bound() still holds.
   bool run(std::vector<int>& best, double& value, std::string& where) {
     double floor = incumbent(best);
+    value = floor;
     // Where the program is large, a far better incumbent than one-member moves find
     // first, which the exact pass then needs to beat (a chain of hundreds prunes little
-    // against a poor one): neighbourhoods solved exactly, then, while the bound is not
-    // reached, the same program kept to its most promising states.
+    // against a poor one). The same program kept to its most promising states (a beam)
+    // finds it at once on most chains, and the exact pass is tried on it under a budget;
+    // where the beam gives up (dense windows) or that pass does not end, neighbourhoods
+    // solved exactly give the incumbent for the pass that decides.
     const bool large = priced_ && !nested_;
+    if (large && exact_pass_) {
+      if (!beam_search(best, floor)) return incumbent_stopped(where);
+      if (!beam_gave_up_) {
+        node_budget_ = watch_.nodes() + quick_pass_nodes_;
+        const bool done = exact_pass(best, floor, value, where);
+        node_budget_ = 0;
+        if (done || watch_.reason() != StopReason::none) return done;
+      }
+    }
     if (large && !reoptimise_neighbourhoods(best, floor)) return incumbent_stopped(where);
-    if (!exact_pass_) return false;
-    if (large && below_bound(floor) && !beam_search(best, floor)) return incumbent_stopped(where);
     value = floor;
+    if (!exact_pass_) return false;
+    return exact_pass(best, floor, value, where);
+  }
+
+  /// The program itself, every state kept that may still beat `floor`: true when it ended
+  /// (`best` and `value` are then the optimum), false when a limit or the node budget
+  /// stopped it.
+  bool exact_pass(std::vector<int>& best, double floor, double& value, std::string& where) {
     const double margin = 1e-9 * std::max(1.0, std::abs(floor));
     start_ = Layer{};
     layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
+    std::size_t kept = 0;
     for (int k = 0; k < sub_.slot_span(); ++k) {
       if (!expand_slot(k, floor - margin)) {
+        stored_ -= kept;  // a pass stopped by its budget is run again: its states count once
+        if (watch_.reason() == StopReason::none) return false;
+        stored_ += kept;
         where = " (at slot " + std::to_string(k + 1) + " of " + std::to_string(sub_.slot_span()) +
                 " of a sub-game of " + std::to_string(sub_.size()) + " vehicles";
         where += watch_.reason() == StopReason::memory_limit ? ", " + std::to_string(stored_) + " states kept)" : ")";
         return false;
       }
+      kept += layers_[static_cast<std::size_t>(k)].size();
       stored_ += layers_[static_cast<std::size_t>(k)].size();
     }
     // Every window has closed by the last slot, so the only final state is "nobody waits";
@@ -138,6 +161,7 @@ class SubgameProgram {
       const bool expanded =
           expand_slot(k, promise < 1e307 ? std::max(floor - margin, promise - slack) : floor - margin);
       if (!expanded || watch_.nodes() > node_budget_) {
+        beam_gave_up_ = watch_.reason() == StopReason::none;
         node_budget_ = 0;
         return expanded || watch_.reason() == StopReason::none;
       }
@@ -291,8 +315,11 @@ class SubgameProgram {
     return false;
   }
 
-  /// Whether run() goes on past the neighbourhood search (DpSettings::exact_pass).
-  void set_exact_pass(bool on) { exact_pass_ = on; }
+  /// DpSettings::exact_pass and quick_pass_nodes.
+  void configure(const DpSettings& settings) {
+    exact_pass_ = settings.exact_pass;
+    quick_pass_nodes_ = settings.quick_pass_nodes;
+  }
 
   /// A proven upper bound on the sub-game's objective (once run() has started).
   double bound() const { return relaxation_ ? relaxation_->total_bound() : 1e308; }
@@ -575,8 +602,10 @@ class SubgameProgram {
   std::size_t& stored_;
   const double pricing_from_;
   bool priced_ = false;
-  bool nested_ = false;           // a neighbourhood's program: no neighbourhood search of its own
-  bool exact_pass_ = true;        // false: run() stops after the neighbourhood search
+  bool nested_ = false;        // a neighbourhood's program: no neighbourhood search of its own
+  bool exact_pass_ = true;     // false: run() stops after the neighbourhood search
+  bool beam_gave_up_ = false;  // the beam search ran out of its budget
+  std::int64_t quick_pass_nodes_ = kQuickPassNodes;
   std::int64_t node_budget_ = 0;  // while the beam search or a neighbourhood runs: the node count it stops at
   std::uint64_t cuts_ = 0;        // internal nodes of the choices, for the limit checks
   std::vector<int> counts_;
@@ -615,7 +644,7 @@ double solve_subgame(const Game& game, const std::vector<int>& members, const st
                      const DpSettings& settings, std::vector<int>& best, bool& solved, std::string& where) {
   const Subgame sub = make_subgame(game, members, static_cast<int>(members.size()) >= settings.frontier_from);
   SubgameProgram program(game, sub, marginal, watch, stored, settings.pricing_from);
-  program.set_exact_pass(settings.exact_pass);
+  program.configure(settings);
   for (const Profile& profile : known) {
     std::vector<int> slots = restrict_to(profile, members);
     if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);

@@ -2,6 +2,7 @@
 /// Exact maximisation of the welfare W (the social optimum) and of the potential Phi: the
 /// `optimum` and `potential-max` solvers and their default engine, a bounded dynamic program.
 
+#include <cstdint>
 #include <vector>
 
 #include "solvers/maximiser.hpp"
@@ -12,6 +13,12 @@ namespace platoon {
 /// Sub-games whose unbounded program has more transitions than this are also bounded by
 /// the Lagrangian slot relaxation (lagrangian.hpp); below it the plain bounds are cheaper.
 inline constexpr double kPricingFrom = 1 << 16;
+/// The transitions the exact pass may try from the beam's incumbent before the
+/// neighbourhood search is called in. Measured: 1 million keeps the chains the beam
+/// solves at their speed (the ±500 s hub day's max Phi 0.5-1.8 s a day) and costs N = 50's
+/// hardest W* about 1 s (3 million: 3.7 s; neighbourhoods first: 0.3 s, but every chain
+/// the beam proves at once 3-7 times slower).
+inline constexpr std::int64_t kQuickPassNodes = 1000000;
 
 /// The dynamic program's settings (its engine's options).
 struct DpSettings {
@@ -23,6 +30,8 @@ struct DpSettings {
   /// False stops each sub-game's program after the neighbourhood search that starts its
   /// incumbent (not proven): tests check that search's profile alone.
   bool exact_pass = true;
+  /// See kQuickPassNodes; tests set 1 so that the neighbourhood search always follows.
+  std::int64_t quick_pass_nodes = kQuickPassNodes;
 };
 
 /// The dynamic program: the game is split into independent sub-games, and each is solved

@@ -376,11 +376,17 @@ TEST(Exact, PricedAndPlainProgramsAgreeBeyondBruteForce) {
       // The same program with lanes reused as windows close (what chains above 64 get).
       const Maximum lanes_priced = maximise(games[g], objective, watch, nullptr, DpSettings{0, 0});
       const Maximum lanes_plain = maximise(games[g], objective, watch, nullptr, DpSettings{1e300, 0});
-      ASSERT_TRUE(priced.proven && plain.proven && lanes_priced.proven && lanes_plain.proven) << "game " << g;
+      // The first exact pass stopped at once, so the neighbourhood search and a second pass follow.
+      DpSettings retried{0, 0};
+      retried.quick_pass_nodes = 1;
+      const Maximum neighbourhoods = maximise(games[g], objective, watch, nullptr, retried);
+      ASSERT_TRUE(priced.proven && plain.proven && lanes_priced.proven && lanes_plain.proven && neighbourhoods.proven)
+          << "game " << g;
       const double margin = 1e-9 * std::max(1.0, std::abs(plain.value));
       EXPECT_NEAR(priced.value, plain.value, margin) << "game " << g;
       EXPECT_NEAR(lanes_priced.value, plain.value, margin) << "game " << g;
       EXPECT_NEAR(lanes_plain.value, plain.value, margin) << "game " << g;
+      EXPECT_NEAR(neighbourhoods.value, plain.value, margin) << "game " << g;
       const Evaluation ev = evaluate(games[g], priced.profile);
       EXPECT_NEAR(objective == ExactObjective::welfare ? ev.welfare : ev.potential, priced.value, 1e-9) << "game " << g;
     }
