@@ -35,9 +35,9 @@ constexpr std::int64_t kBeamNodesPerSlot = 10000;
 /// The incumbent's neighbourhood search (reoptimise_neighbourhoods): how many members are
 /// set free at once, in rounds of growing size (small ones are cheap and make the large
 /// ones' start better), and the transitions one neighbourhood's program may try. Measured
-/// on the hub days (1,000 trucks, ±500 and ±1,800 s): up to 40 every W* and max Phi of
-/// seven days proven, up to 20 not; a budget of 20,000 leaves one unproven, 200,000 is
-/// slower than 100,000.
+/// on seven hub days (1,000 trucks, ±500 and ±1,800 s), the search run first: with rounds
+/// of 10, 20 and 40 every W* and max Phi proven; 20 and 40, or 40 alone, leave one to
+/// three unproven in 60 s; a budget of 20,000 leaves one, 200,000 is slower than 100,000.
 constexpr std::array<int, 3> kNeighbourhoods{10, 20, 40};
 constexpr std::int64_t kNeighbourhoodNodes = 100000;
 
