@@ -92,7 +92,6 @@ class SubgameProgram {
   /// bound() still holds.
   bool run(std::vector<int>& best, double& value, std::string& where) {
     double floor = incumbent(best);
-    value = floor;
     // Where the program is large, a far better incumbent than one-member moves find
     // first, which the exact pass then needs to beat (a chain of hundreds prunes little
     // against a poor one). The same program kept to its most promising states (a beam)
@@ -110,7 +109,6 @@ class SubgameProgram {
       }
     }
     if (large && !reoptimise_neighbourhoods(best, floor)) return incumbent_stopped(where);
-    value = floor;
     if (!exact_pass_) return false;
     return exact_pass(best, floor, value, where);
   }
@@ -119,15 +117,17 @@ class SubgameProgram {
   /// (`best` and `value` are then the optimum), false when a limit or the node budget
   /// stopped it.
   bool exact_pass(std::vector<int>& best, double floor, double& value, std::string& where) {
+    value = floor;
     const double margin = 1e-9 * std::max(1.0, std::abs(floor));
     start_ = Layer{};
     layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
     std::size_t kept = 0;
     for (int k = 0; k < sub_.slot_span(); ++k) {
       if (!expand_slot(k, floor - margin)) {
-        stored_ -= kept;  // a pass stopped by its budget is run again: its states count once
-        if (watch_.reason() == StopReason::none) return false;
-        stored_ += kept;
+        if (watch_.reason() == StopReason::none) {
+          stored_ -= kept;  // a pass stopped by its budget is run again: its states count once
+          return false;
+        }
         where = " (at slot " + std::to_string(k + 1) + " of " + std::to_string(sub_.slot_span()) +
                 " of a sub-game of " + std::to_string(sub_.size()) + " vehicles";
         where += watch_.reason() == StopReason::memory_limit ? ", " + std::to_string(stored_) + " states kept)" : ")";
