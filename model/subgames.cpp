@@ -107,10 +107,10 @@ FrontierWidth frontier_width(const std::vector<SlotRange>& windows) {
   return out;
 }
 
-std::string frontier_message(const Game& game, std::size_t members, const FrontierWidth& width) {
+std::string frontier_message(const Game& game, std::size_t members, const FrontierWidth& width, int cap) {
   return "a sub-game of " + std::to_string(members) + " vehicles has " + std::to_string(width.width) +
          " windows open at once (at t = " + shortest_text(game.slot_time(width.slot)) +
-         " s), more than the exact search's frontier of " + std::to_string(kMaxFrontier);
+         " s), more than the exact search's frontier of " + std::to_string(cap);
 }
 
 Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle) {
@@ -119,7 +119,13 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members, bool rec
 
 Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle,
                      const std::vector<SlotRange>& windows) {
-  Subgame sub;
+  return make_subgame_of<std::uint64_t>(game, members, recycle, windows);
+}
+
+template <class Mask>
+BasicSubgame<Mask> make_subgame_of(const Game& game, const std::vector<int>& members, bool recycle,
+                                   const std::vector<SlotRange>& windows) {
+  BasicSubgame<Mask> sub;
   sub.vehicles = members;
   sub.first_slot = game.slot_count();
   for (const SlotRange& w : windows) {
@@ -137,7 +143,7 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members, bool rec
     std::iota(sub.lane.begin(), sub.lane.end(), 0);
     sub.width = static_cast<int>(n);
   }
-  if (sub.width > kMaxFrontier) throw std::logic_error("make_subgame: frontier wider than kMaxFrontier");
+  if (sub.width > kLanesOf<Mask>) throw std::logic_error("make_subgame: frontier wider than the mask's lanes");
 
   std::vector<int> local(static_cast<std::size_t>(game.network().edge_count()), -1);
   for (int i : members) {
@@ -154,22 +160,22 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members, bool rec
   }
   const std::size_t edges = static_cast<std::size_t>(sub.edge_count);
   if (!sub.recycled) {
-    sub.users.assign(edges, 0);
+    sub.users.assign(edges, Mask{});
     for (std::size_t k = 0; k < n; ++k) {
-      for (int e : sub.paths[k]) sub.users[static_cast<std::size_t>(e)] |= std::uint64_t{1} << k;
+      for (int e : sub.paths[k]) sub.users[static_cast<std::size_t>(e)] |= lane_bit<Mask>(static_cast<int>(k));
     }
   }
-  sub.starts.assign(span, 0);
-  sub.ends.assign(span, 0);
-  sub.in_window.assign(span, 0);
+  sub.starts.assign(span, Mask{});
+  sub.ends.assign(span, Mask{});
+  sub.in_window.assign(span, Mask{});
   sub.lane_member.assign(span * static_cast<std::size_t>(sub.width), -1);
-  sub.slot_users.assign(span * edges, 0);
+  sub.slot_users.assign(span * edges, Mask{});
   std::vector<std::vector<int>> present(span);
   for (std::size_t k = 0; k < n; ++k) {
     const int i = members[k];
     const int lo = windows[k].first - sub.first_slot;
     const int hi = windows[k].last - sub.first_slot;
-    const std::uint64_t bit = std::uint64_t{1} << sub.lane[k];
+    const Mask bit = lane_bit<Mask>(sub.lane[k]);
     sub.all |= bit;
     sub.window_first.push_back(lo);
     sub.window_last.push_back(hi);
@@ -231,6 +237,13 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members, bool rec
   }
   return sub;
 }
+
+template BasicSubgame<std::uint64_t> make_subgame_of(const Game&, const std::vector<int>&, bool,
+                                                     const std::vector<SlotRange>&);
+template BasicSubgame<WideMask<2>> make_subgame_of(const Game&, const std::vector<int>&, bool,
+                                                   const std::vector<SlotRange>&);
+template BasicSubgame<WideMask<4>> make_subgame_of(const Game&, const std::vector<int>&, bool,
+                                                   const std::vector<SlotRange>&);
 
 std::string subgame_size_message(std::size_t members) {
   return "a sub-game of " + std::to_string(members) + " vehicles exceeds the exact search's " +

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "model/game.hpp"
+#include "model/lane_mask.hpp"
 
 namespace platoon {
 
@@ -30,7 +31,10 @@ namespace platoon {
 /// and a lane is reused once its member's window has closed (interval colouring). A mask
 /// at slot t means the members on those lanes at t. With at most 64 members the lanes are
 /// the members themselves (lane k = member k), which is what `users` and `all` assume.
-struct Subgame {
+/// `Mask` is a set of lanes (lane_mask.hpp): one word for the searches capped at 64 lanes,
+/// more for the maximisers' program.
+template <class Mask>
+struct BasicSubgame {
   std::vector<int> vehicles;                 ///< global indices of the members, ascending
   int first_slot = 0;                        ///< earliest slot any member may take
   int last_slot = -1;                        ///< latest
@@ -39,11 +43,11 @@ struct Subgame {
   std::vector<int> lane;                     ///< per member
   std::vector<std::vector<int>> paths;       ///< per member, local edge ids, origin first
   std::vector<std::vector<double>> lengths;  ///< d(e) along each path
-  std::vector<std::uint64_t> starts;         ///< per slot from first_slot: lanes whose window opens there
-  std::vector<std::uint64_t> ends;           ///< lanes whose window closes there
-  std::vector<std::uint64_t> in_window;      ///< per slot from first_slot: lanes whose window holds it
-  std::uint64_t all = 0;                     ///< every lane
-  std::vector<std::uint64_t> users;          ///< per local edge: members that use it (lanes are members only)
+  std::vector<Mask> starts;                  ///< per slot from first_slot: lanes whose window opens there
+  std::vector<Mask> ends;                    ///< lanes whose window closes there
+  std::vector<Mask> in_window;               ///< per slot from first_slot: lanes whose window holds it
+  Mask all{};                                ///< every lane
+  std::vector<Mask> users;                   ///< per local edge: members that use it (lanes are members only)
 
   int size() const { return static_cast<int>(vehicles.size()); }
   int slot_span() const { return last_slot - first_slot + 1; }
@@ -52,7 +56,7 @@ struct Subgame {
     return lane_member[static_cast<std::size_t>(t) * static_cast<std::size_t>(width) + static_cast<std::size_t>(lane)];
   }
   /// Lanes at slot index t whose members use local edge e.
-  std::uint64_t users_at(int t, int e) const { return slot_users[slot_edge(t, e)]; }
+  Mask users_at(int t, int e) const { return slot_users[slot_edge(t, e)]; }
   /// Members whose windows open after slot index t and use local edge e: they are not on
   /// any lane yet, so the bounds count them.
   int later_users(int t, int e) const { return later_user_counts[slot_edge(t, e)]; }
@@ -93,7 +97,7 @@ struct Subgame {
   std::vector<int> window_first, window_last;  ///< per member, slot indices
   std::vector<double> edge_lengths;            ///< d(e) per local edge
   std::vector<int> lane_member;                ///< slot_span() x width
-  std::vector<std::uint64_t> slot_users;       ///< slot_span() x edge_count
+  std::vector<Mask> slot_users;                ///< slot_span() x edge_count
   std::vector<int> later_user_counts;          ///< slot_span() x edge_count
   std::vector<double> later_costs;             ///< per slot index
   std::vector<int> later_begin;                ///< per slot index
@@ -105,9 +109,14 @@ struct Subgame {
   }
 };
 
-/// Most lanes a search's masks hold: the widest frontier (windows holding one slot) an
-/// exact search takes. Chains of any length pass; only this width is capped.
+/// The sub-game of the searches with one-word masks.
+using Subgame = BasicSubgame<std::uint64_t>;
+
+/// Most lanes the equilibrium searches' masks hold: the widest frontier (windows holding
+/// one slot) they take. Chains of any length pass; only this width is capped.
 inline constexpr int kMaxFrontier = 64;
+/// The same for the maximisers' program, whose masks have up to four words.
+inline constexpr int kMaxProgramFrontier = 256;
 /// Largest sub-game whose lanes can be its members (one bit per member).
 inline constexpr int kMaxSubgameVehicles = 64;
 
@@ -127,8 +136,8 @@ struct FrontierWidth {
 FrontierWidth frontier_width(const Game& game, const std::vector<int>& members);
 FrontierWidth frontier_width(const std::vector<SlotRange>& windows);
 
-/// The one message for a sub-game whose frontier is wider than kMaxFrontier.
-std::string frontier_message(const Game& game, std::size_t members, const FrontierWidth& width);
+/// The one message for a sub-game whose frontier is wider than a search's `cap`.
+std::string frontier_message(const Game& game, std::size_t members, const FrontierWidth& width, int cap = kMaxFrontier);
 /// The one message for a sub-game above kMaxSubgameVehicles (searches that need a lane per member).
 std::string subgame_size_message(std::size_t members);
 
@@ -140,5 +149,9 @@ Subgame make_subgame(const Game& game, const std::vector<int>& members, bool rec
 /// neighbourhood of a profile, where the members held fixed get their own slot alone.
 Subgame make_subgame(const Game& game, const std::vector<int>& members, bool recycle,
                      const std::vector<SlotRange>& windows);
+/// Either of the above with masks of type Mask (the frontier must fit its lanes).
+template <class Mask>
+BasicSubgame<Mask> make_subgame_of(const Game& game, const std::vector<int>& members, bool recycle,
+                                   const std::vector<SlotRange>& windows);
 
 }  // namespace platoon

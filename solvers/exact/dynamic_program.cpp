@@ -16,10 +16,11 @@ namespace platoon {
 namespace {
 
 /// The best way to reach one set of members still waiting after a slot.
+template <class Mask>
 struct Reached {
   double value;
-  std::uint64_t previous;  // waiting set after the slot before
-  std::uint64_t chosen;    // members leaving at this slot
+  Mask previous;  // waiting set after the slot before
+  Mask chosen;    // members leaving at this slot
 };
 
 /// From how many undecided free members on the exact priced cut is tried in a choice.
@@ -42,7 +43,8 @@ constexpr std::array<int, 3> kNeighbourhoods{10, 20, 40};
 constexpr std::int64_t kNeighbourhoodNodes = 100000;
 
 /// The reachable waiting sets after one slot.
-using Layer = StateTable<Reached>;
+template <class Mask>
+using Layer = StateTable<Mask, Reached<Mask>>;
 
 /// What the members not in a slot's group cost a completion at least, kept as the choice
 /// goes: least deviation costs (plain bound) and prices (relaxation bound). Pending
@@ -53,9 +55,13 @@ struct Rest {
   double priced_after;  // prices of the pending members and those leaving later
 };
 
+template <class Mask>
 class SubgameProgram {
  public:
-  SubgameProgram(const Game& game, const Subgame& sub, const std::vector<double>& marginal, StopWatch& watch,
+  using Reached = platoon::Reached<Mask>;
+  using Layer = platoon::Layer<Mask>;
+
+  SubgameProgram(const Game& game, const BasicSubgame<Mask>& sub, const std::vector<double>& marginal, StopWatch& watch,
                  std::size_t& stored, double pricing_from)
       : game_(game),
         sub_(sub),
@@ -138,7 +144,7 @@ class SubgameProgram {
     }
     // Every window has closed by the last slot, so the only final state is "nobody waits";
     // if bounding dropped every path to it, the incumbent was optimal.
-    const Reached* final = layers_.back().find(0);
+    const Reached* final = layers_.back().find(Mask{});
     if (final == nullptr || final->value < floor) return true;
     value = final->value;
     trace_back(best);
@@ -168,7 +174,7 @@ class SubgameProgram {
       if (k + 1 < sub_.slot_span()) promise = keep_most_promising(k);
     }
     node_budget_ = 0;
-    const Reached* final = layers_.back().find(0);
+    const Reached* final = layers_.back().find(Mask{});
     if (final == nullptr) return true;
     std::vector<int> found = best;
     trace_back(found);
@@ -260,7 +266,7 @@ class SubgameProgram {
     if (frontier_width(windows).width > kMaxFrontier) return 0;
     const Subgame neighbourhood = make_subgame(game_, vehicles, true, windows);
     std::size_t stored = 0;
-    SubgameProgram program(game_, neighbourhood, h_, watch_, stored, pricing_from_);
+    SubgameProgram<std::uint64_t> program(game_, neighbourhood, h_, watch_, stored, pricing_from_);
     program.nested_ = true;
     program.node_budget_ = watch_.nodes() + kNeighbourhoodNodes;
     const double before = program.value_of(slots);
@@ -283,10 +289,10 @@ class SubgameProgram {
   /// Cuts layer k to the kBeamWidth states whose value plus bound on the rest is highest.
   double keep_most_promising(int k) {
     Layer& layer = layers_[static_cast<std::size_t>(k)];
-    std::vector<std::pair<double, std::uint64_t>> scored;
+    std::vector<std::pair<double, Mask>> scored;
     scored.reserve(layer.size());
-    layer.for_each([&](std::uint64_t waiting, const Reached& r) {
-      const std::uint64_t remaining = waiting | sub_.starts[static_cast<std::size_t>(k) + 1];
+    layer.for_each([&](const Mask& waiting, const Reached& r) {
+      const Mask remaining = waiting | sub_.starts[static_cast<std::size_t>(k) + 1];
       scored.emplace_back(r.value + std::min(ceiling(k + 1, remaining), relaxation_->bound(k + 1, remaining)), waiting);
       return true;
     });
@@ -305,7 +311,7 @@ class SubgameProgram {
   /// per slot.
   double transitions_estimate() const {
     double total = 0;
-    for (std::uint64_t present : sub_.in_window) total += std::ldexp(1.0, std::popcount(present));
+    for (const Mask& present : sub_.in_window) total += std::ldexp(1.0, lane_count(present));
     return total;
   }
 
@@ -363,7 +369,7 @@ class SubgameProgram {
   /// Fills layer k from layer k - 1: every state that may still reach `floor` tries every
   /// choice of who leaves at slot k. False when a limit stopped it.
   bool expand_slot(int k, double floor) {
-    if (k == 0) start_.try_emplace(0, Reached{0.0, 0, 0});
+    if (k == 0) start_.try_emplace(Mask{}, Reached{0.0, Mask{}, Mask{}});
     auto& layer = layers_[static_cast<std::size_t>(k)];
     const Layer& before = k == 0 ? start_ : layers_[static_cast<std::size_t>(k) - 1];
     slot_index_ = k;
@@ -372,49 +378,48 @@ class SubgameProgram {
     floor_ = floor;
     layer_ = &layer;
     std::uint64_t visited = 0;
-    return before.for_each([&](std::uint64_t waiting, const Reached& reached) {
+    return before.for_each([&](const Mask& waiting, const Reached& reached) {
       // Bounding many states in a row takes time too: limits are looked at here as well.
       if ((++visited & 255) == 0 && watch_.should_stop()) return false;
       // Branch and bound on the program's states: drop one that cannot reach the incumbent.
-      const std::uint64_t remaining = waiting | sub_.starts[static_cast<std::size_t>(k)];
+      const Mask remaining = waiting | sub_.starts[static_cast<std::size_t>(k)];
       if (reached.value + std::min(ceiling(k, remaining), relaxation_->bound(k, remaining)) < floor) return true;
       return expand_state(k, waiting, reached.value, Rest{later_cost, later_price, later_price});
     });
   }
 
   /// Every choice of who leaves at slot k from the state `waiting` reached with `value`.
-  bool expand_state(int k, std::uint64_t waiting, double value, Rest rest) {
-    const std::uint64_t available = waiting | sub_.starts[static_cast<std::size_t>(k)];
-    const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
+  bool expand_state(int k, const Mask& waiting, double value, Rest rest) {
+    const Mask available = waiting | sub_.starts[static_cast<std::size_t>(k)];
+    const Mask must = available & sub_.ends[static_cast<std::size_t>(k)];
     free_.clear();
     free_member_.clear();
-    for (std::uint64_t r = available & ~must; r != 0; r &= r - 1) {
-      free_.push_back(std::countr_zero(r));
-      free_member_.push_back(sub_.member_at(k, free_.back()));
+    for (int lane : lanes_of(available & ~must)) {
+      free_.push_back(lane);
+      free_member_.push_back(sub_.member_at(k, lane));
     }
-    pending_.assign(free_.size() + 1, 0);
-    for (std::size_t j = free_.size(); j-- > 0;) pending_[j] = pending_[j + 1] | (std::uint64_t{1} << free_[j]);
+    pending_.assign(free_.size() + 1, Mask{});
+    for (std::size_t j = free_.size(); j-- > 0;) pending_[j] = pending_[j + 1] | lane_bit<Mask>(free_[j]);
     origin_ = waiting;
     base_ = value;
     double group = 0;
-    for (std::uint64_t m = must; m != 0; m &= m - 1) group += join(sub_.member_at(k, std::countr_zero(m)));
+    for (int lane : lanes_of(must)) group += join(sub_.member_at(k, lane));
     for (int m : free_member_) {
       rest.cost += sub_.least_cost(m, k);
       rest.priced += priced_join(m);
       rest.priced_after += relaxation_->price(m);
     }
     const bool ok = choose(0, must, available & ~must, group, rest);
-    for (std::uint64_t m = must; m != 0; m &= m - 1) leave(sub_.member_at(k, std::countr_zero(m)));
+    for (int lane : lanes_of(must)) leave(sub_.member_at(k, lane));
     return ok;
   }
 
   /// The best profile from the final state back through the layers.
   void trace_back(std::vector<int>& best) const {
-    std::uint64_t waiting = 0;
+    Mask waiting{};
     for (int k = sub_.slot_span() - 1; k >= 0; --k) {
       const Reached& r = *layers_[static_cast<std::size_t>(k)].find(waiting);
-      for (std::uint64_t c = r.chosen; c != 0; c &= c - 1)
-        best[static_cast<std::size_t>(sub_.member_at(k, std::countr_zero(c)))] = sub_.first_slot + k;
+      for (int lane : lanes_of(r.chosen)) best[static_cast<std::size_t>(sub_.member_at(k, lane))] = sub_.first_slot + k;
       waiting = r.previous;
     }
   }
@@ -489,7 +494,7 @@ class SubgameProgram {
   double least_cost(int m, int k) const { return sub_.least_cost(m, k); }
   double priced_join(int m) const { return std::max(-sub_.deviation(m, slot_index_), relaxation_->price(m)); }
 
-  bool choose(std::size_t next, std::uint64_t chosen, std::uint64_t waiting, double group, Rest rest) {
+  bool choose(std::size_t next, const Mask& chosen, const Mask& waiting, double group, Rest rest) {
     if (next == free_.size()) {
       if (watch_.count_node() || (node_budget_ > 0 && watch_.nodes() > node_budget_)) return false;
       const double value = base_ + group;
@@ -514,7 +519,7 @@ class SubgameProgram {
       return true;
     }
     const int k = free_member_[next];
-    const std::uint64_t bit = std::uint64_t{1} << free_[next];
+    const Mask bit = lane_bit<Mask>(free_[next]);
     // Members whose windows have not closed may wait: leave k for later first.
     const Rest waits{rest.cost + least_cost(k, slot_index_ + 1) - least_cost(k, slot_index_),
                      rest.priced + relaxation_->price(k) - priced_join(k), rest.priced_after};
@@ -530,14 +535,13 @@ class SubgameProgram {
   /// An upper bound on what `remaining` can still add from slot index k on: the n remaining
   /// users of an edge earn at most edge_ceiling_[n] per metre of it in total, however they
   /// split into platoons, and each pays at least its least deviation cost from k on.
-  double ceiling(int k, std::uint64_t remaining) const {
+  double ceiling(int k, const Mask& remaining) const {
     double total = -sub_.later_cost(k);
     for (int e = 0; e < sub_.edge_count; ++e) {
-      const int users = std::popcount(sub_.users_at(k, e) & remaining) + sub_.later_users(k, e);
+      const int users = lane_count(sub_.users_at(k, e) & remaining) + sub_.later_users(k, e);
       total += edge_ceiling_[static_cast<std::size_t>(users)] * sub_.edge_lengths[static_cast<std::size_t>(e)];
     }
-    for (std::uint64_t r = remaining; r != 0; r &= r - 1)
-      total -= sub_.least_cost(sub_.member_at(k, std::countr_zero(r)), k);
+    for (int lane : lanes_of(remaining)) total -= sub_.least_cost(sub_.member_at(k, lane), k);
     return total;
   }
 
@@ -547,18 +551,18 @@ class SubgameProgram {
   /// those not started, form later platoons worth at most edge_ceiling_; the worst split is
   /// taken. Priced: members that leave later are worth their price plus the later slots'
   /// M_t, and the group gains at most what all pending users joining could add per edge.
-  [[gnu::always_inline]] double partial_ceiling(std::size_t next, std::uint64_t waiting, double group,
+  [[gnu::always_inline]] double partial_ceiling(std::size_t next, const Mask& waiting, double group,
                                                 const Rest& rest) const {
-    const std::uint64_t pending = pending_[next];
-    const std::uint64_t after = waiting & ~pending;
+    const Mask& pending = pending_[next];
+    const Mask after = waiting & ~pending;
     const bool nondecreasing = game_.saving_nondecreasing();
     double plain = 0;
     double priced = 0;
     for (int e = 0; e < sub_.edge_count; ++e) {
-      const std::uint64_t users = sub_.users_at(slot_index_, e);
+      const Mask users = sub_.users_at(slot_index_, e);
       const int c = counts_[static_cast<std::size_t>(e)];
-      const int p = std::popcount(users & pending);
-      const int w = std::popcount(users & after) + sub_.later_users(slot_index_, e);
+      const int p = lane_count(users & pending);
+      const int w = lane_count(users & after) + sub_.later_users(slot_index_, e);
       const double length = sub_.edge_lengths[static_cast<std::size_t>(e)];
       const auto added = [&](int a) {
         return platoon_term_[static_cast<std::size_t>(c) + static_cast<std::size_t>(a)] -
@@ -595,8 +599,12 @@ class SubgameProgram {
     }
   }
 
+  // A wide sub-game's neighbourhoods are solved by one-word programs.
+  template <class>
+  friend class SubgameProgram;
+
   const Game& game_;
-  const Subgame& sub_;
+  const BasicSubgame<Mask>& sub_;
   const std::vector<double>& h_;
   StopWatch& watch_;
   std::size_t& stored_;
@@ -609,17 +617,17 @@ class SubgameProgram {
   std::int64_t node_budget_ = 0;  // while the beam search or a neighbourhood runs: the node count it stops at
   std::uint64_t cuts_ = 0;        // internal nodes of the choices, for the limit checks
   std::vector<int> counts_;
-  std::optional<SlotRelaxation> relaxation_;
+  std::optional<SlotRelaxation<Mask>> relaxation_;
   std::vector<double> edge_ceiling_;  // per number of users, see prepare_edge_ceiling
   std::vector<double> platoon_term_;  // the objective's edge term of one platoon of n
   Layer start_;
   std::vector<Layer> layers_;
-  std::vector<int> free_;               // lanes of the free members at the current slot
-  std::vector<int> free_member_;        // the same members
-  std::vector<std::uint64_t> pending_;  // pending_[j]: free_[j..] as a mask
-  int slot_index_ = 0;                  // the slot being decided, from sub_.first_slot
-  double floor_ = 0;                    // what a completion must reach to be kept
-  std::uint64_t origin_ = 0;
+  std::vector<int> free_;         // lanes of the free members at the current slot
+  std::vector<int> free_member_;  // the same members
+  std::vector<Mask> pending_;     // pending_[j]: free_[j..] as a mask
+  int slot_index_ = 0;            // the slot being decided, from sub_.first_slot
+  double floor_ = 0;              // what a completion must reach to be kept
+  Mask origin_{};
   double base_ = 0;
   Layer* layer_ = nullptr;
 };
@@ -639,11 +647,13 @@ double objective_of(const Game& game, const Profile& s, ExactObjective objective
 
 /// The sub-game of `members` solved as far as the limits allow: `best` (the best known on
 /// entry) becomes the best found; returns the bound, `solved` says whether it is proven.
+template <class Mask>
 double solve_subgame(const Game& game, const std::vector<int>& members, const std::vector<double>& marginal,
                      const std::vector<Profile>& known, StopWatch& watch, std::size_t& stored,
                      const DpSettings& settings, std::vector<int>& best, bool& solved, std::string& where) {
-  const Subgame sub = make_subgame(game, members, static_cast<int>(members.size()) >= settings.frontier_from);
-  SubgameProgram program(game, sub, marginal, watch, stored, settings.pricing_from);
+  const BasicSubgame<Mask> sub = make_subgame_of<Mask>(
+      game, members, static_cast<int>(members.size()) >= settings.frontier_from, action_ranges(game, members));
+  SubgameProgram<Mask> program(game, sub, marginal, watch, stored, settings.pricing_from);
   program.configure(settings);
   for (const Profile& profile : known) {
     std::vector<int> slots = restrict_to(profile, members);
@@ -808,14 +818,19 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
     double bound = trivial_bound(game, members);
     bool solved = false;
     const FrontierWidth width = frontier_width(game, members);
-    if (width.width > kMaxFrontier) {
+    if (width.width > kMaxProgramFrontier) {
       if (out.stop == StopReason::none) {
         out.stop = StopReason::size_cap;
-        out.message = frontier_message(game, members.size(), width);
+        out.message = frontier_message(game, members.size(), width, kMaxProgramFrontier);
       }
     } else if (out.stop == StopReason::none) {
       std::string where;
-      bound = solve_subgame(game, members, marginal, known, watch, stored, settings, best, solved, where);
+      // The narrowest masks the frontier fits: one word is the fast common case.
+      const int lanes = std::max(width.width, settings.lanes_at_least);
+      const auto solve = lanes <= 64    ? solve_subgame<std::uint64_t>
+                         : lanes <= 128 ? solve_subgame<WideMask<2>>
+                                        : solve_subgame<WideMask<4>>;
+      bound = solve(game, members, marginal, known, watch, stored, settings, best, solved, where);
       if (!solved) {
         out.stop = watch.reason();
         out.message = watch.message() + where;

@@ -32,6 +32,9 @@ struct DpSettings {
   bool exact_pass = true;
   /// See kQuickPassNodes; tests set 1 so that the neighbourhood search always follows.
   std::int64_t quick_pass_nodes = kQuickPassNodes;
+  /// The program's masks hold at least this many lanes (64, 128 or 256; the narrowest the
+  /// frontier fits by default); tests set 256 to check the wide masks on small games.
+  int lanes_at_least = 0;
 };
 
 /// The dynamic program: the game is split into independent sub-games, and each is solved

@@ -1,11 +1,12 @@
 #include "solvers/exact/lagrangian.hpp"
 
 #include <algorithm>
-#include <bit>
 
 namespace platoon {
 
-SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& platoon_term, StopWatch& watch)
+template <class Mask>
+SlotRelaxation<Mask>::SlotRelaxation(const BasicSubgame<Mask>& sub, const std::vector<double>& platoon_term,
+                                     StopWatch& watch)
     : sub_(sub), term_(platoon_term), watch_(watch) {
   const std::size_t edges = static_cast<std::size_t>(sub.edge_count);
   // Index `edges` is a virtual edge above the origin: its children are the first edges.
@@ -34,15 +35,17 @@ SlotRelaxation::SlotRelaxation(const Subgame& sub, const std::vector<double>& pl
   best_suffix_.back() = 0;
 }
 
-void SlotRelaxation::gather(int t, std::uint64_t allowed) {
+template <class Mask>
+void SlotRelaxation<Mask>::gather(int t, Mask allowed) {
   for (std::vector<int>& own : own_order_) own.clear();
   for (int m : sub_.present(t)) {
-    if ((allowed >> sub_.lane[static_cast<std::size_t>(m)]) & 1)
+    if (has_lane(allowed, sub_.lane[static_cast<std::size_t>(m)]))
       own_order_[static_cast<std::size_t>(end_edge_[static_cast<std::size_t>(m)])].push_back(m);
   }
 }
 
-void SlotRelaxation::solve_edge(int e, int t) {
+template <class Mask>
+void SlotRelaxation<Mask>::solve_edge(int e, int t) {
   const std::size_t at = static_cast<std::size_t>(e);
   std::vector<int>& own = own_order_[at];
   const auto cost = [&](int m) { return sub_.deviation(m, t) + prices_[static_cast<std::size_t>(m)]; };
@@ -71,7 +74,8 @@ void SlotRelaxation::solve_edge(int e, int t) {
   best_[at] = std::move(current);
 }
 
-void SlotRelaxation::take(int e, int count, std::uint64_t& chosen) const {
+template <class Mask>
+void SlotRelaxation<Mask>::take(int e, int count, Mask& chosen) const {
   // An explicit stack: paths in a deep tree are long.
   std::vector<std::pair<int, int>> stack{{e, count}};
   while (!stack.empty()) {
@@ -84,24 +88,26 @@ void SlotRelaxation::take(int e, int count, std::uint64_t& chosen) const {
       n -= from_child;
     }
     for (int j = 0; j < n; ++j)
-      chosen |= std::uint64_t{1} << sub_.lane[static_cast<std::size_t>(own_order_[at][static_cast<std::size_t>(j)])];
+      chosen |= lane_bit<Mask>(sub_.lane[static_cast<std::size_t>(own_order_[at][static_cast<std::size_t>(j)])]);
   }
 }
 
-double SlotRelaxation::solve_slot(int t, std::uint64_t& chosen) {
+template <class Mask>
+double SlotRelaxation<Mask>::solve_slot(int t, Mask& chosen) {
   // A parent's id is below its children's (ids follow the paths from the origin).
   gather(t, sub_.in_window[static_cast<std::size_t>(t)]);
   for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t);
   solve_edge(sub_.edge_count, t);
   const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
   const auto best = std::max_element(top.begin(), top.end());
-  chosen = 0;
+  chosen = Mask{};
   take(sub_.edge_count, static_cast<int>(best - top.begin()), chosen);
   return *best;
 }
 
-void SlotRelaxation::optimise(double target, int iterations,
-                              const std::function<double(const std::vector<int>&)>& repair) {
+template <class Mask>
+void SlotRelaxation<Mask>::optimise(double target, int iterations,
+                                    const std::function<double(const std::vector<int>&)>& repair) {
   const std::size_t span = static_cast<std::size_t>(sub_.slot_span());
   const std::size_t n = static_cast<std::size_t>(sub_.size());
   std::vector<double> suffix(span + 1, 0.0);
@@ -113,10 +119,10 @@ void SlotRelaxation::optimise(double target, int iterations,
     std::fill(times_chosen.begin(), times_chosen.end(), 0);
     std::fill(slot_of.begin(), slot_of.end(), -1);
     for (std::size_t t = span; t-- > 0;) {
-      std::uint64_t chosen = 0;
+      Mask chosen{};
       suffix[t] = suffix[t + 1] + solve_slot(static_cast<int>(t), chosen);
-      for (std::uint64_t c = chosen; c != 0; c &= c - 1) {
-        const std::size_t m = static_cast<std::size_t>(sub_.member_at(static_cast<int>(t), std::countr_zero(c)));
+      for (int lane : lanes_of(chosen)) {
+        const std::size_t m = static_cast<std::size_t>(sub_.member_at(static_cast<int>(t), lane));
         if (times_chosen[m]++ == 0) slot_of[m] = static_cast<int>(t);
       }
     }
@@ -151,11 +157,12 @@ void SlotRelaxation::optimise(double target, int iterations,
   }
 }
 
-double SlotRelaxation::forced_increment(int t, std::uint64_t optional, const std::vector<int>& counts) {
+template <class Mask>
+double SlotRelaxation<Mask>::forced_increment(int t, Mask optional, const std::vector<int>& counts) {
   offsets_ = &counts;
   gather(t, optional);
   for (int e = sub_.edge_count - 1; e >= 0; --e) {
-    if (sub_.users_at(t, e) & optional) {
+    if (any(sub_.users_at(t, e) & optional)) {
       solve_edge(e, t);
     } else {
       best_[static_cast<std::size_t>(e)].assign(1, 0.0);
@@ -167,16 +174,22 @@ double SlotRelaxation::forced_increment(int t, std::uint64_t optional, const std
   return *std::max_element(top.begin(), top.end());
 }
 
-double SlotRelaxation::bound(int k, std::uint64_t remaining) const {
+template <class Mask>
+double SlotRelaxation<Mask>::bound(int k, Mask remaining) const {
   double total = slots_from(k) + later_prices_[static_cast<std::size_t>(k)];
-  for (std::uint64_t r = remaining; r != 0; r &= r - 1) total += price(sub_.member_at(k, std::countr_zero(r)));
+  for (int lane : lanes_of(remaining)) total += price(sub_.member_at(k, lane));
   return total;
 }
 
-double SlotRelaxation::total_bound() const {
+template <class Mask>
+double SlotRelaxation<Mask>::total_bound() const {
   double total = slots_from(0);
   for (double p : best_prices_) total += p;
   return total;
 }
+
+template class SlotRelaxation<std::uint64_t>;
+template class SlotRelaxation<WideMask<2>>;
+template class SlotRelaxation<WideMask<4>>;
 
 }  // namespace platoon

@@ -8,7 +8,6 @@
 /// with the sums restricted to those members and those slots. Subgradient steps look for a
 /// lambda that makes the bound tight.
 
-#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -17,12 +16,13 @@
 
 namespace platoon {
 
+template <class Mask>
 class SlotRelaxation {
  public:
   /// `platoon_term[n]`: the objective's edge term per metre for a platoon of n (n f(n) for
   /// W, r(n) for Phi), for 0 <= n <= sub.size(). The steps stop early when `watch` says
   /// so: the bound holds for any prices.
-  SlotRelaxation(const Subgame& sub, const std::vector<double>& platoon_term, StopWatch& watch);
+  SlotRelaxation(const BasicSubgame<Mask>& sub, const std::vector<double>& platoon_term, StopWatch& watch);
 
   /// Improves the prices by subgradient steps toward `target` (a known value: the bound
   /// cannot go below it). Keeps the best prices found. After each step `repair` gets the
@@ -33,7 +33,7 @@ class SlotRelaxation {
 
   /// The bound on what the members on the lanes `remaining` at slot index k, with every
   /// member whose window opens later, can add from slot index k on.
-  double bound(int k, std::uint64_t remaining) const;
+  double bound(int k, Mask remaining) const;
   /// The bound on the whole sub-game.
   double total_bound() const;
   /// Sum of the prices of the members whose windows open after slot index t.
@@ -41,7 +41,7 @@ class SlotRelaxation {
   /// At slot index t with a group already there (its counts per local edge), the most the
   /// `optional` members can add by joining, each charged its deviation and its price:
   /// max over subsets J of [edge terms gained - sum over J of (beta + price)].
-  double forced_increment(int t, std::uint64_t optional, const std::vector<int>& counts);
+  double forced_increment(int t, Mask optional, const std::vector<int>& counts);
   /// The price of member m.
   double price(int m) const { return best_prices_[static_cast<std::size_t>(m)]; }
   /// sum over slot indices t >= k of M_t at the best prices.
@@ -49,14 +49,14 @@ class SlotRelaxation {
 
  private:
   /// M_t(prices) and the group that attains it (as a lane mask at t).
-  double solve_slot(int t, std::uint64_t& chosen);
+  double solve_slot(int t, Mask& chosen);
   /// Sorts the members at slot index t on the lanes `allowed` by where their paths end.
-  void gather(int t, std::uint64_t allowed);
+  void gather(int t, Mask allowed);
   /// Best value of each number of gathered members taken in the subtree of local edge e.
   void solve_edge(int e, int t);
-  void take(int e, int count, std::uint64_t& chosen) const;
+  void take(int e, int count, Mask& chosen) const;
 
-  const Subgame& sub_;
+  const BasicSubgame<Mask>& sub_;
   const std::vector<double>& term_;
   StopWatch& watch_;
   std::vector<int> parent_;                 // per local edge, -1 at the origin

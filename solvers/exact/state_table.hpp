@@ -10,13 +10,15 @@
 #include <utility>
 #include <vector>
 
+#include "model/lane_mask.hpp"
+
 namespace platoon {
 
-template <class Value>
+template <class Key, class Value>
 class StateTable {
  public:
   struct Entry {
-    std::uint64_t key;
+    Key key;
     Value value;
     bool used;
   };
@@ -28,7 +30,7 @@ class StateTable {
   std::size_t bytes_after_growth() const { return std::max<std::size_t>(16, 2 * entries_.size()) * sizeof(Entry); }
 
   /// The value of `key`, inserted as `value` when new; `second` tells whether it was new.
-  std::pair<Value*, bool> try_emplace(std::uint64_t key, const Value& value) {
+  std::pair<Value*, bool> try_emplace(const Key& key, const Value& value) {
     if (full()) grow();
     Entry& e = find_slot(key);
     if (e.used) return {&e.value, false};
@@ -36,7 +38,7 @@ class StateTable {
     ++size_;
     return {&e.value, true};
   }
-  const Value* find(std::uint64_t key) const {
+  const Value* find(const Key& key) const {
     if (entries_.empty()) return nullptr;
     const Entry& e = const_cast<StateTable*>(this)->find_slot(key);
     return e.used ? &e.value : nullptr;
@@ -52,23 +54,16 @@ class StateTable {
   }
 
  private:
-  static std::uint64_t mix(std::uint64_t x) {
-    // splitmix64's finaliser: waiting sets differ in few bits, the slots must not.
-    x += 0x9e3779b97f4a7c15ULL;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-    return x ^ (x >> 31);
-  }
-  Entry& find_slot(std::uint64_t key) {
+  Entry& find_slot(const Key& key) {
     const std::size_t mask = entries_.size() - 1;
-    for (std::size_t at = static_cast<std::size_t>(mix(key)) & mask;; at = (at + 1) & mask) {
+    for (std::size_t at = static_cast<std::size_t>(mask_hash(key)) & mask;; at = (at + 1) & mask) {
       Entry& e = entries_[at];
       if (!e.used || e.key == key) return e;
     }
   }
   void grow() {
     std::vector<Entry> old = std::move(entries_);
-    entries_.assign(std::max<std::size_t>(16, 2 * old.size()), Entry{0, Value{}, false});
+    entries_.assign(std::max<std::size_t>(16, 2 * old.size()), Entry{Key{}, Value{}, false});
     for (const Entry& e : old) {
       if (e.used) find_slot(e.key) = e;
     }

@@ -204,7 +204,7 @@ class FleetProgram {
   }
 
  private:
-  using Layer = StateTable<Reached>;
+  using Layer = StateTable<std::uint64_t, Reached>;
   static std::uint64_t bit(int j) { return std::uint64_t{1} << j; }
   std::uint64_t all() const { return k_ == 64 ? ~std::uint64_t{0} : bit(k_) - 1; }
   std::size_t cell(int t, int e) const {

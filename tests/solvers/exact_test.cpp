@@ -179,6 +179,30 @@ TEST(Exact, AutoEngineHandsLargeSubgamesOfWToTheMilp) {
   EXPECT_TRUE(milp_report(dense, solve(dense, "optimum", knob)).is_null());
 }
 
+TEST(Exact, FrontiersWiderThanOneWordAgreeWithTheMilp) {
+  if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
+  // Dense games whose frontier passes 64 lanes (70, 68 and 75 windows open at once), so
+  // the program's masks have two words and lanes above 63 are used: its W* must be CBC's,
+  // and its max Phi a proven NE.
+  for (const auto& [vehicles, alpha, seed] : {std::tuple{70, 1000.0, 1}, {90, 1500.0, 3}, {100, 1500.0, 2}}) {
+    const Game game = testing::paper_game(vehicles, alpha, static_cast<std::uint64_t>(seed));
+    const FrontierWidth width = frontier_width(game, independent_subgames(game).front());
+    ASSERT_GT(width.width, 64) << vehicles;
+    const Result cbc = solve(game, "optimum", milp_options("envelope"));
+    Options dp;
+    dp.values.set("engine", std::string("dp"));
+    const Result program = solve(game, "optimum", dp);
+    ASSERT_EQ(cbc.status, Status::optimal) << vehicles;
+    ASSERT_EQ(program.status, Status::optimal) << vehicles;
+    EXPECT_NEAR(evaluate(game, program.profile).welfare, evaluate(game, cbc.profile).welfare, 1e-7) << vehicles;
+    const Result phi = solve(game, "potential-max");
+    ASSERT_EQ(phi.status, Status::optimal) << vehicles;
+    EXPECT_NEAR(*phi.bound, evaluate(game, phi.profile).potential, 1e-7) << vehicles;
+    for (int i = 0; i < game.vehicle_count(); ++i)
+      EXPECT_LE(plain_best_response(game, phi.profile, i, Objective::utility).gain, kTolerance) << vehicles;
+  }
+}
+
 TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
   if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
   // N = 20 in alpha 1500: the indicator LP lies 42 % above W* (CBC then stops at 10 s);
@@ -359,7 +383,8 @@ TEST(Exact, SlotRelaxationBoundsTheOptimumAtEveryStep) {
 TEST(Exact, PricedAndPlainProgramsAgreeBeyondBruteForce) {
   // Games of 12 to 16 vehicles in crowded windows (random trees, non-monotone tables, both
   // deviation models, and the paper's set-up): the program with every priced bound on and
-  // the program with none must find the same maxima, and each maximiser must evaluate to it.
+  // the program with none must find the same maxima, and each maximiser must evaluate to it;
+  // so must the program on masks of more than one word.
   Rng rng(4242);
   std::vector<Game> games;
   while (games.size() < 30) {
@@ -380,13 +405,24 @@ TEST(Exact, PricedAndPlainProgramsAgreeBeyondBruteForce) {
       DpSettings retried{0, 0};
       retried.quick_pass_nodes = 1;
       const Maximum neighbourhoods = maximise(games[g], objective, watch, nullptr, retried);
-      ASSERT_TRUE(priced.proven && plain.proven && lanes_priced.proven && lanes_plain.proven && neighbourhoods.proven)
+      // Masks of two and four words (what frontiers above 64 lanes get); the second also
+      // through the neighbourhood search, whose neighbourhoods are then one-word programs.
+      DpSettings two_words{0, 0};
+      two_words.lanes_at_least = 128;
+      DpSettings four_words = retried;
+      four_words.lanes_at_least = 256;
+      const Maximum wide = maximise(games[g], objective, watch, nullptr, two_words);
+      const Maximum wide_neighbourhoods = maximise(games[g], objective, watch, nullptr, four_words);
+      ASSERT_TRUE(priced.proven && plain.proven && lanes_priced.proven && lanes_plain.proven && neighbourhoods.proven &&
+                  wide.proven && wide_neighbourhoods.proven)
           << "game " << g;
       const double margin = 1e-9 * std::max(1.0, std::abs(plain.value));
       EXPECT_NEAR(priced.value, plain.value, margin) << "game " << g;
       EXPECT_NEAR(lanes_priced.value, plain.value, margin) << "game " << g;
       EXPECT_NEAR(lanes_plain.value, plain.value, margin) << "game " << g;
       EXPECT_NEAR(neighbourhoods.value, plain.value, margin) << "game " << g;
+      EXPECT_NEAR(wide.value, plain.value, margin) << "game " << g;
+      EXPECT_NEAR(wide_neighbourhoods.value, plain.value, margin) << "game " << g;
       const Evaluation ev = evaluate(games[g], priced.profile);
       EXPECT_NEAR(objective == ExactObjective::welfare ? ev.welfare : ev.potential, priced.value, 1e-9) << "game " << g;
     }
@@ -640,7 +676,9 @@ TEST(ExactCount, AStoppedEnumerationBoundsThePriceOfAnarchyAndOfStability) {
     ASSERT_TRUE(sum.price_of_anarchy_at_least.has_value()) << nodes;
     EXPECT_LE(*sum.price_of_anarchy_at_least, *truth.price_of_anarchy + 1e-9) << nodes;
     EXPECT_GE(*sum.price_of_anarchy_at_least, 1.0 - 1e-9) << nodes;
-    if (sum.price_of_stability_at_most) EXPECT_GE(*sum.price_of_stability_at_most, *truth.price_of_stability - 1e-9);
+    if (sum.price_of_stability_at_most) {
+      EXPECT_GE(*sum.price_of_stability_at_most, *truth.price_of_stability - 1e-9);
+    }
     EXPECT_LE(sum.worst_welfare, truth.best_welfare + 1e-9) << nodes;
     EXPECT_GE(sum.worst_welfare, truth.worst_welfare - 1e-9) << nodes;
   }
