@@ -33,6 +33,11 @@ constexpr int kPriceIterations = 300;
 constexpr std::size_t kBeamWidth = 50;
 constexpr double kBeamSlack = 0.002;
 constexpr std::int64_t kBeamNodesPerSlot = 10000;
+/// And the transitions one slot of the beam may take (a layer holds at most that many
+/// states before it is cut): where a beam keeps its 50 states they cost at most 8,808 on
+/// the 27 solves measured (hub days, chains, N = 50); on the 10,000-truck day one slot
+/// took over 50 million and ran out of 12 GB before the budget above was spent.
+constexpr std::int64_t kBeamNodesPerLayer = 1000000;
 /// The incumbent's neighbourhood search (reoptimise_neighbourhoods): how many members are
 /// set free at once, in rounds of growing size (small ones are cheap and make the large
 /// ones' start better), and the transitions one neighbourhood's program may try. Measured
@@ -41,6 +46,10 @@ constexpr std::int64_t kBeamNodesPerSlot = 10000;
 /// three unproven in 60 s; a budget of 20,000 leaves one, 200,000 is slower than 100,000.
 constexpr std::array<int, 3> kNeighbourhoods{10, 20, 40};
 constexpr std::int64_t kNeighbourhoodNodes = 100000;
+
+/// How far apart two sums of the objective may be and still count as equal: the program's
+/// sums and a profile's evaluation add the same terms in other orders.
+double rounding_margin(double x) { return 1e-9 * std::max(1.0, std::abs(x)); }
 
 /// The reachable waiting sets after one slot.
 template <class Mask>
@@ -124,7 +133,7 @@ class SubgameProgram {
   /// stopped it.
   bool exact_pass(std::vector<int>& best, double floor, double& value, std::string& where) {
     value = floor;
-    const double margin = 1e-9 * std::max(1.0, std::abs(floor));
+    const double margin = rounding_margin(floor);
     start_ = Layer{};
     layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
     std::size_t kept = 0;
@@ -155,14 +164,15 @@ class SubgameProgram {
   /// bound: a heuristic. Raises `floor` and `best` when its profile, improved by local
   /// moves, beats them. False when a limit stopped it.
   bool beam_search(std::vector<int>& best, double& floor) {
-    const double margin = 1e-9 * std::max(1.0, std::abs(floor));
+    const double margin = rounding_margin(floor);
     start_ = Layer{};
     layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
     // Dense windows make even a narrow beam costly: past its budget of transitions the
     // exact pass starts from what the local moves found.
-    node_budget_ = watch_.nodes() + kBeamNodesPerSlot * sub_.slot_span();
+    const std::int64_t budget = watch_.nodes() + kBeamNodesPerSlot * sub_.slot_span();
     double promise = 1e308;  // the best value plus bound of the layer before
     for (int k = 0; k < sub_.slot_span(); ++k) {
+      node_budget_ = std::min(budget, watch_.nodes() + kBeamNodesPerLayer);
       const double slack = kBeamSlack * std::max(1.0, std::abs(promise));
       const bool expanded =
           expand_slot(k, promise < 1e307 ? std::max(floor - margin, promise - slack) : floor - margin);
@@ -172,6 +182,7 @@ class SubgameProgram {
         return expanded || watch_.reason() == StopReason::none;
       }
       if (k + 1 < sub_.slot_span()) promise = keep_most_promising(k);
+      if (watch_.should_stop()) return false;
     }
     node_budget_ = 0;
     const Reached* final = layers_.back().find(Mask{});
@@ -228,7 +239,7 @@ class SubgameProgram {
   }
 
   /// Whether `floor` is still below the relaxation's bound (beyond rounding).
-  bool below_bound(double floor) const { return floor < bound() - 1e-9 * std::max(1.0, std::abs(floor)); }
+  bool below_bound(double floor) const { return floor < bound() - rounding_margin(floor); }
 
   /// The slot indices the windows of members by_start[begin..end) cover, first and last.
   std::pair<int, int> window_span(int begin, int end) const {
@@ -275,7 +286,7 @@ class SubgameProgram {
     // A neighbourhood's program stopped by its budget keeps the incumbent it had.
     const bool solved = program.run(slots, value, where);
     if (!solved) value = program.value_of(slots);
-    if (value <= before + 1e-9 * std::max(1.0, std::abs(before))) return 0;
+    if (value <= before + rounding_margin(before)) return 0;
     for (std::size_t j = 0; j < local.size(); ++j) {
       int& slot = best[static_cast<std::size_t>(local[j])];
       if (slot == slots[j]) continue;
@@ -291,14 +302,18 @@ class SubgameProgram {
     Layer& layer = layers_[static_cast<std::size_t>(k)];
     std::vector<std::pair<double, Mask>> scored;
     scored.reserve(layer.size());
+    std::uint64_t visited = 0;
+    // Scoring a layer of millions of states takes seconds: limits are looked at here too
+    // (what is scored by then is cut as usual, and the caller stops).
     layer.for_each([&](const Mask& waiting, const Reached& r) {
+      if ((++visited & 255) == 0 && watch_.should_stop()) return false;
       const Mask remaining = waiting | sub_.starts[static_cast<std::size_t>(k) + 1];
       scored.emplace_back(r.value + std::min(ceiling(k + 1, remaining), relaxation_->bound(k + 1, remaining)), waiting);
       return true;
     });
     double best = -1e308;
     for (const auto& [score, waiting] : scored) best = std::max(best, score);
-    if (layer.size() <= kBeamWidth) return best;
+    if (scored.size() <= kBeamWidth) return best;
     std::nth_element(scored.begin(), scored.begin() + static_cast<std::ptrdiff_t>(kBeamWidth), scored.end(),
                      [](const auto& a, const auto& b) { return a.first > b.first; });
     Layer kept;
