@@ -579,7 +579,11 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
   summary.listed_all = summary.complete && summary.count == static_cast<double>(summary.equilibria.size());
 
   // The best NE is within PoS of W*: a far better incumbent than the cooperative sweep.
-  const Maximum optimum = maximise(game, ExactObjective::welfare, watch, any_missing ? nullptr : &best);
+  // A frontier this search refuses is refused by the program too (at once, not after
+  // minutes of a wide program's search for bounds the answer cannot use).
+  DpSettings within_cap;
+  within_cap.lanes_at_most = kMaxFrontier;
+  const Maximum optimum = maximise(game, ExactObjective::welfare, watch, any_missing ? nullptr : &best, within_cap);
   summary.social_optimum = optimum.value;
   summary.optimum_proven = optimum.proven;
   if (result.stop == StopReason::none && !optimum.proven) {

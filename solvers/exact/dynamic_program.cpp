@@ -833,10 +833,11 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
     double bound = trivial_bound(game, members);
     bool solved = false;
     const FrontierWidth width = frontier_width(game, members);
-    if (width.width > kMaxProgramFrontier) {
+    if (width.width > std::min(settings.lanes_at_most, kMaxProgramFrontier)) {
       if (out.stop == StopReason::none) {
         out.stop = StopReason::size_cap;
-        out.message = frontier_message(game, members.size(), width, kMaxProgramFrontier);
+        out.message =
+            frontier_message(game, members.size(), width, std::min(settings.lanes_at_most, kMaxProgramFrontier));
       }
     } else if (out.stop == StopReason::none) {
       std::string where;

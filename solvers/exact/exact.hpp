@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "model/subgames.hpp"
 #include "solvers/maximiser.hpp"
 #include "solvers/registry.hpp"
 
@@ -35,6 +36,9 @@ struct DpSettings {
   /// The program's masks hold at least this many lanes (64, 128 or 256; the narrowest the
   /// frontier fits by default); tests set 256 to check the wide masks on small games.
   int lanes_at_least = 0;
+  /// Sub-games whose frontier is wider are refused (size-cap): `enumerate`, whose own
+  /// searches stop at kMaxFrontier, asks no more of the program than that.
+  int lanes_at_most = kMaxProgramFrontier;
 };
 
 /// The dynamic program: the game is split into independent sub-games, and each is solved

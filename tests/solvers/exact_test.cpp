@@ -203,6 +203,20 @@ TEST(Exact, FrontiersWiderThanOneWordAgreeWithTheMilp) {
   }
 }
 
+TEST(Exact, EnumerateRefusesAWideFrontierWithoutTheWideProgram) {
+  // 100 trucks in alpha 1500, 75 windows open at once: past enumerate's 64 lanes. The
+  // program alone proves W* there, but enumerate's W* is asked no more than its own cap
+  // (on a day of thousands the wide program would run for minutes): size-cap, not proven.
+  const Game game = testing::paper_game(100, 1500, 2);
+  const Result r = solve(game, "enumerate");
+  EXPECT_EQ(r.stop, StopReason::size_cap);
+  EXPECT_NE(r.message.find("frontier of 64"), std::string::npos) << r.message;
+  EXPECT_FALSE(r.report_as<EquilibriumSummary>()->optimum_proven);
+  Options dp;
+  dp.values.set("engine", std::string("dp"));
+  EXPECT_EQ(solve(game, "optimum", dp).status, Status::optimal) << "the program itself takes it";
+}
+
 TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
   if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
   // N = 20 in alpha 1500: the indicator LP lies 42 % above W* (CBC then stops at 10 s);
