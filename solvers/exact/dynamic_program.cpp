@@ -828,16 +828,16 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
     out.message = watch.message();
   }
   std::size_t stored = 0;
+  const int cap = std::min(settings.lanes_at_most, kMaxProgramFrontier);
   for (const std::vector<int>& members : independent_subgames(game)) {
     std::vector<int> best = restrict_to(known.front(), members);
     double bound = trivial_bound(game, members);
     bool solved = false;
     const FrontierWidth width = frontier_width(game, members);
-    if (width.width > std::min(settings.lanes_at_most, kMaxProgramFrontier)) {
+    if (width.width > cap) {
       if (out.stop == StopReason::none) {
         out.stop = StopReason::size_cap;
-        out.message =
-            frontier_message(game, members.size(), width, std::min(settings.lanes_at_most, kMaxProgramFrontier));
+        out.message = frontier_message(game, members.size(), width, cap);
       }
     } else if (out.stop == StopReason::none) {
       std::string where;
