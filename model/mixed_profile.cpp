@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <unordered_map>
 #include <utility>
 
@@ -72,6 +73,20 @@ MixedGame::MixedGame(const Game& game, std::vector<int> vehicles) : game_(&game)
       }
     }
   }
+  // Edges whose users at a slot are the same players (on a tree, a run of edges that no
+  // one at that slot leaves between) give the same count: one cell with their lengths
+  // summed, which on the paper's network halves the cells the hot loops visit.
+  std::map<std::pair<int, std::vector<int>>, std::size_t> same_users;
+  std::vector<Cell> merged;
+  for (Cell& cell : cells_) {
+    auto [it, fresh] = same_users.emplace(std::make_pair(cell.slot, cell.members), merged.size());
+    if (fresh) {
+      merged.push_back(std::move(cell));
+    } else {
+      merged[it->second].length += cell.length;
+    }
+  }
+  cells_ = std::move(merged);
   // The pairs that meet in some cell, each once however many edges they share.
   std::unordered_map<long long, int> pair_of;
   for (Cell& cell : cells_) {

@@ -73,7 +73,7 @@ class MixedGame {
  private:
   struct Cell {
     int slot;
-    double length;             ///< d(e)
+    double length;             ///< d(e), summed over the edges whose users at the slot are `members`
     std::vector<int> members;  ///< players whose window holds the slot and whose path has the edge
     std::vector<int> flat;     ///< their flat indices at the slot (the hot loops read these)
     std::vector<int> pairs;    ///< members a < b (positions) in row order: the index into pairs_

@@ -392,7 +392,8 @@ void QrePathTracer::State::run(double until) {
     }
     ++branch.steps;
     if ((next_t[lam] > 0) != (t[lam] > 0)) ++branch.turning_points;
-    (void)system.evaluate(corrected);
+    // The system was last evaluated at `corrected` (the corrector's converged test), so
+    // the point's figures are read from it as it is.
     x = corrected;
     t = next_t;
     const bool requested = aimed && std::binary_search(targets.begin(), targets.end(), aim);

@@ -24,6 +24,47 @@ constexpr int kMostPlayers = 4000;
 /// The largest componentwise backward error accepted.
 constexpr double kBackwardError = 1e-12;
 
+/// Blocks up to this size are inverted here: on a long chain the blocks hold a handful of
+/// vehicles each, and LAPACK's calls (dgetrf, then dgetri with its workspace and triangular
+/// inverse) cost several times the arithmetic of so small a matrix.
+constexpr int kSmallBlock = 16;
+
+/// Inverts the k x k matrix `a` (column-major) in place by Gauss-Jordan elimination with
+/// partial pivoting on [A | I]; false on a zero pivot, as dgetrf reports a singular block.
+bool invert_small(std::vector<double>& a, int k, std::vector<double>& work) {
+  const std::size_t n = at(k), w = 2 * n;
+  work.assign(n * w, 0.0);  // row-major [A | I]
+  for (std::size_t r = 0; r < n; ++r) {
+    for (std::size_t c = 0; c < n; ++c) work[r * w + c] = a[c * n + r];
+    work[r * w + n + r] = 1;
+  }
+  for (std::size_t c = 0; c < n; ++c) {
+    std::size_t pivot = c;
+    for (std::size_t r = c + 1; r < n; ++r) {
+      if (std::abs(work[r * w + c]) > std::abs(work[pivot * w + c])) pivot = r;
+    }
+    if (!(work[pivot * w + c] != 0)) return false;
+    if (pivot != c)
+      std::swap_ranges(work.begin() + static_cast<std::ptrdiff_t>(pivot * w),
+                       work.begin() + static_cast<std::ptrdiff_t>(pivot * w + w),
+                       work.begin() + static_cast<std::ptrdiff_t>(c * w));
+    double* row = work.data() + c * w;
+    const double inverse = 1 / row[c];
+    for (std::size_t j = c; j < w; ++j) row[j] *= inverse;
+    for (std::size_t r = 0; r < n; ++r) {
+      if (r == c) continue;
+      double* other = work.data() + r * w;
+      const double factor = other[c];
+      if (factor == 0) continue;
+      for (std::size_t j = c; j < w; ++j) other[j] -= factor * row[j];
+    }
+  }
+  for (std::size_t r = 0; r < n; ++r) {
+    for (std::size_t c = 0; c < n; ++c) a[c * n + r] = work[r * w + n + c];
+  }
+  return true;
+}
+
 }  // namespace
 
 SlotBlockSolver::SlotBlockSolver(const MixedGame& mixed, const std::vector<int>& owner)
@@ -85,6 +126,10 @@ bool SlotBlockSolver::factor(double lambda, const std::vector<double>& p, const 
     if (k == 1) {
       if (a[0] == 0) return false;
       a[0] = 1 / a[0];
+      continue;
+    }
+    if (k <= kSmallBlock) {
+      if (!invert_small(a, k, work)) return false;
       continue;
     }
     pivots.resize(at(k));
