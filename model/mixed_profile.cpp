@@ -58,6 +58,13 @@ MixedGame::MixedGame(const Game& game, std::vector<int> vehicles) : game_(&game)
     size_ += action_count(i);
     for (int s = first_slot(i); s <= last_slot(i); ++s) deviation_.push_back(game.deviation(vehicle(i), s));
   }
+  // saving(m) and saving(m + 1) - saving(m) as plain tables for the hot loops.
+  saving_.assign(static_cast<std::size_t>(n) + 2, 0.0);
+  saving_step_.assign(static_cast<std::size_t>(n) + 2, 0.0);
+  for (int m = 1; m <= n; ++m) saving_[static_cast<std::size_t>(m)] = game.saving(m);
+  for (int m = 1; m < n; ++m) {
+    saving_step_[static_cast<std::size_t>(m)] = game.saving(m + 1) - game.saving(m);
+  }
   // One cell per (edge, slot) that some player may take, with its members in order.
   std::unordered_map<long long, int> cell_of;
   const long long slots = game.slot_count();
@@ -122,28 +129,25 @@ std::vector<double> MixedGame::pure(const Profile& profile) const {
 
 void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<double>& utilities,
                                    std::vector<double>* slopes) const {
-  const Game& g = *game_;
   utilities.assign(static_cast<std::size_t>(size_), 0.0);
   if (slopes != nullptr) slopes->assign(pairs_.size(), 0.0);
-  std::vector<double> all, without, without_two, weight, row;
+  std::vector<double> all, without_two, weight, row;
   for (const Cell& cell : cells_) {
     const std::size_t k = cell.members.size();
     all.assign(1, 1.0);
     for (int k : cell.flat) add_member(all, p[static_cast<std::size_t>(k)]);
-    // Row a of `without`: the count of the others without member a (k entries, 0..k-1).
-    without.resize(k * k);
     weight.resize(k);
     for (std::size_t a = 0; a < k; ++a) {
       const auto flat = static_cast<std::size_t>(cell.flat[a]);
-      remove_member(all, p[flat], row);
-      std::copy(row.begin(), row.end(), without.begin() + static_cast<std::ptrdiff_t>(a * k));
+      remove_member(all, p[flat], row);  // the count of the others, without a (0..k-1)
       // a's saving per metre on this edge: f(1 + the others there).
       double value = 0, step = 0;
-      for (std::size_t m = 0; m < k; ++m) value += row[m] * g.saving(static_cast<int>(m) + 1);
-      // The last term (all k there) is the one the partial fractions cancel: left out.
+      // The last term of `step` (all k there) is the one the partial fractions cancel: left out.
       for (std::size_t m = 0; m + 1 < k; ++m) {
-        step += row[m] * (g.saving(static_cast<int>(m) + 2) - g.saving(static_cast<int>(m) + 1));
+        value += row[m] * saving_[m + 1];
+        step += row[m] * saving_step_[m + 1];
       }
+      value += row[k - 1] * saving_[k];
       utilities[flat] += cell.length * value;
       weight[a] = step;
     }
@@ -162,12 +166,9 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
         if (std::abs(pa - pb) > 1e-3 * std::max(pa, pb)) {
           slope = (pa * weight[a] - pb * weight[b]) / (pa - pb);
         } else {
-          row.assign(without.begin() + static_cast<std::ptrdiff_t>(a * k),
-                     without.begin() + static_cast<std::ptrdiff_t>((a + 1) * k));
+          remove_member(all, pa, row);
           remove_member(row, pb, without_two);
-          for (std::size_t m = 0; m < without_two.size(); ++m) {
-            slope += without_two[m] * (g.saving(static_cast<int>(m) + 2) - g.saving(static_cast<int>(m) + 1));
-          }
+          for (std::size_t m = 0; m < without_two.size(); ++m) slope += without_two[m] * saving_step_[m + 1];
         }
         (*slopes)[static_cast<std::size_t>(cell.pairs[next++])] += cell.length * slope;
       }

@@ -65,6 +65,16 @@ class SlotBlockSolver {
   /// Solves that fell back (singular or inaccurate), for the tests.
   int declined() const { return declined_; }
 
+  /// How the reduced system in (c, lambda) is solved: `automatic` picks dense LU up to
+  /// 200 unknowns, banded LU where the players in time order meet only near neighbours
+  /// (a chain), UMFPACK otherwise; the others force one way (the tests compare them).
+  enum class Reduced { automatic, dense, banded, sparse };
+  void set_reduced(Reduced way) { forced_ = way; }
+  /// The half bandwidth of the reduced system with the players in order of first slot.
+  int bandwidth() const { return band_; }
+  /// Banded answers the check refused (a nearly singular S), solved again by LU.
+  int band_declined() const { return band_declined_; }
+
  private:
   struct Block {
     std::vector<int> members;     ///< flat indices k, ascending
@@ -79,10 +89,31 @@ class SlotBlockSolver {
   double lambda_ = 0;
   const std::vector<double>* p_ = nullptr;
   const std::vector<double>* slopes_ = nullptr;
-  std::vector<double> reduced_;                       ///< the reduced system, dense, column-major
-  std::vector<std::pair<int, int>> reduced_pattern_;  ///< its structural entries among the players
+  /// The reduced system [S g; h^T delta] (g, h, delta only when bordered) and its right
+  /// side f, phi: S on its pattern, the rest dense.
+  struct ReducedSystem {
+    std::vector<double> s;  ///< per entry of reduced_pattern_
+    std::vector<double> g, h, rhs;
+    double delta = 0;
+  };
+  bool solve_dense(bool bordered, std::vector<double>& cl);
+  bool solve_banded(bool bordered, std::vector<double>& cl);
+  bool solve_sparse(bool bordered, std::vector<double>& cl, std::size_t max_bytes);
+  /// x from the reduced answer, then each row's backward error against the whole system.
+  bool back_substitute(const std::vector<double>* u, const std::vector<double>* t, const std::vector<double>& b,
+                       const std::vector<double>& z, const std::vector<double>& w, const std::vector<double>& cl,
+                       std::vector<double>& x) const;
+
+  std::vector<std::pair<int, int>> reduced_pattern_;  ///< S's structural entries (row, column), sorted
+  std::vector<std::vector<int>> block_entries_;       ///< per block, [c k + a]: S's entry of (owner a, owner c)
+  std::vector<int> band_order_;                       ///< per player, its place by first slot
+  int band_ = 0;
+  ReducedSystem reduced_;
+  std::vector<double> dense_, band_storage_;
+  std::vector<int> pivots_;
   SymbolicCache square_analysis_, bordered_analysis_;
-  int declined_ = 0;
+  Reduced forced_ = Reduced::automatic;
+  int declined_ = 0, band_declined_ = 0;
 };
 
 }  // namespace platoon

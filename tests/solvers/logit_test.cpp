@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <thread>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -206,11 +207,15 @@ std::vector<double> logit_equations(const MixedGame& mixed, const std::vector<do
 
 TEST(LogitSlotBlocks, SolvesTheLogitEquationsJacobianSquareAndBordered) {
   // J z = b checked by central differences of H along z: independent of the solver's own
-  // residual test. Mixes with probabilities down to 1e-12, lambda from 0.05 to 60.
+  // residual test. Mixes with probabilities down to 1e-12, lambda from 0.05 to 60; every
+  // way of solving the reduced system, on dense games and on chains (trucks 250 s apart on
+  // average in windows of +-500 s, whose reduced systems are banded).
   Rng rng(515);
-  int solved = 0;
-  for (int trial = 0; trial < 30; ++trial) {
-    const Game game = testing::paper_game(4 + static_cast<int>(rng.below(12)), 1500, 1 + rng.below(1000));
+  int solved = 0, banded = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const bool chain = trial % 2 == 1;
+    const int vehicles = chain ? 30 + static_cast<int>(rng.below(40)) : 4 + static_cast<int>(rng.below(12));
+    const Game game = testing::paper_game(vehicles, chain ? 250.0 * vehicles : 1500, 1 + rng.below(1000));
     const MixedGame mixed(game);
     const int n = mixed.size(), m = n + mixed.players();
     std::vector<double> x(static_cast<std::size_t>(m + 1));
@@ -235,9 +240,15 @@ TEST(LogitSlotBlocks, SolvesTheLogitEquationsJacobianSquareAndBordered) {
       for (int a = 0; a < mixed.action_count(i); ++a) owner[static_cast<std::size_t>(mixed.offset(i) + a)] = i;
     }
     SlotBlockSolver blocks(mixed, owner);
+    if (chain && 4 * blocks.bandwidth() < mixed.players()) ++banded;  // the automatic way's band
     if (!blocks.factor(lambda, p, slopes)) continue;
-    for (const bool bordered : {false, true}) {
-      SCOPED_TRACE(::testing::Message() << "trial " << trial << (bordered ? " bordered" : " square"));
+    using Way = SlotBlockSolver::Reduced;
+    for (const auto& [bordered, way] :
+         {std::pair{false, Way::dense}, std::pair{true, Way::dense}, std::pair{false, Way::banded},
+          std::pair{true, Way::banded}, std::pair{false, Way::sparse}, std::pair{true, Way::sparse}}) {
+      blocks.set_reduced(way);
+      SCOPED_TRACE(::testing::Message() << "trial " << trial << (bordered ? " bordered" : " square") << " way "
+                                        << static_cast<int>(way));
       const int size = bordered ? m + 1 : m;
       std::vector<double> b(static_cast<std::size_t>(size)), t(static_cast<std::size_t>(m + 1));
       for (double& v : b) v = rng.uniform(-1, 1);
@@ -269,8 +280,11 @@ TEST(LogitSlotBlocks, SolvesTheLogitEquationsJacobianSquareAndBordered) {
       }
       ++solved;
     }
+    // Random mixes leave S far from singular: the banded answer must pass the check.
+    EXPECT_EQ(blocks.band_declined(), 0) << "trial " << trial;
   }
-  EXPECT_GT(solved, 40);
+  EXPECT_GT(solved, 200);
+  EXPECT_GT(banded, 20);
 }
 
 TEST(Logit, SlotBlocksAndUmfpackTraceTheSameBranch) {
