@@ -62,6 +62,7 @@ class LogitReport : public SolverReport {
     if (engine_ == "path") {
       out["newton_iterations"] = b.newton_iterations;
       out["umfpack_fallbacks"] = b.solver_fallbacks;
+      out["band_fallbacks"] = b.band_fallbacks;
     } else {
       out["ipopt_iterations"] = b.newton_iterations;
       out["polished"] = b.polished;

@@ -60,6 +60,7 @@ struct QreBranch {
   int newton_iterations = 0;          ///< path: the corrector's; ipopt: Ipopt's iterations
   int polished = 0;                   ///< ipopt: points whose answer Newton had to polish
   int solver_fallbacks = 0;           ///< path: systems the slot blocks declined, solved by UMFPACK whole
+  int band_fallbacks = 0;             ///< path: banded reduced systems the check refused, solved again by LU
   double listed_probabilities = 1e6;  ///< QreSettings::listed_probabilities of the run
   int mix_size = 0;                   ///< probabilities per point (the mix's flat length)
   int jumps = 0;                      ///< ipopt: moves of more than 0.05 in a probability between lambdas 1e-7 apart

@@ -117,6 +117,7 @@ class LogitSystem {
   }
   /// Solves by UMFPACK where the slot blocks were chosen and declined.
   int fallbacks() const { return fallbacks_; }
+  int band_fallbacks() const { return blocks_.band_declined(); }
 
   const std::vector<double>& residuals() const { return h_; }
   const std::vector<double>& probabilities() const { return p_; }
@@ -250,6 +251,7 @@ struct QrePathTracer::State {
 
   void finish(StopReason stop, const std::string& message) {
     branch.solver_fallbacks = system.fallbacks();
+    branch.band_fallbacks = system.band_fallbacks();
     (void)recorder.finish(stop, message);
     if (stop != StopReason::none) closed = true;
   }
@@ -505,6 +507,7 @@ QreBranch trace_qre_subgames(const MixedGame& whole, const std::vector<std::vect
     out.turning_points += b.turning_points;
     out.newton_iterations += b.newton_iterations;
     out.solver_fallbacks += b.solver_fallbacks;
+    out.band_fallbacks += b.band_fallbacks;
     out.ended = out.ended && b.ended;
     if (out.stop == StopReason::none && b.stop != StopReason::none) {
       out.stop = b.stop;
