@@ -63,6 +63,8 @@ class LogitReport : public SolverReport {
       out["newton_iterations"] = b.newton_iterations;
       out["umfpack_fallbacks"] = b.solver_fallbacks;
       out["band_fallbacks"] = b.band_fallbacks;
+      out["retreats"] = b.retreats;
+      out["retraced_steps"] = b.retraced_steps;
     } else {
       out["ipopt_iterations"] = b.newton_iterations;
       out["polished"] = b.polished;
@@ -123,6 +125,9 @@ class LogitReport : public SolverReport {
     if (engine_ == "path") {
       out << "logit branch  " << b.steps << " steps, " << b.turning_points << " turning points, " << b.newton_iterations
           << " Newton iterations";
+      if (b.retreats > 0) {
+        out << ", " << b.retreats << " loops left by going back (" << b.retraced_steps << " steps dropped)";
+      }
       if (!b.subgames.empty()) {
         std::size_t largest = 0;
         for (const std::vector<int>& vehicles : b.subgame_vehicles) largest = std::max(largest, vehicles.size());

@@ -39,6 +39,10 @@ struct QreSettings {
   /// path: solve the linear systems by slot blocks (SlotBlockSolver), UMFPACK where they
   /// decline; false: UMFPACK on the whole system always.
   bool slot_blocks = true;
+  /// path, test hook: just past its k-th turning point the path is put back where it was
+  /// just past turning point k - 2, as a step that lands on an earlier part of the branch
+  /// would; 0: never.
+  int jump_back_after_fold = 0;
   // The engine ipopt's grid: first lambda, ratio of consecutive ones, Ipopt's tolerance.
   double grid_first = 0.01;
   double grid_ratio = 1.25;
@@ -57,6 +61,8 @@ struct QreBranch {
   std::vector<double> settled;  ///< per player: the lambda from which its most likely slot no longer changes
   int steps = 0;
   int turning_points = 0;             ///< where lambda turned back (and forward again)
+  int retreats = 0;                   ///< path: loops found (a turning point met twice) and retraced more cautiously
+  int retraced_steps = 0;             ///< path: the steps those loops took, dropped from `steps`
   int newton_iterations = 0;          ///< path: the corrector's; ipopt: Ipopt's iterations
   int polished = 0;                   ///< ipopt: points whose answer Newton had to polish
   int solver_fallbacks = 0;           ///< path: systems the slot blocks declined, solved by UMFPACK whole

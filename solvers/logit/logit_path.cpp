@@ -25,6 +25,9 @@ constexpr double kMinCosine = 0.99;
 constexpr double kMaxProbabilityMove = 0.05;
 const double kMaxTurn = std::acos(kMinCosine);
 constexpr double kStepMargin = 0.8;
+/// Turning points whose state the path keeps to go back to (the loops met on a hub's day
+/// span fewer than 100).
+constexpr std::size_t kFoldStates = 256;
 
 /// The logit equations H(y, c, lambda) = 0 in the unknowns y (log-probabilities, flat),
 /// c (one normaliser per vehicle) and lambda:
@@ -246,6 +249,34 @@ struct QrePathTracer::State {
   std::vector<double> targets;  ///< the requested lambdas, ascending
   std::vector<double> x, t;
   double h = 0;
+  /// A turning point as the path met it, and the path's state just past it. Where sheets
+  /// of the branch come close (clusters of a long chain, each folding, barely coupled), a
+  /// step can land on an earlier part of the branch; from there the path would go round
+  /// the same folds for ever. Meeting a turning point twice in a row shows that, and the
+  /// path goes back to the first meeting and on with shorter steps.
+  struct Fold {
+    double lambda = 0;   ///< where lambda turns, from the tangents at both ends of the step
+    bool upward = true;  ///< lambda increases after it
+    double sketch = 0;   ///< a fixed projection of the probabilities just past it
+    int steps = 0;       ///< the path's state just past it: steps, x, t, h, the branch
+    std::vector<double> x, t;
+    double h = 0;
+    BranchRecorder::Mark mark;
+  };
+  std::vector<Fold> folds;
+  double caution = 1;   ///< the step limits' scale: halved at each retreat
+  bool jumped = false;  ///< QreSettings::jump_back_after_fold done
+  /// Whether `fold` meets the recorded fold j again.
+  bool same_fold(const Fold& fold, std::size_t j) const {
+    const Fold& old = folds[j];
+    return old.upward == fold.upward && std::abs(old.lambda - fold.lambda) <= 1e-9 * std::abs(fold.lambda) &&
+           std::abs(old.sketch - fold.sketch) <= 1e-3 * (1 + std::abs(fold.sketch));
+  }
+  /// The turning point between x and `next` (tangents t and next_t).
+  Fold fold_between(const std::vector<double>& next, const std::vector<double>& next_t) const;
+  /// True when `fold` closes a loop; the path is then taken back to the loop's first
+  /// turning point (x, t, h and the branch rewound) with halved step limits.
+  bool retreat_from_loop(const Fold& fold);
   bool started = false;
   bool closed = false;  ///< stopped or lost: nothing more to trace
 
@@ -259,6 +290,49 @@ struct QrePathTracer::State {
   bool start();
   void run(double until);
 };
+
+QrePathTracer::State::Fold QrePathTracer::State::fold_between(const std::vector<double>& next,
+                                                              const std::vector<double>& next_t) const {
+  const auto lam = static_cast<std::size_t>(system.equations());
+  // lambda(s) about the turn as a parabola through both ends' slopes over the step.
+  double length = 0;
+  for (std::size_t k = 0; k < x.size(); ++k) length += (next[k] - x[k]) * (next[k] - x[k]);
+  length = std::sqrt(length);
+  const double slope_change = next_t[lam] - t[lam];
+  Fold fold;
+  fold.lambda = slope_change != 0 ? x[lam] - t[lam] * t[lam] * length / (2 * slope_change) : next[lam];
+  fold.upward = next_t[lam] > 0;
+  for (std::size_t k = 0; k < static_cast<std::size_t>(mixed.size()); ++k) {
+    fold.sketch += std::exp(next[k]) * std::sin(1.0 + static_cast<double>(k));
+  }
+  return fold;
+}
+
+bool QrePathTracer::State::retreat_from_loop(const Fold& fold) {
+  // A loop: this turning point and the one before it are two recorded ones, in a row.
+  for (std::size_t j = 1; j + 1 < folds.size(); ++j) {
+    if (!same_fold(fold, j) || !same_fold(folds.back(), j - 1)) continue;
+    // Back to the first meeting of fold j, and on from there with half the step limits.
+    const Fold& first = folds[j];
+    if (first.x.empty()) {
+      caution = 0;  // its state is gone: the caller ends the path
+      return true;
+    }
+    branch.retraced_steps += branch.steps - first.steps;
+    branch.turning_points -= static_cast<int>(folds.size() - 1 - j);
+    branch.steps = first.steps;
+    ++branch.retreats;
+    x = first.x;
+    t = first.t;
+    caution /= 2;
+    h = first.h * caution;
+    (void)system.evaluate(x);
+    recorder.rewind(first.mark, system.probabilities());
+    folds.resize(j + 1);
+    return true;
+  }
+  return false;
+}
 
 bool QrePathTracer::State::start() {
   started = true;
@@ -377,9 +451,10 @@ void QrePathTracer::State::run(double until) {
     // step is scaled to bring both to kStepMargin of their limits (which halving and
     // doubling alone overshoot, one rejected step in three).
     const double turn = std::acos(std::clamp(cosine, -1.0, 1.0));
-    const double fits = std::min(turn > 0 ? kStepMargin * kMaxTurn / turn : 1e300,
-                                 p_move > 0 ? kStepMargin * kMaxProbabilityMove / p_move : 1e300);
-    if ((cosine < kMinCosine || p_move > kMaxProbabilityMove) && h > settings.min_step) {
+    const double max_turn = caution * kMaxTurn, max_move = caution * kMaxProbabilityMove;
+    const double fits = std::min(turn > 0 ? kStepMargin * max_turn / turn : 1e300,
+                                 p_move > 0 ? kStepMargin * max_move / p_move : 1e300);
+    if ((turn > max_turn || p_move > max_move) && h > settings.min_step) {
       h *= std::clamp(fits, 0.1, 0.5);
       continue;
     }
@@ -392,8 +467,21 @@ void QrePathTracer::State::run(double until) {
       h /= 2;
       continue;
     }
+    const bool turned = (next_t[lam] > 0) != (t[lam] > 0);
+    Fold fold;
+    if (turned) {
+      fold = fold_between(corrected, next_t);
+      if (retreat_from_loop(fold)) {
+        if (caution < 1.0 / 8) {
+          return finish(StopReason::path_lost, "the path was lost at lambda " + std::to_string(fold.lambda) +
+                                                   ": it came back to turning points it had passed (a loop), also "
+                                                   "with its step limits halved three times");
+        }
+        continue;
+      }
+    }
     ++branch.steps;
-    if ((next_t[lam] > 0) != (t[lam] > 0)) ++branch.turning_points;
+    if (turned) ++branch.turning_points;
     // The system was last evaluated at `corrected` (the corrector's converged test), so
     // the point's figures are read from it as it is.
     x = corrected;
@@ -402,6 +490,28 @@ void QrePathTracer::State::run(double until) {
     recorder.record(point_of(mixed, system, x[lam], requested));
     const double growth = iterations <= 2 ? 2 : iterations <= 4 ? 1.25 : 0.75;
     if (!aimed) h = std::min(settings.max_step, h * std::max(0.5, std::min(growth, fits)));
+    if (turned) {
+      fold.steps = branch.steps;
+      fold.x = x;
+      fold.t = t;
+      fold.h = h;
+      fold.mark = recorder.mark();
+      folds.push_back(std::move(fold));
+      if (branch.turning_points == settings.jump_back_after_fold && folds.size() >= 3 && !jumped) {
+        jumped = true;
+        const Fold& earlier = folds[folds.size() - 3];
+        x = earlier.x;
+        t = earlier.t;
+        h = earlier.h;
+        (void)system.evaluate(x);
+      }
+      // The states of old turning points go (a loop back to one of them ends the path).
+      if (folds.size() > kFoldStates) {
+        Fold& old = folds[folds.size() - 1 - kFoldStates];
+        std::vector<double>().swap(old.x);
+        std::vector<double>().swap(old.t);
+      }
+    }
     const QrePoint& here = branch.points.back();
     if (x[lam] >= last_target && here.regret <= settings.end_regret * range) {
       branch.ended = true;
@@ -508,6 +618,8 @@ QreBranch trace_qre_subgames(const MixedGame& whole, const std::vector<std::vect
     out.newton_iterations += b.newton_iterations;
     out.solver_fallbacks += b.solver_fallbacks;
     out.band_fallbacks += b.band_fallbacks;
+    out.retreats += b.retreats;
+    out.retraced_steps += b.retraced_steps;
     out.ended = out.ended && b.ended;
     if (out.stop == StopReason::none && b.stop != StopReason::none) {
       out.stop = b.stop;

@@ -103,6 +103,15 @@ void BranchRecorder::record(QrePoint point) {
   }
 }
 
+void BranchRecorder::rewind(const Mark& mark, const std::vector<double>& p) {
+  branch_.points.erase(branch_.points.begin() + static_cast<std::ptrdiff_t>(mark.points), branch_.points.end());
+  last_ = mark.last;
+  changed_at_ = mark.changed_at;
+  // The last point is the one the branch's end reads: its probabilities come back.
+  if (branch_.points.back().p.empty()) branch_.points.back().p = p;
+  thinned_to_ = std::max<std::size_t>(1, std::min(thinned_to_, mark.points - 1));
+}
+
 const QreBranch& BranchRecorder::finish(StopReason stop, const std::string& message) {
   branch_.stop = stop;
   branch_.message = message;

@@ -34,6 +34,18 @@ class BranchRecorder {
   void record(QrePoint point);
   const QreBranch& finish(StopReason stop, const std::string& message);
 
+  /// What record() keeps besides the points: enough to take the branch back to an earlier
+  /// point (the path follower's retreat from a loop).
+  struct Mark {
+    std::size_t points = 0;
+    Profile last;
+    std::vector<double> changed_at;
+  };
+  Mark mark() const { return {branch_.points.size(), last_, changed_at_}; }
+  /// Drops the points recorded after `mark` and its settling bookkeeping; `p`, the
+  /// probabilities of the point at the mark, puts them back if they had been thinned.
+  void rewind(const Mark& mark, const std::vector<double>& p);
+
  private:
   const MixedGame& mixed_;
   QreBranch& branch_;

@@ -17,6 +17,7 @@
 #include "model/instance.hpp"
 #include "model/subgames.hpp"
 #include "solvers/enumeration/enumerate.hpp"
+#include "solvers/logit/qre_points.hpp"
 #include "solvers/logit/slot_blocks.hpp"
 #include "tests/support.hpp"
 
@@ -309,6 +310,74 @@ TEST(Logit, SlotBlocksAndUmfpackTraceTheSameBranch) {
     for (std::size_t k = 0; k < a.size(); ++k) {
       EXPECT_EQ(a[k]->lambda, b[k]->lambda);
       for (std::size_t j = 0; j < a[k]->p.size(); ++j) EXPECT_NEAR(a[k]->p[j], b[k]->p[j], 1e-9);
+    }
+  }
+}
+
+TEST(Logit, ABranchRewoundToAThinnedPointGetsItsProbabilitiesBack) {
+  // The path's retreat rewinds the branch to a point whose probabilities were thinned
+  // away; the branch's end (the most likely profile) reads them.
+  const Game game = testing::paper_game(6, 1500, 3);
+  const MixedGame mixed(game);
+  QreBranch branch;
+  QreSettings s;
+  s.listed_probabilities = 0;  // every point but the first and the last thinned
+  BranchRecorder recorder(mixed, branch, s);
+  std::vector<std::vector<double>> mixes;
+  BranchRecorder::Mark mark;
+  for (int k = 0; k < 5; ++k) {
+    // Player k's first slot made the most likely one, in turn.
+    std::vector<double> p = mixed.uniform();
+    const int player = k % mixed.players();
+    const auto first = static_cast<std::size_t>(mixed.offset(player));
+    p[first] += 1;
+    for (int a = 0; a < mixed.action_count(player); ++a) p[first + static_cast<std::size_t>(a)] /= 2;
+    std::vector<double> u;
+    mixed.expected_utilities(p, u);
+    recorder.record(qre_point(mixed, p, u, 0.1 * k, false));
+    mixes.push_back(p);
+    if (k == 2) mark = recorder.mark();
+  }
+  ASSERT_TRUE(branch.points[2].p.empty());
+  recorder.rewind(mark, mixes[2]);
+  ASSERT_EQ(branch.points.size(), 3U);
+  EXPECT_EQ(branch.points.back().p, mixes[2]);
+  const QreBranch& ended = recorder.finish(StopReason::none, "");
+  EXPECT_EQ(ended.end_profile, most_likely(mixed, mixes[2]));
+}
+
+TEST(Logit, APathPutBackOntoAnEarlierPartOfItsBranchLeavesTheLoop) {
+  // 30 trucks at a hub's density (86.4 s apart): one chain whose branch turns 6 times. Put
+  // back just past its 2nd turning point when it has passed its 4th (as a step landing on
+  // an earlier part of the branch would), the path meets the 3rd and 4th again, goes back to
+  // the 4th's first meeting and ends as the undisturbed path does.
+  const Game game = testing::paper_game(30, 30 * 86.4, 2);
+  const QreBranch plain = trace(game);
+  ASSERT_TRUE(plain.ended);
+  ASSERT_GE(plain.turning_points, 4);
+  EXPECT_EQ(plain.retreats, 0);
+  QreSettings s;
+  s.jump_back_after_fold = 4;
+  const QreBranch put_back = trace(game, s);
+  ASSERT_TRUE(put_back.ended) << put_back.message;
+  EXPECT_EQ(put_back.retreats, 1);
+  EXPECT_GT(put_back.retraced_steps, 0);
+  EXPECT_EQ(put_back.turning_points, plain.turning_points);
+  EXPECT_EQ(put_back.end_profile, plain.end_profile);
+  EXPECT_EQ(put_back.steps + 1, static_cast<int>(put_back.points.size()));
+  // The points up to the 4th turning point are the plain path's, and none lies off the branch.
+  for (const QrePoint& p : put_back.points) EXPECT_LT(p.residual, 1e-8) << "lambda " << p.lambda;
+  for (std::size_t k = 0; k < put_back.points.size() && k < plain.points.size(); ++k) {
+    if (put_back.points[k].lambda != plain.points[k].lambda) {
+      // They part after the retreat only, where the steps are halved.
+      int turns = 0;
+      for (std::size_t j = 1; j + 1 < k; ++j) {
+        const double before = plain.points[j].lambda - plain.points[j - 1].lambda;
+        const double after = plain.points[j + 1].lambda - plain.points[j].lambda;
+        turns += (before > 0) != (after > 0) ? 1 : 0;
+      }
+      EXPECT_GE(turns, 4) << "the paths part at point " << k;
+      break;
     }
   }
 }
