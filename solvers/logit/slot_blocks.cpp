@@ -26,10 +26,10 @@ constexpr int kDenseReduced = 200;
 /// The largest componentwise backward error accepted.
 constexpr double kBackwardError = 1e-12;
 
-/// Blocks up to this size are inverted here: on a long chain the blocks hold a handful of
+/// Blocks up to this size are inverted here: on a long chain the blocks hold a dozen or two
 /// vehicles each, and LAPACK's calls (dgetrf, then dgetri with its workspace and triangular
 /// inverse) cost several times the arithmetic of so small a matrix.
-constexpr int kSmallBlock = 16;
+constexpr int kSmallBlock = 64;
 
 /// Inverts the k x k matrix `a` in place by Gauss-Jordan elimination with partial
 /// pivoting (k^3 operations); false on a zero pivot, as dgetrf reports a singular block.
