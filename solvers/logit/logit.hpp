@@ -40,7 +40,7 @@ struct QreSettings {
   /// decline; false: UMFPACK on the whole system always.
   bool slot_blocks = true;
   /// path, test hook: just past its k-th turning point the path is put back where it was
-  /// just past turning point k - 2, as a step that lands on an earlier part of the branch
+  /// just past turning point k - 3, as a step that lands on an earlier part of the branch
   /// would; 0: never.
   int jump_back_after_fold = 0;
   // The engine ipopt's grid: first lambda, ratio of consecutive ones, Ipopt's tolerance.

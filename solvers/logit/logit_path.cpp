@@ -270,7 +270,7 @@ struct QrePathTracer::State {
   bool same_fold(const Fold& fold, std::size_t j) const {
     const Fold& old = folds[j];
     return old.upward == fold.upward && std::abs(old.lambda - fold.lambda) <= 1e-9 * std::abs(fold.lambda) &&
-           std::abs(old.sketch - fold.sketch) <= 1e-3 * (1 + std::abs(fold.sketch));
+           std::abs(old.sketch - fold.sketch) <= 1e-4 * (1 + std::abs(fold.sketch));
   }
   /// The turning point between x and `next` (tangents t and next_t).
   Fold fold_between(const std::vector<double>& next, const std::vector<double>& next_t) const;
@@ -309,9 +309,12 @@ QrePathTracer::State::Fold QrePathTracer::State::fold_between(const std::vector<
 }
 
 bool QrePathTracer::State::retreat_from_loop(const Fold& fold) {
-  // A loop: this turning point and the one before it are two recorded ones, in a row.
-  for (std::size_t j = 1; j + 1 < folds.size(); ++j) {
-    if (!same_fold(fold, j) || !same_fold(folds.back(), j - 1)) continue;
+  // A loop: this turning point and the two before it are three recorded ones, in a row.
+  // (Two in a row also happen without a loop, where a cluster folds twice at one lambda
+  // while another barely moves near its own fold.)
+  const std::size_t n = folds.size();
+  for (std::size_t j = 2; j + 2 < n; ++j) {
+    if (!same_fold(fold, j) || !same_fold(folds[n - 1], j - 1) || !same_fold(folds[n - 2], j - 2)) continue;
     // Back to the first meeting of fold j, and on from there with half the step limits.
     const Fold& first = folds[j];
     if (first.x.empty()) {
@@ -497,9 +500,9 @@ void QrePathTracer::State::run(double until) {
       fold.h = h;
       fold.mark = recorder.mark();
       folds.push_back(std::move(fold));
-      if (branch.turning_points == settings.jump_back_after_fold && folds.size() >= 3 && !jumped) {
+      if (branch.turning_points == settings.jump_back_after_fold && folds.size() >= 4 && !jumped) {
         jumped = true;
-        const Fold& earlier = folds[folds.size() - 3];
+        const Fold& earlier = folds[folds.size() - 4];
         x = earlier.x;
         t = earlier.t;
         h = earlier.h;

@@ -348,9 +348,9 @@ TEST(Logit, ABranchRewoundToAThinnedPointGetsItsProbabilitiesBack) {
 
 TEST(Logit, APathPutBackOntoAnEarlierPartOfItsBranchLeavesTheLoop) {
   // 30 trucks at a hub's density (86.4 s apart): one chain whose branch turns 6 times. Put
-  // back just past its 2nd turning point when it has passed its 4th (as a step landing on
-  // an earlier part of the branch would), the path meets the 3rd and 4th again, goes back to
-  // the 4th's first meeting and ends as the undisturbed path does.
+  // back just past its 1st turning point when it has passed its 4th (as a step landing on
+  // an earlier part of the branch would), the path meets the 2nd, 3rd and 4th again, goes
+  // back to the 4th's first meeting and ends as the undisturbed path does.
   const Game game = testing::paper_game(30, 30 * 86.4, 2);
   const QreBranch plain = trace(game);
   ASSERT_TRUE(plain.ended);
