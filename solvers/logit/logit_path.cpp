@@ -252,8 +252,9 @@ struct QrePathTracer::State {
   /// A turning point as the path met it, and the path's state just past it. Where sheets
   /// of the branch come close (clusters of a long chain, each folding, barely coupled), a
   /// step can land on an earlier part of the branch; from there the path would go round
-  /// the same folds for ever. Meeting a turning point twice in a row shows that, and the
-  /// path goes back to the first meeting and on with shorter steps.
+  /// the same folds for ever. Meeting three recorded turning points again in a row shows
+  /// that, and the path goes back to the first meeting of the third and on with shorter
+  /// steps.
   struct Fold {
     double lambda = 0;   ///< where lambda turns, from the tangents at both ends of the step
     bool upward = true;  ///< lambda increases after it
@@ -274,8 +275,8 @@ struct QrePathTracer::State {
   }
   /// The turning point between x and `next` (tangents t and next_t).
   Fold fold_between(const std::vector<double>& next, const std::vector<double>& next_t) const;
-  /// True when `fold` closes a loop; the path is then taken back to the loop's first
-  /// turning point (x, t, h and the branch rewound) with halved step limits.
+  /// True when `fold` closes a loop; the path is then taken back to just past its first
+  /// meeting of `fold` (x, t, h and the branch rewound) with halved step limits.
   bool retreat_from_loop(const Fold& fold);
   bool started = false;
   bool closed = false;  ///< stopped or lost: nothing more to trace
