@@ -58,10 +58,8 @@ MixedGame::MixedGame(const Game& game, std::vector<int> vehicles) : game_(&game)
     size_ += action_count(i);
     for (int s = first_slot(i); s <= last_slot(i); ++s) deviation_.push_back(game.deviation(vehicle(i), s));
   }
-  // saving(m) and saving(m + 1) - saving(m) as plain tables for the hot loops.
-  saving_.assign(static_cast<std::size_t>(n) + 2, 0.0);
+  // saving(m + 1) - saving(m) as a table for the hot loops (saving(m) is one already).
   saving_step_.assign(static_cast<std::size_t>(n) + 2, 0.0);
-  for (int m = 1; m <= n; ++m) saving_[static_cast<std::size_t>(m)] = game.saving(m);
   for (int m = 1; m < n; ++m) {
     saving_step_[static_cast<std::size_t>(m)] = game.saving(m + 1) - game.saving(m);
   }
@@ -131,6 +129,7 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
                                    std::vector<double>* slopes) const {
   utilities.assign(static_cast<std::size_t>(size_), 0.0);
   if (slopes != nullptr) slopes->assign(pairs_.size(), 0.0);
+  const Game& g = *game_;
   std::vector<double> all, without_two, weight, row;
   for (const Cell& cell : cells_) {
     const std::size_t k = cell.members.size();
@@ -144,10 +143,10 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
       double value = 0, step = 0;
       // The last term of `step` (all k there) is the one the partial fractions cancel: left out.
       for (std::size_t m = 0; m + 1 < k; ++m) {
-        value += row[m] * saving_[m + 1];
+        value += row[m] * g.saving(static_cast<int>(m) + 1);
         step += row[m] * saving_step_[m + 1];
       }
-      value += row[k - 1] * saving_[k];
+      value += row[k - 1] * g.saving(static_cast<int>(k));
       utilities[flat] += cell.length * value;
       weight[a] = step;
     }

@@ -82,7 +82,6 @@ class MixedGame {
   std::vector<int> vehicles_;
   std::vector<int> offset_;
   std::vector<double> deviation_;    ///< beta per flat index
-  std::vector<double> saving_;       ///< f(m), m = 0..players
   std::vector<double> saving_step_;  ///< f(m + 1) - f(m), m = 0..players - 1
   int size_ = 0;
   std::vector<Cell> cells_;

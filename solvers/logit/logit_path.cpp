@@ -303,9 +303,9 @@ QrePathTracer::State::Fold QrePathTracer::State::fold_between(const std::vector<
   Fold fold;
   fold.lambda = slope_change != 0 ? x[lam] - t[lam] * t[lam] * length / (2 * slope_change) : next[lam];
   fold.upward = next_t[lam] > 0;
-  for (std::size_t k = 0; k < static_cast<std::size_t>(mixed.size()); ++k) {
-    fold.sketch += std::exp(next[k]) * std::sin(1.0 + static_cast<double>(k));
-  }
+  // The system was last evaluated at `next`: its probabilities are exp of next's y.
+  const std::vector<double>& p = system.probabilities();
+  for (std::size_t k = 0; k < p.size(); ++k) fold.sketch += p[k] * std::sin(1.0 + static_cast<double>(k));
   return fold;
 }
 
