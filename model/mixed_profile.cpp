@@ -38,6 +38,22 @@ void remove_member(const std::vector<double>& d, double q, std::vector<double>& 
   }
 }
 
+/// Ranks of `keys` (equal keys, equal ranks; 0..classes-1 in the keys' order).
+template <class Key>
+std::vector<int> ranks_of(const std::vector<Key>& keys, int& classes) {
+  std::vector<std::size_t> order(keys.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
+  std::vector<int> rank(keys.size());
+  classes = 0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    if (k > 0 && keys[order[k - 1]] < keys[order[k]]) ++classes;
+    rank[order[k]] = classes;
+  }
+  if (!keys.empty()) ++classes;
+  return rank;
+}
+
 }  // namespace
 
 namespace {
@@ -174,6 +190,86 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
     }
   }
   for (std::size_t k = 0; k < deviation_.size(); ++k) utilities[k] -= deviation_[k];
+}
+
+bool MixedGame::without_symmetry() const {
+  // What the payoffs themselves show, so that a permutation that keeps them keeps this:
+  // a (player, slot) alone earns a = f(1) d(path) - beta; with one other there it earns
+  // (f(2) - f(1)) times the length of their shared edges more. Where f(2) = f(1) but
+  // larger platoons differ, that pairwise length is not shown: nothing is proven.
+  const Game& g = *game_;
+  bool interacting = false;
+  for (int m = 2; m <= players(); ++m) interacting = interacting || g.saving(m) != g.saving(1);
+  if (interacting && g.saving(2) == g.saving(1)) return false;
+  const auto n = static_cast<std::size_t>(size_);
+  const RoadTree& tree = g.network();
+  const auto shared_length = [&](int a, int b) {
+    while (tree.depth(a) > tree.depth(b)) a = tree.tail(tree.parent_edge(a));
+    while (tree.depth(b) > tree.depth(a)) b = tree.tail(tree.parent_edge(b));
+    while (a != b) {
+      a = tree.tail(tree.parent_edge(a));
+      b = tree.tail(tree.parent_edge(b));
+    }
+    return tree.path_length(a);
+  };
+  std::vector<int> owner(n);
+  std::vector<double> alone(n);
+  for (int i = 0; i < players(); ++i) {
+    for (int a = 0; a < action_count(i); ++a) {
+      const std::size_t k = slot_index(offset(i) + a);
+      owner[k] = i;
+      alone[k] = g.saving(1) * g.path_length(vehicle(i)) - deviation_[k];
+    }
+  }
+  // The pairs that meet, each with its shared length's rank, from both ends.
+  std::vector<double> lengths;
+  if (interacting) {
+    for (const SlotPair& pair : pairs_) {
+      lengths.push_back(shared_length(g.vehicle(vehicle(owner[slot_index(pair.first)])).destination,
+                                      g.vehicle(vehicle(owner[slot_index(pair.second)])).destination));
+    }
+  }
+  int length_classes = 0;
+  const std::vector<int> length_rank = ranks_of(lengths, length_classes);
+  std::vector<std::vector<std::pair<int, int>>> met(n);  // (length rank, the other)
+  for (std::size_t q = 0; q < lengths.size(); ++q) {
+    met[slot_index(pairs_[q].first)].emplace_back(length_rank[q], pairs_[q].second);
+    met[slot_index(pairs_[q].second)].emplace_back(length_rank[q], pairs_[q].first);
+  }
+  // Colour refinement: each round a (player, slot) adds to its colour its player's
+  // colours and the colours of those it meets, with the lengths.
+  int classes = 0;
+  std::vector<int> colour = ranks_of(alone, classes);
+  std::vector<std::vector<int>> keys;
+  for (;;) {
+    keys.assign(static_cast<std::size_t>(players()), {});
+    for (int i = 0; i < players(); ++i) {
+      auto& key = keys[static_cast<std::size_t>(i)];
+      for (int a = 0; a < action_count(i); ++a) key.push_back(colour[slot_index(offset(i) + a)]);
+      std::sort(key.begin(), key.end());
+    }
+    int player_classes = 0;
+    const std::vector<int> player_colour = ranks_of(keys, player_classes);
+    keys.assign(n, {});
+    for (std::size_t k = 0; k < n; ++k) {
+      auto& key = keys[k];
+      key.push_back(colour[k]);
+      key.push_back(player_colour[slot_index(owner[k])]);
+      std::vector<std::pair<int, int>> others;
+      for (const auto& [length, other] : met[k]) others.emplace_back(length, colour[slot_index(other)]);
+      std::sort(others.begin(), others.end());
+      for (const auto& [length, other] : others) {
+        key.push_back(length);
+        key.push_back(other);
+      }
+    }
+    int refined = 0;
+    colour = ranks_of(keys, refined);
+    // The old colour leads the key, so classes only split; no split, none later either.
+    if (refined == classes) break;
+    classes = refined;
+  }
+  return static_cast<std::size_t>(classes) == n;
 }
 
 MixedFigures MixedGame::expected_figures(const std::vector<double>& p) const {

@@ -70,6 +70,14 @@ class MixedGame {
   /// cells they use and their deviations).
   MixedFigures expected_figures(const std::vector<double>& p) const;
 
+  /// True when no permutation of the players and their slots but the identity keeps
+  /// every payoff, proven by colour refinement on what the payoffs show (each slot's
+  /// payoff alone, and the length shared with each one met there), which ends with every
+  /// (player, slot) told apart. False where it cannot tell two apart: a symmetry may then
+  /// exist (identical trucks, slots whose costs mirror each other), and with it branch
+  /// points of the logit correspondence, which a game without one has only by coincidence.
+  bool without_symmetry() const;
+
  private:
   struct Cell {
     int slot;

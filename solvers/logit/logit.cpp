@@ -65,6 +65,8 @@ class LogitReport : public SolverReport {
       out["band_fallbacks"] = b.band_fallbacks;
       out["retreats"] = b.retreats;
       out["retraced_steps"] = b.retraced_steps;
+      out["sign_rejections"] = b.sign_rejections;
+      out["branch_points"] = b.branch_points;
     } else {
       out["ipopt_iterations"] = b.newton_iterations;
       out["polished"] = b.polished;
@@ -128,6 +130,8 @@ class LogitReport : public SolverReport {
       if (b.retreats > 0) {
         out << ", " << b.retreats << " loops left by going back (" << b.retraced_steps << " steps dropped)";
       }
+      if (b.sign_rejections > 0) out << ", " << b.sign_rejections << " steps across two sheets retried";
+      if (b.branch_points > 0) out << ", " << b.branch_points << " branch points crossed";
       if (!b.subgames.empty()) {
         std::size_t largest = 0;
         for (const std::vector<int>& vehicles : b.subgame_vehicles) largest = std::max(largest, vehicles.size());

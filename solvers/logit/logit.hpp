@@ -43,6 +43,9 @@ struct QreSettings {
   /// just past turning point k - 3, as a step that lands on an earlier part of the branch
   /// would; 0: never.
   int jump_back_after_fold = 0;
+  /// path, test hook: false lets a step that changes the sign of det [J; t] stand in a game
+  /// without symmetry too (as in a game with one).
+  bool keep_orientation = true;
   // The engine ipopt's grid: first lambda, ratio of consecutive ones, Ipopt's tolerance.
   double grid_first = 0.01;
   double grid_ratio = 1.25;
@@ -60,13 +63,16 @@ struct QreBranch {
   double payoff_range = 0;      ///< $, what end_regret is relative to
   std::vector<double> settled;  ///< per player: the lambda from which its most likely slot no longer changes
   int steps = 0;
-  int turning_points = 0;             ///< where lambda turned back (and forward again)
-  int retreats = 0;                   ///< path: loops found (a turning point met twice) and retraced more cautiously
-  int retraced_steps = 0;             ///< path: the steps those loops took, dropped from `steps`
-  int newton_iterations = 0;          ///< path: the corrector's; ipopt: Ipopt's iterations
-  int polished = 0;                   ///< ipopt: points whose answer Newton had to polish
-  int solver_fallbacks = 0;           ///< path: systems the slot blocks declined, solved by UMFPACK whole
-  int band_fallbacks = 0;             ///< path: banded reduced systems the check refused, solved again by LU
+  int turning_points = 0;     ///< where lambda turned back (and forward again)
+  int retreats = 0;           ///< path: loops found (a turning point met twice) and retraced more cautiously
+  int retraced_steps = 0;     ///< path: the steps those loops took, dropped from `steps`
+  int sign_rejections = 0;    ///< path: steps retried shorter because det [J; t] changed sign
+  int branch_points = 0;      ///< path: steps across which that sign changed and stood (a game with symmetry: branch
+                              ///< points; or at the smallest step)
+  int newton_iterations = 0;  ///< path: the corrector's; ipopt: Ipopt's iterations
+  int polished = 0;           ///< ipopt: points whose answer Newton had to polish
+  int solver_fallbacks = 0;   ///< path: systems the slot blocks declined, solved by UMFPACK whole
+  int band_fallbacks = 0;     ///< path: banded reduced systems the check refused, solved again by LU
   double listed_probabilities = 1e6;  ///< QreSettings::listed_probabilities of the run
   int mix_size = 0;                   ///< probabilities per point (the mix's flat length)
   int jumps = 0;                      ///< ipopt: moves of more than 0.05 in a probability between lambdas 1e-7 apart

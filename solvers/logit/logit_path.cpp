@@ -105,7 +105,10 @@ class LogitSystem {
         factored_lambda_ = lambda;
       }
       std::vector<double> z;
-      if (blocks_factored_ && blocks_.solve(border != nullptr ? &u_ : nullptr, border, b, z, max_bytes)) return z;
+      if (blocks_factored_ && blocks_.solve(border != nullptr ? &u_ : nullptr, border, b, z, max_bytes)) {
+        determinant_sign_ = blocks_.determinant_sign();
+        return z;
+      }
       ++fallbacks_;
     }
     SparseMatrix a(m_ + (border != nullptr ? 1 : 0));
@@ -116,8 +119,12 @@ class LogitSystem {
       }
     }
     // The patterns stay put along the path (the border's zeros aside): each analysed once.
-    return a.solve(b, max_bytes, nullptr, border != nullptr ? &bordered_analysis_ : &square_analysis_);
+    determinant_sign_ = 0;
+    return a.solve(b, max_bytes, nullptr, border != nullptr ? &bordered_analysis_ : &square_analysis_,
+                   &determinant_sign_);
   }
+  /// The sign of det of the last system solved (0: not known).
+  int determinant_sign() const { return determinant_sign_; }
   /// Solves by UMFPACK where the slot blocks were chosen and declined.
   int fallbacks() const { return fallbacks_; }
   int band_fallbacks() const { return blocks_.band_declined(); }
@@ -146,6 +153,7 @@ class LogitSystem {
   double factored_lambda_ = 0;
   bool blocks_factored_ = false;
   int fallbacks_ = 0;
+  int determinant_sign_ = 0;
   SymbolicCache bordered_analysis_, square_analysis_;
 };
 
@@ -236,7 +244,8 @@ struct QrePathTracer::State {
         settings(settings),
         watch(watch),
         system(mixed, settings.slot_blocks),
-        recorder(mixed, branch, settings) {
+        recorder(mixed, branch, settings),
+        oriented(settings.keep_orientation && mixed.without_symmetry()) {
     targets = settings.lambdas;
     std::sort(targets.begin(), targets.end());
   }
@@ -262,11 +271,15 @@ struct QrePathTracer::State {
     int steps = 0;       ///< the path's state just past it: steps, x, t, h, the branch
     std::vector<double> x, t;
     double h = 0;
+    int orientation = 0;
     BranchRecorder::Mark mark;
   };
   std::vector<Fold> folds;
   double caution = 1;   ///< the step limits' scale: halved at each retreat
   bool jumped = false;  ///< QreSettings::jump_back_after_fold done
+  int orientation = 0;  ///< sign of det [J; t] along the branch (0: not known yet)
+  /// Whether a change of that sign sends the step back (a game without symmetry).
+  const bool oriented;
   /// Whether `fold` meets the recorded fold j again.
   bool same_fold(const Fold& fold, std::size_t j) const {
     const Fold& old = folds[j];
@@ -328,6 +341,7 @@ bool QrePathTracer::State::retreat_from_loop(const Fold& fold) {
     ++branch.retreats;
     x = first.x;
     t = first.t;
+    orientation = first.orientation;
     caution /= 2;
     h = first.h * caution;
     (void)system.evaluate(x);
@@ -356,6 +370,7 @@ bool QrePathTracer::State::start() {
   t.assign(x.size(), 0.0);
   t[lam] = 1;
   t = tangent(system, 0.0, t, watch);
+  orientation = system.determinant_sign();
   recorder.record(point_of(mixed, system, 0.0, !targets.empty() && targets.front() == 0));
   h = settings.first_step;
   return true;
@@ -440,6 +455,22 @@ void QrePathTracer::State::run(double until) {
       continue;
     }
     const std::vector<double> next_t = tangent(system, corrected[lam], t, watch);
+    // Along the branch the sign of det [J; t] stays put (the tangent's orientation through
+    // turning points too); it changes where the step crossed a branch point, or jumped
+    // across a narrow gap between two sheets: a long chain's barely coupled clusters
+    // folding at nearly one lambda, where no other test sees anything, since both sheets
+    // are close and run alike (on the hub day that step led into loops). Branch points
+    // come from symmetries: in a game without one, a change is a jump, and the step is
+    // retried shorter. In a game with one it may be a branch point, which the path must
+    // cross straight on: retried shorter, it would slip onto the side branch (as small
+    // symmetric games showed), so it is only counted.
+    const int sign = system.determinant_sign();
+    const bool flipped = sign != 0 && orientation != 0 && sign != orientation;
+    if (flipped && oriented && h > settings.min_step) {
+      ++branch.sign_rejections;
+      h /= 2;
+      continue;
+    }
     double cosine = 0;
     for (std::size_t k = 0; k < t.size(); ++k) cosine += t[k] * next_t[k];
     // Where the branch bends sharply (near a turning point, or where another branch
@@ -486,6 +517,8 @@ void QrePathTracer::State::run(double until) {
     }
     ++branch.steps;
     if (turned) ++branch.turning_points;
+    if (flipped) ++branch.branch_points;
+    if (sign != 0) orientation = sign;
     // The system was last evaluated at `corrected` (the corrector's converged test), so
     // the point's figures are read from it as it is.
     x = corrected;
@@ -499,6 +532,7 @@ void QrePathTracer::State::run(double until) {
       fold.x = x;
       fold.t = t;
       fold.h = h;
+      fold.orientation = orientation;
       fold.mark = recorder.mark();
       folds.push_back(std::move(fold));
       if (branch.turning_points == settings.jump_back_after_fold && folds.size() >= 4 && !jumped) {
@@ -507,6 +541,7 @@ void QrePathTracer::State::run(double until) {
         x = earlier.x;
         t = earlier.t;
         h = earlier.h;
+        orientation = earlier.orientation;
         (void)system.evaluate(x);
       }
       // The states of old turning points go (a loop back to one of them ends the path).
@@ -623,6 +658,8 @@ QreBranch trace_qre_subgames(const MixedGame& whole, const std::vector<std::vect
     out.solver_fallbacks += b.solver_fallbacks;
     out.band_fallbacks += b.band_fallbacks;
     out.retreats += b.retreats;
+    out.sign_rejections += b.sign_rejections;
+    out.branch_points += b.branch_points;
     out.retraced_steps += b.retraced_steps;
     out.ended = out.ended && b.ended;
     if (out.stop == StopReason::none && b.stop != StopReason::none) {

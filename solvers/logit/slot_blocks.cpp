@@ -35,7 +35,7 @@ constexpr int kSmallBlock = 64;
 /// pivoting (k^3 operations); false on a zero pivot, as dgetrf reports a singular block.
 /// The storage is read as row-major: that is the transpose of the column-major matrix, and
 /// the inverse of the transpose is the transpose of the inverse, so both layouts are right.
-bool invert_small(std::vector<double>& a, int k, std::vector<int>& swaps) {
+bool invert_small(std::vector<double>& a, int k, std::vector<int>& swaps, int& sign) {
   const std::size_t n = at(k);
   swaps.resize(n);
   for (std::size_t c = 0; c < n; ++c) {
@@ -45,7 +45,9 @@ bool invert_small(std::vector<double>& a, int k, std::vector<int>& swaps) {
     }
     if (!(a[pivot * n + c] != 0)) return false;
     swaps[c] = static_cast<int>(pivot);
+    if (a[pivot * n + c] < 0) sign = -sign;
     if (pivot != c) {
+      sign = -sign;
       for (std::size_t j = 0; j < n; ++j) std::swap(a[pivot * n + j], a[c * n + j]);
     }
     double* row = a.data() + c * n;
@@ -136,6 +138,7 @@ bool SlotBlockSolver::factor(double lambda, const std::vector<double>& p, const 
   lambda_ = lambda;
   p_ = &p;
   slopes_ = &slopes;
+  block_sign_ = 1;
   const std::vector<SlotPair>& pairs = mixed_.slot_pairs();
   std::vector<int> pivots;
   std::vector<double> work;
@@ -153,17 +156,21 @@ bool SlotBlockSolver::factor(double lambda, const std::vector<double>& p, const 
     }
     if (k == 1) {
       if (a[0] == 0) return false;
+      if (a[0] < 0) block_sign_ = -block_sign_;
       a[0] = 1 / a[0];
       continue;
     }
     if (k <= kSmallBlock) {
-      if (!invert_small(a, k, pivots)) return false;
+      if (!invert_small(a, k, pivots, block_sign_)) return false;
       continue;
     }
     pivots.resize(at(k));
     int info = 0;
     dgetrf_(&k, &k, a.data(), &k, pivots.data(), &info);
     if (info != 0) return false;
+    for (int d = 0; d < k; ++d) {
+      if ((a[at(d) * at(k) + at(d)] < 0) != (pivots[at(d)] != d + 1)) block_sign_ = -block_sign_;
+    }
     const int lwork = 64 * k;
     work.resize(at(lwork));
     dgetri_(&k, a.data(), &k, pivots.data(), work.data(), &lwork, &info);
@@ -174,6 +181,7 @@ bool SlotBlockSolver::factor(double lambda, const std::vector<double>& p, const 
 
 bool SlotBlockSolver::solve(const std::vector<double>* u, const std::vector<double>* t, const std::vector<double>& b,
                             std::vector<double>& x, std::size_t max_bytes) {
+  determinant_sign_ = 0;
   if (p_ == nullptr) return false;
   const std::vector<double>& p = *p_;
   const bool bordered = t != nullptr;
@@ -244,12 +252,18 @@ bool SlotBlockSolver::solve(const std::vector<double>* u, const std::vector<doub
     // Block elimination in lambda, which loses accuracy where S is nearly singular (at a
     // turning point): the whole system's check then sends it to the sparse LU, which
     // pivots over the border too.
-    if (solve_banded(bordered, cl) && back_substitute(u, t, b, z, w, cl, x)) return true;
+    if (solve_banded(bordered, cl) && back_substitute(u, t, b, z, w, cl, x)) {
+      determinant_sign_ = block_sign_ * (players_ % 2 == 1 ? -1 : 1) * reduced_sign_;
+      return true;
+    }
     ++band_declined_;
     way = r <= kDenseReduced ? Reduced::dense : Reduced::sparse;
   }
   const bool solved = way == Reduced::dense ? solve_dense(bordered, cl) : solve_sparse(bordered, cl, max_bytes);
-  if (solved && back_substitute(u, t, b, z, w, cl, x)) return true;
+  if (solved && back_substitute(u, t, b, z, w, cl, x)) {
+    determinant_sign_ = block_sign_ * (players_ % 2 == 1 ? -1 : 1) * reduced_sign_;
+    return true;
+  }
   if (solved) ++declined_;
   return false;
 }
@@ -275,6 +289,10 @@ bool SlotBlockSolver::solve_dense(bool bordered, std::vector<double>& cl) {
   int info = 0;
   dgetrf_(&r, &r, dense_.data(), &r, pivots_.data(), &info);
   if (info != 0) return false;
+  reduced_sign_ = 1;
+  for (int d = 0; d < r; ++d) {
+    if ((dense_[at(d) * rr + at(d)] < 0) != (pivots_[at(d)] != d + 1)) reduced_sign_ = -reduced_sign_;
+  }
   const int one = 1;
   const char trans = 'N';
   dgetrs_(&trans, &r, &one, dense_.data(), &r, pivots_.data(), cl.data(), &r, &info, 1);
@@ -293,6 +311,12 @@ bool SlotBlockSolver::solve_banded(bool bordered, std::vector<double>& cl) {
   int info = 0;
   dgbtrf_(&n, &n, &kl, &ku, band_storage_.data(), &ldab, pivots_.data(), &info);
   if (info != 0) return false;
+  reduced_sign_ = 1;  // det S from U's diagonal (row kl + ku of the band) and the interchanges
+  for (int d = 0; d < n; ++d) {
+    if ((band_storage_[at(kl + ku) + at(d) * at(ldab)] < 0) != (pivots_[at(d)] != d + 1)) {
+      reduced_sign_ = -reduced_sign_;
+    }
+  }
   // S [v f'] = [g f] in time order, then lambda from the border row.
   const int columns = bordered ? 2 : 1;
   std::vector<double> right(at(n) * at(columns));
@@ -312,6 +336,7 @@ bool SlotBlockSolver::solve_banded(bool bordered, std::vector<double>& cl) {
       bottom -= red.h[at(i)] * right[at(n) + at(band_order_[at(i)])];
     }
     if (!(bottom != 0)) return false;
+    if (bottom < 0) reduced_sign_ = -reduced_sign_;  // det = det S (delta - h S^-1 g)
     l = top / bottom;
     cl[at(n)] = l;
   }
@@ -338,7 +363,7 @@ bool SlotBlockSolver::solve_sparse(bool bordered, std::vector<double>& cl, std::
     reduced.add(players_, players_, red.delta);
   }
   try {
-    cl = reduced.solve(red.rhs, max_bytes, nullptr, bordered ? &bordered_analysis_ : &square_analysis_);
+    cl = reduced.solve(red.rhs, max_bytes, nullptr, bordered ? &bordered_analysis_ : &square_analysis_, &reduced_sign_);
   } catch (const SparseTooLarge&) {
     throw;
   } catch (const std::runtime_error&) {

@@ -74,6 +74,9 @@ class SlotBlockSolver {
   int bandwidth() const { return band_; }
   /// Banded answers the check refused (a nearly singular S), solved again by LU.
   int band_declined() const { return band_declined_; }
+  /// The sign of the determinant of the whole system (bordered or square) at the last
+  /// solve that succeeded: +1 or -1, 0 where it is not known (UMFPACK could not tell).
+  int determinant_sign() const { return determinant_sign_; }
 
  private:
   struct Block {
@@ -114,6 +117,9 @@ class SlotBlockSolver {
   SymbolicCache square_analysis_, bordered_analysis_;
   Reduced forced_ = Reduced::automatic;
   int declined_ = 0, band_declined_ = 0;
+  int block_sign_ = 1;        ///< sign of the product of the slot blocks' determinants
+  int reduced_sign_ = 0;      ///< sign of the reduced system's determinant, by the last way
+  int determinant_sign_ = 0;  ///< the whole system's: block_sign_ (-1)^players reduced_sign_
 };
 
 }  // namespace platoon

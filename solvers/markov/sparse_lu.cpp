@@ -46,7 +46,7 @@ SymbolicCache::~SymbolicCache() {
 }
 
 std::vector<double> SparseMatrix::solve(const std::vector<double>& b, std::size_t max_bytes, double* rcond,
-                                        SymbolicCache* cache) const {
+                                        SymbolicCache* cache, int* determinant_sign) const {
   keep_freed_memory();
   const Index n = n_;
   const auto nz = static_cast<Index>(values_.size());
@@ -105,6 +105,11 @@ std::vector<double> SparseMatrix::solve(const std::vector<double>& b, std::size_
   if (status == UMFPACK_ERROR_out_of_memory) throw SparseTooLarge("UMFPACK ran out of memory in the factorisation");
   if (status != UMFPACK_OK) throw std::runtime_error(umfpack_failure("factorisation", static_cast<double>(status)));
   if (rcond != nullptr) *rcond = info[UMFPACK_RCOND];
+  if (determinant_sign != nullptr) {
+    double mantissa = 0, exponent = 0;
+    const Index got = umfpack_dl_get_determinant(&mantissa, &exponent, numeric.get(), info);
+    *determinant_sign = got == UMFPACK_OK && mantissa != 0 ? (mantissa > 0 ? 1 : -1) : 0;
+  }
   std::vector<double> x(static_cast<std::size_t>(n));
   status =
       umfpack_dl_solve(UMFPACK_A, ap.data(), ai.data(), ax.data(), x.data(), b.data(), numeric.get(), control, info);

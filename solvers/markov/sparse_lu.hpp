@@ -52,8 +52,9 @@ class SparseMatrix {
   /// when given, receives UMFPACK's estimate of the reciprocal condition number (smallest
   /// over largest pivot magnitude): near 1e-16, the answer has no correct digit left.
   /// With `cache`, the analysis is reused when the pattern is the cached one.
+  /// With `determinant_sign`, the sign of det A (+1 or -1; 0 where UMFPACK cannot tell).
   std::vector<double> solve(const std::vector<double>& b, std::size_t max_bytes, double* rcond = nullptr,
-                            SymbolicCache* cache = nullptr) const;
+                            SymbolicCache* cache = nullptr, int* determinant_sign = nullptr) const;
 
  private:
   std::int64_t n_;

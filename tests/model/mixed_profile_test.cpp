@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "model/evaluation.hpp"
 #include "model/generator.hpp"
@@ -172,6 +174,95 @@ TEST(MixedProfile, PureProfilesGiveTheirOwnFigures) {
   for (int i = 0; i < game.vehicle_count(); ++i) {
     EXPECT_DOUBLE_EQ(uniform[mixed.index(i, game.first_slot(i))], 1.0 / game.action_count(i));
   }
+}
+
+/// Whether some permutation of the vehicles with a bijection of each one's slots, other
+/// than the identity, keeps every utility of every pure profile (brute force).
+bool has_automorphism(const Game& game) {
+  const int n = game.vehicle_count();
+  const long long profiles = testing::profile_count(game);
+  std::vector<std::vector<double>> u(static_cast<std::size_t>(profiles));
+  for (long long code = 0; code < profiles; ++code) {
+    u[static_cast<std::size_t>(code)] = evaluate(game, testing::decode_profile(game, code)).utilities;
+  }
+  const auto encode = [&](const Profile& s) {
+    long long code = 0;
+    for (int i = n - 1; i >= 0; --i) code = code * game.action_count(i) + (s[i] - game.first_slot(i));
+    return code;
+  };
+  std::vector<int> to(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) to[static_cast<std::size_t>(i)] = i;
+  std::vector<std::vector<int>> bijection(static_cast<std::size_t>(n));
+  const auto keeps_utilities = [&]() {
+    for (long long code = 0; code < profiles; ++code) {
+      const Profile s = testing::decode_profile(game, code);
+      Profile image(s.size());
+      for (int i = 0; i < n; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        image[to[k]] = game.first_slot(to[k]) + bijection[k][static_cast<std::size_t>(s[i] - game.first_slot(i))];
+      }
+      const std::vector<double>& mapped = u[static_cast<std::size_t>(encode(image))];
+      for (int i = 0; i < n; ++i) {
+        const double a = u[static_cast<std::size_t>(code)][static_cast<std::size_t>(i)];
+        const double b = mapped[static_cast<std::size_t>(to[static_cast<std::size_t>(i)])];
+        if (std::abs(a - b) > 1e-12 * (1 + std::abs(a))) return false;
+      }
+    }
+    return true;
+  };
+  // Every bijection of vehicle i's slots onto its image's, then the next vehicle's.
+  std::function<bool(int, bool)> search = [&](int i, bool identity) -> bool {
+    if (i == n) return !identity && keeps_utilities();
+    const auto k = static_cast<std::size_t>(i);
+    bijection[k].resize(static_cast<std::size_t>(game.action_count(i)));
+    for (std::size_t a = 0; a < bijection[k].size(); ++a) bijection[k][a] = static_cast<int>(a);
+    do {
+      bool same = identity && to[k] == i;
+      for (std::size_t a = 0; a < bijection[k].size() && same; ++a) same = bijection[k][a] == static_cast<int>(a);
+      if (search(i + 1, same)) return true;
+    } while (std::next_permutation(bijection[k].begin(), bijection[k].end()));
+    return false;
+  };
+  do {
+    bool fits = true;
+    for (int i = 0; i < n && fits; ++i)
+      fits = game.action_count(i) == game.action_count(to[static_cast<std::size_t>(i)]);
+    if (fits && search(0, true)) return true;
+  } while (std::next_permutation(to.begin(), to.end()));
+  return false;
+}
+
+TEST(MixedProfile, AGameSaidWithoutSymmetryHasNone) {
+  // Sound against brute force over every permutation of vehicles and slots on small games
+  // (many of them symmetric: whole-ten-second times, zero costs, zero saving tables); and
+  // it must not be so timid that it rarely says so.
+  Rng rng(2718);
+  int rigid = 0, said = 0, symmetric = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Game game(testing::random_small_instance(rng, 4, 5));
+    if (testing::profile_count(game) > 300) continue;
+    bool small = true;
+    for (int i = 0; i < game.vehicle_count(); ++i) small = small && game.action_count(i) <= 4;
+    if (!small) continue;
+    SCOPED_TRACE(trial);
+    const bool brute = has_automorphism(game);
+    const bool without = MixedGame(game).without_symmetry();
+    if (without) {
+      EXPECT_FALSE(brute);
+    }
+    symmetric += brute ? 1 : 0;
+    rigid += brute ? 0 : 1;
+    said += without ? 1 : 0;
+  }
+  EXPECT_GT(symmetric, 100);
+  EXPECT_GT(10 * said, 9 * rigid) << said << " of " << rigid;  // 247 of 249 when written
+  // Generated days have no symmetry; a copy of a truck makes one.
+  const Game day = testing::paper_game(30, 2592, 2);
+  EXPECT_TRUE(MixedGame(day).without_symmetry());
+  Instance twin = day.instance();
+  twin.vehicles.push_back(twin.vehicles[3]);
+  twin.vehicles.back().id = "twin";
+  EXPECT_FALSE(MixedGame(Game(twin)).without_symmetry());
 }
 
 }  // namespace

@@ -21,6 +21,8 @@
 #include "solvers/logit/slot_blocks.hpp"
 #include "tests/support.hpp"
 
+extern "C" void dgetrf_(const int* m, const int* n, double* a, const int* lda, int* ipiv, int* info);
+
 namespace platoon {
 namespace {
 
@@ -206,6 +208,35 @@ std::vector<double> logit_equations(const MixedGame& mixed, const std::vector<do
   return h;
 }
 
+/// The sign of det J (bordered with t when given) by dense LU of the whole Jacobian.
+int dense_determinant_sign(const MixedGame& mixed, double lambda, const std::vector<double>& p,
+                           const std::vector<double>& u, const std::vector<double>& slopes,
+                           const std::vector<double>* t) {
+  const int n = mixed.size(), m = n + mixed.players(), size = t != nullptr ? m + 1 : m;
+  std::vector<int> owner(static_cast<std::size_t>(n));
+  for (int i = 0; i < mixed.players(); ++i) {
+    for (int a = 0; a < mixed.action_count(i); ++a) owner[static_cast<std::size_t>(mixed.offset(i) + a)] = i;
+  }
+  const auto cell = [&](int row, int column) -> std::size_t {
+    return static_cast<std::size_t>(column) * static_cast<std::size_t>(size) + static_cast<std::size_t>(row);
+  };
+  std::vector<double> a(static_cast<std::size_t>(size) * static_cast<std::size_t>(size), 0.0);
+  for_each_jacobian_entry(mixed, owner, lambda, p, slopes, t != nullptr ? &u : nullptr,
+                          [&](int row, int column, double value) { a[cell(row, column)] += value; });
+  if (t != nullptr) {
+    for (int k = 0; k <= m; ++k) a[cell(m, k)] = (*t)[static_cast<std::size_t>(k)];
+  }
+  std::vector<int> pivots(static_cast<std::size_t>(size));
+  int info = 0;
+  dgetrf_(&size, &size, a.data(), &size, pivots.data(), &info);
+  if (info != 0) return 0;
+  int sign = 1;
+  for (int d = 0; d < size; ++d) {
+    if ((a[cell(d, d)] < 0) != (pivots[static_cast<std::size_t>(d)] != d + 1)) sign = -sign;
+  }
+  return sign;
+}
+
 TEST(LogitSlotBlocks, SolvesTheLogitEquationsJacobianSquareAndBordered) {
   // J z = b checked by central differences of H along z: independent of the solver's own
   // residual test. Mixes with probabilities down to 1e-12, lambda from 0.05 to 60; every
@@ -257,6 +288,8 @@ TEST(LogitSlotBlocks, SolvesTheLogitEquationsJacobianSquareAndBordered) {
       std::vector<double> z;
       if (!blocks.solve(bordered ? &u : nullptr, bordered ? &t : nullptr, b, z, std::size_t(1) << 32)) continue;
       ASSERT_EQ(z.size(), b.size());
+      EXPECT_EQ(blocks.determinant_sign(),
+                dense_determinant_sign(mixed, lambda, p, u, slopes, bordered ? &t : nullptr));
       double z_max = 0;
       for (double v : z) z_max = std::max(z_max, std::abs(v));
       const double e = 1e-5 / std::max(1.0, z_max);
@@ -380,6 +413,33 @@ TEST(Logit, APathPutBackOntoAnEarlierPartOfItsBranchLeavesTheLoop) {
       break;
     }
   }
+}
+
+TEST(Logit, AStepAcrossTwoCloseSheetsIsCaughtByTheOrientation) {
+  // 30 trucks at a hub's density, seed 7: a game without symmetry whose branch passes two
+  // sheets so close that a step of the default control lands on the other one, where
+  // the tangent and the probabilities run on alike. Only the sign of det [J; t] shows it.
+  const Game game = testing::paper_game(30, 30 * 86.4, 7);
+  ASSERT_TRUE(MixedGame(game).without_symmetry());
+  const QreBranch kept = trace(game);
+  ASSERT_TRUE(kept.ended) << kept.message;
+  EXPECT_GE(kept.sign_rejections, 1);
+  EXPECT_EQ(kept.branch_points, 0);
+  // Short steps (at most 1 in arclength, some 1,900 of them) stay on the sheet without the
+  // check, and end where the checked default path ends.
+  QreSettings unchecked;
+  unchecked.keep_orientation = false;
+  QreSettings short_steps = unchecked;
+  short_steps.max_step = 1;
+  const QreBranch careful = trace(game, short_steps);
+  ASSERT_TRUE(careful.ended) << careful.message;
+  EXPECT_EQ(careful.branch_points, 0);
+  EXPECT_EQ(careful.end_profile, kept.end_profile);
+  EXPECT_EQ(careful.turning_points, kept.turning_points);
+  // The default steps unchecked: the orientation flips once, and the path ends elsewhere.
+  const QreBranch jumped = trace(game, unchecked);
+  EXPECT_EQ(jumped.branch_points, 1);
+  EXPECT_NE(jumped.end_profile, kept.end_profile);
 }
 
 TEST(Logit, SubgamesTracedOneByOneGiveTheWholeBranch) {
