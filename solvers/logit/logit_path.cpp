@@ -25,6 +25,13 @@ constexpr double kMinCosine = 0.99;
 constexpr double kMaxProbabilityMove = 0.05;
 const double kMaxTurn = std::acos(kMinCosine);
 constexpr double kStepMargin = 0.8;
+/// In a game without symmetry a step onto another sheet changes the orientation, which is
+/// checked at every step, so there the limits that were set against such steps are wider:
+/// turns of up to 4 times acos(kMinCosine), moves of twice kMaxProbabilityMove. On the
+/// hub day that halves the steps (13,990 to 7,051) with the same turning points and
+/// end; 6 times made 200-truck chains skip pairs of turning points close together.
+constexpr double kOrientedTurn = 4;
+constexpr double kOrientedMove = 2;
 /// Turning points whose state the path keeps to go back to (the loops met on a hub's day
 /// span fewer than 100).
 constexpr std::size_t kFoldStates = 256;
@@ -486,7 +493,8 @@ void QrePathTracer::State::run(double until) {
     // step is scaled to bring both to kStepMargin of their limits (which halving and
     // doubling alone overshoot, one rejected step in three).
     const double turn = std::acos(std::clamp(cosine, -1.0, 1.0));
-    const double max_turn = caution * kMaxTurn, max_move = caution * kMaxProbabilityMove;
+    const double max_turn = caution * (oriented ? kOrientedTurn : 1.0) * kMaxTurn;
+    const double max_move = caution * (oriented ? kOrientedMove : 1.0) * kMaxProbabilityMove;
     const double fits = std::min(turn > 0 ? kStepMargin * max_turn / turn : 1e300,
                                  p_move > 0 ? kStepMargin * max_move / p_move : 1e300);
     if ((turn > max_turn || p_move > max_move) && h > settings.min_step) {
