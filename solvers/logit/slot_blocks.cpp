@@ -31,6 +31,17 @@ constexpr double kBackwardError = 1e-12;
 /// inverse) cost several times the arithmetic of so small a matrix.
 constexpr int kSmallBlock = 64;
 
+/// The sign of det A from its LU factors as LAPACK leaves them: U's diagonal, entry d read
+/// by `diagonal(d)`, and the row interchanges (1-based; each one off the diagonal flips it).
+template <class Diagonal>
+int lu_determinant_sign(const std::vector<int>& pivots, int n, Diagonal diagonal) {
+  int sign = 1;
+  for (int d = 0; d < n; ++d) {
+    if ((diagonal(d) < 0) != (pivots[at(d)] != d + 1)) sign = -sign;
+  }
+  return sign;
+}
+
 /// Inverts the k x k matrix `a` in place by Gauss-Jordan elimination with partial
 /// pivoting (k^3 operations); false on a zero pivot, as dgetrf reports a singular block.
 /// The storage is read as row-major: that is the transpose of the column-major matrix, and
@@ -168,9 +179,7 @@ bool SlotBlockSolver::factor(double lambda, const std::vector<double>& p, const 
     int info = 0;
     dgetrf_(&k, &k, a.data(), &k, pivots.data(), &info);
     if (info != 0) return false;
-    for (int d = 0; d < k; ++d) {
-      if ((a[at(d) * at(k) + at(d)] < 0) != (pivots[at(d)] != d + 1)) block_sign_ = -block_sign_;
-    }
+    block_sign_ *= lu_determinant_sign(pivots, k, [&](int d) { return a[at(d) * at(k) + at(d)]; });
     const int lwork = 64 * k;
     work.resize(at(lwork));
     dgetri_(&k, a.data(), &k, pivots.data(), work.data(), &lwork, &info);
@@ -253,7 +262,7 @@ bool SlotBlockSolver::solve(const std::vector<double>* u, const std::vector<doub
     // turning point): the whole system's check then sends it to the sparse LU, which
     // pivots over the border too.
     if (solve_banded(bordered, cl) && back_substitute(u, t, b, z, w, cl, x)) {
-      determinant_sign_ = block_sign_ * (players_ % 2 == 1 ? -1 : 1) * reduced_sign_;
+      determinant_sign_ = whole_sign();
       return true;
     }
     ++band_declined_;
@@ -261,7 +270,7 @@ bool SlotBlockSolver::solve(const std::vector<double>* u, const std::vector<doub
   }
   const bool solved = way == Reduced::dense ? solve_dense(bordered, cl) : solve_sparse(bordered, cl, max_bytes);
   if (solved && back_substitute(u, t, b, z, w, cl, x)) {
-    determinant_sign_ = block_sign_ * (players_ % 2 == 1 ? -1 : 1) * reduced_sign_;
+    determinant_sign_ = whole_sign();
     return true;
   }
   if (solved) ++declined_;
@@ -289,10 +298,7 @@ bool SlotBlockSolver::solve_dense(bool bordered, std::vector<double>& cl) {
   int info = 0;
   dgetrf_(&r, &r, dense_.data(), &r, pivots_.data(), &info);
   if (info != 0) return false;
-  reduced_sign_ = 1;
-  for (int d = 0; d < r; ++d) {
-    if ((dense_[at(d) * rr + at(d)] < 0) != (pivots_[at(d)] != d + 1)) reduced_sign_ = -reduced_sign_;
-  }
+  reduced_sign_ = lu_determinant_sign(pivots_, r, [&](int d) { return dense_[at(d) * rr + at(d)]; });
   const int one = 1;
   const char trans = 'N';
   dgetrs_(&trans, &r, &one, dense_.data(), &r, pivots_.data(), cl.data(), &r, &info, 1);
@@ -311,12 +317,9 @@ bool SlotBlockSolver::solve_banded(bool bordered, std::vector<double>& cl) {
   int info = 0;
   dgbtrf_(&n, &n, &kl, &ku, band_storage_.data(), &ldab, pivots_.data(), &info);
   if (info != 0) return false;
-  reduced_sign_ = 1;  // det S from U's diagonal (row kl + ku of the band) and the interchanges
-  for (int d = 0; d < n; ++d) {
-    if ((band_storage_[at(kl + ku) + at(d) * at(ldab)] < 0) != (pivots_[at(d)] != d + 1)) {
-      reduced_sign_ = -reduced_sign_;
-    }
-  }
+  // det S (U's diagonal is row kl + ku of the band; the players' order by first slot is a
+  // symmetric permutation, which keeps the determinant).
+  reduced_sign_ = lu_determinant_sign(pivots_, n, [&](int d) { return band_storage_[at(kl + ku) + at(d) * at(ldab)]; });
   // S [v f'] = [g f] in time order, then lambda from the border row.
   const int columns = bordered ? 2 : 1;
   std::vector<double> right(at(n) * at(columns));

@@ -119,7 +119,10 @@ class SlotBlockSolver {
   int declined_ = 0, band_declined_ = 0;
   int block_sign_ = 1;        ///< sign of the product of the slot blocks' determinants
   int reduced_sign_ = 0;      ///< sign of the reduced system's determinant, by the last way
-  int determinant_sign_ = 0;  ///< the whole system's: block_sign_ (-1)^players reduced_sign_
+  int determinant_sign_ = 0;  ///< the whole system's, at the last solve that succeeded
+  /// det J = det B det(Schur complement in (c, lambda)); the reduced system's players' rows
+  /// are that complement's negated (E^T D B^-1 E for 0 - E^T D B^-1 E), hence (-1)^players.
+  int whole_sign() const { return block_sign_ * (players_ % 2 == 1 ? -1 : 1) * reduced_sign_; }
 };
 
 }  // namespace platoon
