@@ -147,7 +147,7 @@ TEST(Logit, TheBranchPassesTurningPoints) {
 
 TEST(Logit, TheSelectedProfileIsOneOfEnumeratesEquilibriaAndStepsDoNotChangeIt) {
   Rng rng(4242);
-  int pure = 0;
+  int pure = 0, crossed = 0;
   for (int trial = 0; trial < 40; ++trial) {
     const Game game(testing::random_small_instance(rng, 5, 6));
     if (testing::profile_count(game) > 20000) continue;
@@ -167,8 +167,16 @@ TEST(Logit, TheSelectedProfileIsOneOfEnumeratesEquilibriaAndStepsDoNotChangeIt) 
     const QreBranch slow = trace(game, fine);
     EXPECT_EQ(b.end_profile, slow.end_profile) << slow.message;
     pure += b.end_is_equilibrium ? 1 : 0;
+    // A branch point (where the orientation changes) is crossed straight on, and only in a
+    // game with a symmetry; in one without, a change sends the step back.
+    if (MixedGame(game).without_symmetry()) {
+      EXPECT_EQ(b.branch_points, 0);
+    } else {
+      crossed += b.branch_points > 0 ? 1 : 0;
+    }
   }
   EXPECT_GT(pure, 20);
+  EXPECT_GE(crossed, 1);  // one of the 40 when written, ending where the short steps end
 }
 
 TEST(Logit, BadLambdasAreRefusedByName) {
