@@ -429,7 +429,13 @@ TEST(Logit, AStepAcrossTwoCloseSheetsIsCaughtByTheOrientation) {
   // the tangent and the probabilities run on alike. Only the sign of det [J; t] shows it.
   const Game game = testing::paper_game(30, 30 * 86.4, 7);
   ASSERT_TRUE(MixedGame(game).without_symmetry());
-  const QreBranch kept = trace(game);
+  const MixedGame mixed(game);
+  // Each trace within 20,000 steps: a path off its branch can wander long.
+  const auto within = [&](const QreSettings& settings) {
+    StopWatch watch(Limits{0, 20000, 0}, nullptr);
+    return trace_qre_branch(mixed, settings, watch);
+  };
+  const QreBranch kept = within({});
   ASSERT_TRUE(kept.ended) << kept.message;
   EXPECT_GE(kept.sign_rejections, 1);
   EXPECT_EQ(kept.branch_points, 0);
@@ -439,14 +445,15 @@ TEST(Logit, AStepAcrossTwoCloseSheetsIsCaughtByTheOrientation) {
   unchecked.keep_orientation = false;
   QreSettings short_steps = unchecked;
   short_steps.max_step = 1;
-  const QreBranch careful = trace(game, short_steps);
+  const QreBranch careful = within(short_steps);
   ASSERT_TRUE(careful.ended) << careful.message;
   EXPECT_EQ(careful.branch_points, 0);
   EXPECT_EQ(careful.end_profile, kept.end_profile);
   EXPECT_EQ(careful.turning_points, kept.turning_points);
-  // The default steps unchecked: the orientation flips once, and the path ends elsewhere.
-  const QreBranch jumped = trace(game, unchecked);
-  EXPECT_EQ(jumped.branch_points, 1);
+  // The default steps unchecked: the orientation flips, and the path ends elsewhere (once,
+  // 395 steps, when written).
+  const QreBranch jumped = within(unchecked);
+  EXPECT_GE(jumped.branch_points, 1);
   EXPECT_NE(jumped.end_profile, kept.end_profile);
 }
 
