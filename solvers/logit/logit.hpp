@@ -64,7 +64,7 @@ struct QreBranch {
   std::vector<double> settled;  ///< per player: the lambda from which its most likely slot no longer changes
   int steps = 0;
   int turning_points = 0;     ///< where lambda turned back (and forward again)
-  int retreats = 0;           ///< path: loops found (a turning point met twice) and retraced more cautiously
+  int retreats = 0;           ///< path: loops found (three turning points met again in a row), retraced more cautiously
   int retraced_steps = 0;     ///< path: the steps those loops took, dropped from `steps`
   int sign_rejections = 0;    ///< path: steps retried shorter because det [J; t] changed sign
   int branch_points = 0;      ///< path: steps across which that sign changed and stood (a game with symmetry: branch
