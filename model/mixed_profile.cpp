@@ -193,58 +193,109 @@ void MixedGame::expected_utilities(const std::vector<double>& p, std::vector<dou
 }
 
 bool MixedGame::without_symmetry() const {
-  // What the payoffs themselves show, so that a permutation that keeps them keeps this:
-  // a (player, slot) alone earns a = f(1) d(path) - beta; with one other there it earns
-  // (f(2) - f(1)) times the length of their shared edges more. Where f(2) = f(1) but
-  // larger platoons differ, that pairwise length is not shown: nothing is proven.
-  const Game& g = *game_;
-  bool interacting = false;
-  for (int m = 2; m <= players(); ++m) interacting = interacting || g.saving(m) != g.saving(1);
-  if (interacting && g.saving(2) == g.saving(1)) return false;
-  const auto n = static_cast<std::size_t>(size_);
-  const RoadTree& tree = g.network();
-  const auto shared_length = [&](int a, int b) {
-    while (tree.depth(a) > tree.depth(b)) a = tree.tail(tree.parent_edge(a));
-    while (tree.depth(b) > tree.depth(a)) b = tree.tail(tree.parent_edge(b));
-    while (a != b) {
-      a = tree.tail(tree.parent_edge(a));
-      b = tree.tail(tree.parent_edge(b));
-    }
-    return tree.path_length(a);
-  };
+  // A vehicle's logit choice sees only the differences between its slots' payoffs, and in
+  // an exact potential game the permutations (of vehicles, and of each one's slots) that
+  // keep every such difference are those that keep Phi. Payoffs themselves can differ
+  // where the differences agree (a function of the others' play added), so the refinement
+  // reads Phi's decomposition over the uniform mix, which any such permutation keeps: its
+  // main effects, Phi_i(a) = u_i(a) - the mean over i's slots, and its pair interactions,
+  // C_ij(a, b) = the slope d^2 E[Phi] / dp_i(a) dp_j(b) (nonzero only at one slot where
+  // they share an edge) centred over both vehicles' slots. Rounded values are grouped
+  // where they lie within 1e-9 of the largest payoff or value. Vehicles of one slot have nothing to choose
+  // and need not be told apart.
+  const auto n = slot_index(size_);
+  std::vector<double> u, slopes;
+  expected_utilities(uniform(), u, &slopes);
   std::vector<int> owner(n);
-  std::vector<double> alone(n);
   for (int i = 0; i < players(); ++i) {
-    for (int a = 0; a < action_count(i); ++a) {
-      const std::size_t k = slot_index(offset(i) + a);
-      owner[k] = i;
-      alone[k] = g.saving(1) * g.path_length(vehicle(i)) - deviation_[k];
+    for (int a = 0; a < action_count(i); ++a) owner[slot_index(offset(i) + a)] = i;
+  }
+  // Every value to be grouped: the main effects first, then each met pair's C, row by row.
+  std::vector<double> values(n);
+  for (int i = 0; i < players(); ++i) {
+    double mean = 0;
+    for (int a = 0; a < action_count(i); ++a) mean += u[slot_index(offset(i) + a)];
+    mean /= action_count(i);
+    for (int a = 0; a < action_count(i); ++a) values[slot_index(offset(i) + a)] = u[slot_index(offset(i) + a)] - mean;
+  }
+  // The met pairs of vehicles (i < j), each with its slopes by slot.
+  std::map<std::pair<int, int>, std::vector<std::pair<int, double>>> met_at;
+  for (std::size_t q = 0; q < pairs_.size(); ++q) {
+    const int i = owner[slot_index(pairs_[q].first)], j = owner[slot_index(pairs_[q].second)];
+    met_at[{i, j}].emplace_back(pairs_[q].first - offset(i) + first_slot(i), slopes[q]);
+  }
+  struct Met {
+    int i, j;
+    std::size_t at;  ///< C_ij(a, b) is values[at + a * |S_j| + b] (a, b positions in the windows)
+  };
+  std::vector<Met> mets;
+  for (const auto& [players_met, slots] : met_at) {
+    const auto [i, j] = players_met;
+    const auto si = slot_index(action_count(i)), sj = slot_index(action_count(j));
+    std::vector<double> d_i(si, 0.0), d_j(sj, 0.0);  // the slope at each shared slot
+    double total = 0;
+    for (const auto& [slot, slope] : slots) {
+      d_i[slot_index(slot - first_slot(i))] += slope;
+      d_j[slot_index(slot - first_slot(j))] += slope;
+      total += slope;
+    }
+    mets.push_back({i, j, values.size()});
+    const double mean = total / static_cast<double>(si * sj);
+    for (std::size_t a = 0; a < si; ++a) {
+      for (std::size_t b = 0; b < sj; ++b) {
+        const bool same = first_slot(i) + static_cast<int>(a) == first_slot(j) + static_cast<int>(b);
+        values.push_back((same ? d_i[a] : 0.0) - d_i[a] / static_cast<double>(sj) - d_j[b] / static_cast<double>(si) +
+                         mean);
+      }
     }
   }
-  // The pairs that meet, each with its shared length's rank, from both ends.
-  std::vector<double> lengths;
-  if (interacting) {
-    for (const SlotPair& pair : pairs_) {
-      lengths.push_back(shared_length(g.vehicle(vehicle(owner[slot_index(pair.first)])).destination,
-                                      g.vehicle(vehicle(owner[slot_index(pair.second)])).destination));
-    }
+  // Groups: sorted, a new one wherever the gap exceeds the tolerance (values within it
+  // always share a group, so a permutation that keeps Phi keeps the groups). The last
+  // value is a zero: a pair whose C lies in its group interacts through Phi no more than
+  // two vehicles that never meet (an interaction with a vehicle of one slot, say, is a
+  // main effect), and is no link.
+  values.push_back(0.0);
+  double largest = 0;  // of the payoffs too: centred values may all be rounding
+  for (double v : u) largest = std::max(largest, std::abs(v));
+  for (double v : values) largest = std::max(largest, std::abs(v));
+  const double tolerance = 1e-9 * std::max(largest, 1e-300);
+  std::vector<std::size_t> order(values.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
+  std::vector<int> group(values.size());
+  int groups = 0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    if (k > 0 && values[order[k]] - values[order[k - 1]] > tolerance) ++groups;
+    group[order[k]] = groups;
   }
-  int length_classes = 0;
-  const std::vector<int> length_rank = ranks_of(lengths, length_classes);
-  std::vector<std::vector<std::pair<int, int>>> met(n);  // (length rank, the other)
-  for (std::size_t q = 0; q < lengths.size(); ++q) {
-    met[slot_index(pairs_[q].first)].emplace_back(length_rank[q], pairs_[q].second);
-    met[slot_index(pairs_[q].second)].emplace_back(length_rank[q], pairs_[q].first);
+  // Per (vehicle, slot), its met pairs: (the other, the first C entry, stride to the next
+  // of the other's slots, stride between this vehicle's slots).
+  struct Link {
+    int other;
+    std::size_t first, along, across;
+  };
+  std::vector<std::vector<Link>> links(static_cast<std::size_t>(players()));
+  const int zero = group.back();
+  for (const Met& m : mets) {
+    const auto sj = slot_index(action_count(m.j));
+    const auto entries = slot_index(action_count(m.i)) * sj;
+    bool linked = false;
+    for (std::size_t e = 0; e < entries && !linked; ++e) linked = group[m.at + e] != zero;
+    if (!linked) continue;
+    links[slot_index(m.i)].push_back({m.j, m.at, 1, sj});
+    links[slot_index(m.j)].push_back({m.i, m.at, sj, 1});
   }
-  // Colour refinement: each round a (player, slot) adds to its colour its player's
-  // colours and the colours of those it meets, with the lengths.
+  // Colour refinement: each round a (vehicle, slot) adds to its colour its vehicle's
+  // colour and, for each vehicle it meets, that one's colour with the multiset of
+  // (C group, colour) over the other's slots.
+  std::vector<std::vector<int>> keys(n);
+  for (std::size_t k = 0; k < n; ++k) keys[k] = {action_count(owner[k]), group[k]};
   int classes = 0;
-  std::vector<int> colour = ranks_of(alone, classes);
-  std::vector<std::vector<int>> keys;
+  std::vector<int> colour = ranks_of(keys, classes);
   for (;;) {
     keys.assign(static_cast<std::size_t>(players()), {});
     for (int i = 0; i < players(); ++i) {
-      auto& key = keys[static_cast<std::size_t>(i)];
+      auto& key = keys[slot_index(i)];
       for (int a = 0; a < action_count(i); ++a) key.push_back(colour[slot_index(offset(i) + a)]);
       std::sort(key.begin(), key.end());
     }
@@ -252,16 +303,29 @@ bool MixedGame::without_symmetry() const {
     const std::vector<int> player_colour = ranks_of(keys, player_classes);
     keys.assign(n, {});
     for (std::size_t k = 0; k < n; ++k) {
+      const int i = owner[k];
+      const auto a = k - slot_index(offset(i));
+      std::vector<std::vector<int>> blocks;
+      for (const Link& link : links[slot_index(i)]) {
+        std::vector<std::pair<int, int>> row;
+        row.reserve(slot_index(action_count(link.other)));
+        for (int b = 0; b < action_count(link.other); ++b) {
+          row.emplace_back(group[link.first + a * link.across + slot_index(b) * link.along],
+                           colour[slot_index(offset(link.other) + b)]);
+        }
+        std::sort(row.begin(), row.end());
+        std::vector<int> block{action_count(link.other), player_colour[slot_index(link.other)]};
+        for (const auto& [g, c] : row) {
+          block.push_back(g);
+          block.push_back(c);
+        }
+        blocks.push_back(std::move(block));
+      }
+      std::sort(blocks.begin(), blocks.end());
       auto& key = keys[k];
       key.push_back(colour[k]);
-      key.push_back(player_colour[slot_index(owner[k])]);
-      std::vector<std::pair<int, int>> others;
-      for (const auto& [length, other] : met[k]) others.emplace_back(length, colour[slot_index(other)]);
-      std::sort(others.begin(), others.end());
-      for (const auto& [length, other] : others) {
-        key.push_back(length);
-        key.push_back(other);
-      }
+      key.push_back(player_colour[slot_index(i)]);
+      for (const auto& block : blocks) key.insert(key.end(), block.begin(), block.end());
     }
     int refined = 0;
     colour = ranks_of(keys, refined);
@@ -269,7 +333,13 @@ bool MixedGame::without_symmetry() const {
     if (refined == classes) break;
     classes = refined;
   }
-  return static_cast<std::size_t>(classes) == n;
+  // Told apart: every (vehicle, slot) of a vehicle with a choice has a colour of its own.
+  std::vector<int> members(static_cast<std::size_t>(classes), 0);
+  for (std::size_t k = 0; k < n; ++k) ++members[slot_index(colour[k])];
+  for (std::size_t k = 0; k < n; ++k) {
+    if (action_count(owner[k]) > 1 && members[slot_index(colour[k])] > 1) return false;
+  }
+  return true;
 }
 
 MixedFigures MixedGame::expected_figures(const std::vector<double>& p) const {

@@ -70,12 +70,14 @@ class MixedGame {
   /// cells they use and their deviations).
   MixedFigures expected_figures(const std::vector<double>& p) const;
 
-  /// True when no permutation of the players and their slots but the identity keeps
-  /// every payoff, proven by colour refinement on what the payoffs show (each slot's
-  /// payoff alone, and the length shared with each one met there), which ends with every
-  /// (player, slot) told apart. False where it cannot tell two apart: a symmetry may then
-  /// exist (identical trucks, slots whose costs mirror each other), and with it branch
-  /// points of the logit correspondence, which a game without one has only by coincidence.
+  /// True when no permutation of the players and their slots but the identity keeps what
+  /// the players' choices depend on (each one's payoffs up to a function of the others'
+  /// play; in this exact potential game, Phi), players of one slot aside. Proven by colour
+  /// refinement on Phi's main effects and pair interactions over the uniform mix, which
+  /// ends with every (player, slot) of a player with a choice told apart. False where it
+  /// cannot tell two apart: a symmetry may then exist (identical trucks, slots whose costs
+  /// mirror each other, meetings that mirror each other's), and with it branch points of
+  /// the logit correspondence, which a game without one has only by coincidence.
   bool without_symmetry() const;
 
  private:

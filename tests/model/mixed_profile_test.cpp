@@ -176,8 +176,11 @@ TEST(MixedProfile, PureProfilesGiveTheirOwnFigures) {
   }
 }
 
-/// Whether some permutation of the vehicles with a bijection of each one's slots, other
-/// than the identity, keeps every utility of every pure profile (brute force).
+/// Whether some permutation of the vehicles with a bijection of each one's slots keeps
+/// what each vehicle's choice depends on (brute force): the differences between its slots'
+/// utilities against every play of the others (its utilities up to a function of the
+/// others' slots, which moves no logit equilibrium). The identity, and permutations of
+/// vehicles of one slot alone (they have no choice), do not count.
 bool has_automorphism(const Game& game) {
   const int n = game.vehicle_count();
   const long long profiles = testing::profile_count(game);
@@ -203,8 +206,15 @@ bool has_automorphism(const Game& game) {
       }
       const std::vector<double>& mapped = u[static_cast<std::size_t>(encode(image))];
       for (int i = 0; i < n; ++i) {
-        const double a = u[static_cast<std::size_t>(code)][static_cast<std::size_t>(i)];
-        const double b = mapped[static_cast<std::size_t>(to[static_cast<std::size_t>(i)])];
+        const auto k = static_cast<std::size_t>(i);
+        // Against the same play of the others with vehicle i at its first slot.
+        Profile base = s;
+        base[i] = game.first_slot(i);
+        Profile base_image = image;
+        base_image[to[k]] = game.first_slot(to[k]) + bijection[k][0];
+        const double a = u[static_cast<std::size_t>(code)][k] - u[static_cast<std::size_t>(encode(base))][k];
+        const double b = mapped[static_cast<std::size_t>(to[k])] -
+                         u[static_cast<std::size_t>(encode(base_image))][static_cast<std::size_t>(to[k])];
         if (std::abs(a - b) > 1e-12 * (1 + std::abs(a))) return false;
       }
     }
@@ -217,7 +227,7 @@ bool has_automorphism(const Game& game) {
     bijection[k].resize(static_cast<std::size_t>(game.action_count(i)));
     for (std::size_t a = 0; a < bijection[k].size(); ++a) bijection[k][a] = static_cast<int>(a);
     do {
-      bool same = identity && to[k] == i;
+      bool same = identity && (to[k] == i || game.action_count(i) == 1);
       for (std::size_t a = 0; a < bijection[k].size() && same; ++a) same = bijection[k][a] == static_cast<int>(a);
       if (search(i + 1, same)) return true;
     } while (std::next_permutation(bijection[k].begin(), bijection[k].end()));
@@ -234,11 +244,13 @@ bool has_automorphism(const Game& game) {
 
 TEST(MixedProfile, AGameSaidWithoutSymmetryHasNone) {
   // Sound against brute force over every permutation of vehicles and slots on small games
-  // (many of them symmetric: whole-ten-second times, zero costs, zero saving tables); and
-  // it must not be so timid that it rarely says so.
-  Rng rng(2718);
+  // (many of them symmetric: whole-ten-second times, zero costs, zero or level saving
+  // tables), symmetries that keep payoffs only up to the others' play included (the
+  // refinement on payoffs alone called 77 of these games asymmetric); and it must not be so
+  // timid that it rarely says so.
+  Rng rng(99991);
   int rigid = 0, said = 0, symmetric = 0;
-  for (int trial = 0; trial < 400; ++trial) {
+  for (int trial = 0; trial < 6000; ++trial) {
     const Game game(testing::random_small_instance(rng, 4, 5));
     if (testing::profile_count(game) > 300) continue;
     bool small = true;
@@ -254,8 +266,8 @@ TEST(MixedProfile, AGameSaidWithoutSymmetryHasNone) {
     rigid += brute ? 0 : 1;
     said += without ? 1 : 0;
   }
-  EXPECT_GT(symmetric, 100);
-  EXPECT_GT(10 * said, 9 * rigid) << said << " of " << rigid;  // 247 of 249 when written
+  EXPECT_GT(symmetric, 900);                                   // 1,020 when written
+  EXPECT_GT(10 * said, 9 * rigid) << said << " of " << rigid;  // 4,980 of 4,980 when written
   // Generated days have no symmetry; a copy of a truck makes one.
   const Game day = testing::paper_game(30, 2592, 2);
   EXPECT_TRUE(MixedGame(day).without_symmetry());
