@@ -176,7 +176,52 @@ TEST(Logit, TheSelectedProfileIsOneOfEnumeratesEquilibriaAndStepsDoNotChangeIt) 
     }
   }
   EXPECT_GT(pure, 20);
-  EXPECT_GE(crossed, 1);  // one of the 40 when written, ending where the short steps end
+  EXPECT_GE(crossed, 2);  // two of the 40 when written, ending where the short steps end
+}
+
+TEST(Logit, ABranchPointOfASymmetryUpToTheOthersPlayIsCrossedStraight) {
+  // Trial 22 above: 3 trucks, f(1) = f(3) = 0, a swap of trucks 0 and 2 with their two slots
+  // reversed keeps every difference between a truck's slots' payoffs but not the payoffs,
+  // and gives the branch a true branch point (lambda 0.8528). Taken for a jump between
+  // sheets there, the step was retried shorter and slipped onto a side branch, whose end
+  // depended on the step limits (0.1 and 0.02 ended elsewhere than 0.5 and the default).
+  // Crossed straight, the symmetric branch goes on to a mixed NE, whatever the steps.
+  Rng rng(4242);
+  Instance drawn;
+  for (int trial = 0; trial <= 22; ++trial) drawn = testing::random_small_instance(rng, 5, 6);
+  const Game game(drawn);
+  ASSERT_EQ(game.vehicle_count(), 3);
+  EXPECT_FALSE(MixedGame(game).without_symmetry());
+  const QreBranch whole = trace(game);
+  ASSERT_TRUE(whole.ended);
+  EXPECT_FALSE(whole.end_is_equilibrium);
+  EXPECT_GE(whole.branch_points, 1);
+  EXPECT_EQ(whole.sign_rejections, 0);
+  // Its end mixes trucks 0 and 2 as mirror images (0.26 and 0.74 when written).
+  const MixedGame mixed(game);
+  const std::vector<double>& end = whole.points.back().p;
+  for (int a = 0; a < 2; ++a) {
+    const double p0 = end[static_cast<std::size_t>(mixed.index(0, game.first_slot(0) + a))];
+    const double p2 = end[static_cast<std::size_t>(mixed.index(2, game.first_slot(2) + 1 - a))];
+    EXPECT_NEAR(p0, p2, 1e-6);
+    EXPECT_GT(std::min(p0, 1 - p0), 0.1);
+  }
+  for (double step : {0.5, 0.1}) {
+    QreSettings s;
+    s.max_step = step;
+    s.max_lambda = 1e3;  // in arclength the tail is long; the mix is settled long before
+    const QreBranch b = trace(game, s);
+    SCOPED_TRACE(step);
+    EXPECT_GE(b.branch_points, 1);
+    EXPECT_EQ(b.sign_rejections, 0);
+    EXPECT_EQ(b.end_profile, whole.end_profile);
+  }
+  // The solver sweeps from the most likely profile to a pure NE.
+  const Result r = logit_solver().solve(game, {});
+  ASSERT_EQ(r.status, Status::equilibrium) << r.message;
+  const Result all = enumerate_solver().solve(game, {});
+  const auto& listed = all.report_as<EquilibriumSummary>()->equilibria;
+  EXPECT_TRUE(std::any_of(listed.begin(), listed.end(), [&](const Equilibrium& e) { return e.profile == r.profile; }));
 }
 
 TEST(Logit, BadLambdasAreRefusedByName) {
