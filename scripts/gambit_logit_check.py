@@ -37,9 +37,12 @@ def main():
                                   check=True, capture_output=True, text=True).stdout
         gambit_seconds = time.perf_counter() - start
     start = time.perf_counter()
-    subprocess.run([args.platoon, "solve", args.instance, "--solver", "logit", "--option", f"engine={args.engine}"],
-                   check=True, capture_output=True)
+    timed = subprocess.run([args.platoon, "solve", args.instance, "--solver", "logit", "--option",
+                            f"engine={args.engine}"], check=True, capture_output=True, text=True).stdout
     platoon_seconds = time.perf_counter() - start
+    # The solver's own clock: the process's start (loading its shared libraries, some
+    # 20 ms whatever the game) left out.
+    solver_seconds = json.loads(timed)["stats"]["seconds"]
     solved = subprocess.run([args.platoon, "solve", args.instance, "--solver", "logit", "--option",
                              f"engine={args.engine}", "--option", f"lambdas={args.lambdas}"],
                             check=True, capture_output=True, text=True).stdout
@@ -82,7 +85,8 @@ def main():
         return out
     print(f"end: platoon {argmax(end)}, Gambit {argmax(last)}: {'same' if argmax(end) == argmax(last) else 'DIFFERENT'}")
     print(f"largest difference {worst:.2e}; end point alone, wall: gambit-logit -e {gambit_seconds:.3f} s, "
-          f"platoon {platoon_seconds:.3f} s (ratio {gambit_seconds / platoon_seconds:.1f})")
+          f"platoon {platoon_seconds:.3f} s (ratio {gambit_seconds / platoon_seconds:.1f}); "
+          f"platoon's solver {solver_seconds:.4f} s (ratio {gambit_seconds / solver_seconds:.0f})")
 
 
 if __name__ == "__main__":
