@@ -201,8 +201,8 @@ bool MixedGame::without_symmetry() const {
   // main effects, Phi_i(a) = u_i(a) - the mean over i's slots, and its pair interactions,
   // C_ij(a, b) = the slope d^2 E[Phi] / dp_i(a) dp_j(b) (nonzero only at one slot where
   // they share an edge) centred over both vehicles' slots. Rounded values are grouped
-  // where they lie within 1e-9 of the largest payoff or value. Vehicles of one slot have nothing to choose
-  // and need not be told apart.
+  // where they lie within 1e-9 of the largest payoff or value. Vehicles of one slot have
+  // nothing to choose and need not be told apart.
   const auto n = slot_index(size_);
   std::vector<double> u, slopes;
   expected_utilities(uniform(), u, &slopes);
