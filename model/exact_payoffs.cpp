@@ -1,5 +1,6 @@
 #include "model/exact_payoffs.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <memory>
 
@@ -121,6 +122,50 @@ Rational exact_value(const Game& game, const ExactPayoffs& exact, const Profile&
     }
   }
   return value;
+}
+
+Rational exact_group_value(const Game& game, const ExactPayoffs& exact, std::span<const int> group, int slot,
+                           bool welfare) {
+  // Users per edge of the group's paths; a group is a few vehicles, a path a few edges.
+  std::vector<std::pair<int, int>> users;
+  Rational value = 0;
+  for (int i : group) {
+    value -= exact.deviation(i, slot);
+    for (int e : game.path(i)) {
+      auto at = std::find_if(users.begin(), users.end(), [e](const auto& u) { return u.first == e; });
+      if (at == users.end()) {
+        users.emplace_back(e, 1);
+      } else {
+        ++at->second;
+      }
+    }
+  }
+  for (const auto& [e, n] : users) {
+    if (welfare) {
+      value += Rational(n) * exact.saving(e, n);
+    } else {
+      for (int k = 1; k <= n; ++k) value += exact.saving(e, k);
+    }
+  }
+  return value;
+}
+
+Rational exact_objective(const Game& game, const ExactPayoffs& exact, std::span<const int> vehicles,
+                         std::span<const int> slots, bool welfare) {
+  std::vector<std::pair<int, int>> by_slot;  // (slot, vehicle)
+  for (std::size_t k = 0; k < vehicles.size(); ++k) by_slot.emplace_back(slots[k], vehicles[k]);
+  std::sort(by_slot.begin(), by_slot.end());
+  Rational total = 0;
+  std::vector<int> group;
+  for (std::size_t begin = 0; begin < by_slot.size();) {
+    group.clear();
+    std::size_t end = begin;
+    for (; end < by_slot.size() && by_slot[end].first == by_slot[begin].first; ++end)
+      group.push_back(by_slot[end].second);
+    total += exact_group_value(game, exact, group, by_slot[begin].first, welfare);
+    begin = end;
+  }
+  return total;
 }
 
 }  // namespace platoon

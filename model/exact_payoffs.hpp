@@ -5,6 +5,7 @@
 
 #include <boost/multiprecision/cpp_int.hpp>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,16 @@ class ExactPayoffs {
 /// Objective::utility, its marginal welfare (SPEC's h for W) for Objective::welfare.
 Rational exact_value(const Game& game, const ExactPayoffs& exact, const Profile& profile, int i, int slot,
                      Objective objective);
+
+/// What the vehicles `group` leaving together at `slot` add to W (`welfare`) or else to
+/// Phi, exactly: per edge with n of them on it n f(n) d(e) for W, (f(1) + ... + f(n)) d(e)
+/// for Phi, less their deviation costs. A profile's W and Phi are the sums over its slots.
+Rational exact_group_value(const Game& game, const ExactPayoffs& exact, std::span<const int> group, int slot,
+                           bool welfare);
+/// W (`welfare`) or Phi of `vehicles` leaving at `slots` (the same order), the others
+/// left out, exactly: the sum of exact_group_value over the slots they take.
+Rational exact_objective(const Game& game, const ExactPayoffs& exact, std::span<const int> vehicles,
+                         std::span<const int> slots, bool welfare);
 
 /// What the arithmetic `exact` of a solver did: `decisions` made, `fallbacks` among them
 /// that the doubles could not settle (within 1e-9) and rationals did, and `dropped`

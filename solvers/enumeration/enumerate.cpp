@@ -583,6 +583,7 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
   // minutes of a wide program's search for bounds the answer cannot use).
   DpSettings within_cap;
   within_cap.lanes_at_most = kMaxFrontier;
+  within_cap.exact_arithmetic = summary.exact_decisions.has_value();  // W* exact too: PoA and PoS of exact NE
   const Maximum optimum = maximise(game, ExactObjective::welfare, watch, any_missing ? nullptr : &best, within_cap);
   summary.social_optimum = optimum.value;
   summary.optimum_proven = optimum.proven;

@@ -2,10 +2,15 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <memory>
 #include <optional>
+#include <ostream>
+#include <string>
+#include <utility>
 
 #include "model/errors.hpp"
 #include "model/evaluation.hpp"
+#include "model/exact_payoffs.hpp"
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/exact/exact.hpp"
@@ -50,6 +55,14 @@ constexpr std::int64_t kNeighbourhoodNodes = 100000;
 /// How far apart two sums of the objective may be and still count as equal: the program's
 /// sums and a profile's evaluation add the same terms in other orders.
 double rounding_margin(double x) { return 1e-9 * std::max(1.0, std::abs(x)); }
+
+/// Arithmetic exact: what the program needs to decide a near-tie in rationals, and the
+/// count of its decisions.
+struct ExactTies {
+  const ExactPayoffs& payoffs;
+  bool welfare;  // else Phi
+  ExactDecisions& decisions;
+};
 
 /// The reachable waiting sets after one slot.
 template <class Mask>
@@ -136,6 +149,7 @@ class SubgameProgram {
     const double margin = rounding_margin(floor);
     start_ = Layer{};
     layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
+    exact_merges_ = ties_ != nullptr;
     std::size_t kept = 0;
     for (int k = 0; k < sub_.slot_span(); ++k) {
       if (!expand_slot(k, floor - margin)) {
@@ -154,7 +168,17 @@ class SubgameProgram {
     // Every window has closed by the last slot, so the only final state is "nobody waits";
     // if bounding dropped every path to it, the incumbent was optimal.
     const Reached* final = layers_.back().find(Mask{});
-    if (final == nullptr || final->value < floor) return true;
+    exact_merges_ = false;
+    if (final == nullptr) return true;
+    if (ties_ != nullptr && std::abs(final->value - floor) <= margin) {
+      ++ties_->decisions.decisions;
+      ++ties_->decisions.fallbacks;
+      std::vector<int> found = best;
+      trace_back(found);
+      if (exact_value_of(found) < exact_value_of(best)) return true;
+    } else if (final->value < floor) {
+      return true;
+    }
     value = final->value;
     trace_back(best);
     return true;
@@ -336,10 +360,16 @@ class SubgameProgram {
     return false;
   }
 
-  /// DpSettings::exact_pass and quick_pass_nodes.
-  void configure(const DpSettings& settings) {
+  /// DpSettings::exact_pass and quick_pass_nodes; `ties` with arithmetic exact.
+  void configure(const DpSettings& settings, ExactTies* ties) {
     exact_pass_ = settings.exact_pass;
     quick_pass_nodes_ = settings.quick_pass_nodes;
+    ties_ = ties;
+  }
+
+  /// The objective of the sub-game when member k leaves at slots[k], exactly.
+  Rational exact_value_of(const std::vector<int>& slots) const {
+    return exact_objective(game_, ties_->payoffs, sub_.vehicles, slots, ties_->welfare);
   }
 
   /// A proven upper bound on the sub-game's objective (once run() has started).
@@ -489,6 +519,42 @@ class SubgameProgram {
     return value_of(slots);
   }
 
+  /// Whether the transition from origin_ with `chosen` leaving, worth `value`, beats the
+  /// way `reached` was reached. Doubles decide unless the two are within rounding; with
+  /// arithmetic exact, rationals decide then.
+  bool beats(double value, const Mask& chosen, const Reached& reached) const {
+    if (!exact_merges_) return value > reached.value;
+    ++ties_->decisions.decisions;
+    if (std::abs(value - reached.value) > rounding_margin(std::max(std::abs(value), std::abs(reached.value))))
+      return value > reached.value;
+    ++ties_->decisions.fallbacks;
+    return exact_gap(origin_, chosen, reached.previous, reached.chosen) > 0;
+  }
+
+  /// The exact objective of the path through state `a` of the layer before with
+  /// `a_chosen` leaving at the current slot, less that of the path through `b`: only the
+  /// slots after the two best paths meet differ (a state's best path is fixed once its
+  /// layer is full).
+  Rational exact_gap(Mask a, const Mask& a_chosen, Mask b, const Mask& b_chosen) const {
+    Rational gap = exact_group(slot_index_, a_chosen) - exact_group(slot_index_, b_chosen);
+    for (int j = slot_index_ - 1; j >= 0 && !(a == b); --j) {
+      const Layer& layer = layers_[static_cast<std::size_t>(j)];
+      const Reached& ra = *layer.find(a);
+      const Reached& rb = *layer.find(b);
+      gap += exact_group(j, ra.chosen) - exact_group(j, rb.chosen);
+      a = ra.previous;
+      b = rb.previous;
+    }
+    return gap;
+  }
+
+  /// What the members on `chosen` leaving at slot index k add, exactly.
+  Rational exact_group(int k, const Mask& chosen) const {
+    std::vector<int> group;
+    for (int lane : lanes_of(chosen)) group.push_back(sub_.vehicles[static_cast<std::size_t>(sub_.member_at(k, lane))]);
+    return exact_group_value(game_, ties_->payoffs, group, sub_.first_slot + k, ties_->welfare);
+  }
+
   /// Adds member k to the group leaving at slot_index_, returning what that adds.
   [[gnu::always_inline]] double join(int k) {
     const auto& path = sub_.paths[static_cast<std::size_t>(k)];
@@ -519,7 +585,7 @@ class SubgameProgram {
         return false;
       auto [reached, fresh] = layer_->try_emplace(waiting, Reached{value, origin_, chosen});
       // Ties keep the first transition found, so the result does not depend on the table.
-      if (!fresh && value > reached->value) *reached = Reached{value, origin_, chosen};
+      if (!fresh && beats(value, chosen, *reached)) *reached = Reached{value, origin_, chosen};
       return true;
     }
     // Cuts can run long without reaching a leaf: limits are looked at here too.
@@ -628,6 +694,8 @@ class SubgameProgram {
   bool nested_ = false;        // a neighbourhood's program: no neighbourhood search of its own
   bool exact_pass_ = true;     // false: run() stops after the neighbourhood search
   bool beam_gave_up_ = false;  // the beam search ran out of its budget
+  ExactTies* ties_ = nullptr;  // arithmetic exact (nested programs never: they only find incumbents)
+  bool exact_merges_ = false;  // while the exact pass runs with ties_
   std::int64_t quick_pass_nodes_ = kQuickPassNodes;
   std::int64_t node_budget_ = 0;  // while the beam search or a neighbourhood runs: the node count it stops at
   std::uint64_t cuts_ = 0;        // internal nodes of the choices, for the limit checks
@@ -645,6 +713,30 @@ class SubgameProgram {
   Mask origin_{};
   double base_ = 0;
   Layer* layer_ = nullptr;
+};
+
+/// What arithmetic `exact` adds to a maximiser's answer: its decisions and the
+/// objective at the profile as an exact fraction.
+class ExactMaximumReport : public SolverReport {
+ public:
+  ExactMaximumReport(ExactDecisions decisions, Rational value, bool welfare)
+      : decisions_(decisions), value_(std::move(value)), welfare_(welfare) {}
+  void write_json(const Game&, nlohmann::ordered_json& solution) const override {
+    solution["exact_arithmetic"] = {{"decisions", decisions_.decisions},
+                                    {"fallbacks", decisions_.fallbacks},
+                                    {welfare_ ? "welfare" : "potential", rational_text(value_)}};
+  }
+  std::vector<std::string> csv_cells(const Game&) const override { return {}; }
+  void write_text(const Game&, std::ostream& out) const override {
+    out << "exact arithmetic  " << decisions_.decisions << " comparisons of " << (welfare_ ? "W" : "Phi") << ", "
+        << decisions_.fallbacks << " decided in rationals (near-ties of the doubles); " << (welfare_ ? "W" : "Phi")
+        << " = " << rational_text(value_) << " exactly\n";
+  }
+
+ private:
+  ExactDecisions decisions_;
+  Rational value_;
+  bool welfare_;
 };
 
 /// The members' slots in `profile`, in member order.
@@ -665,11 +757,12 @@ double objective_of(const Game& game, const Profile& s, ExactObjective objective
 template <class Mask>
 double solve_subgame(const Game& game, const std::vector<int>& members, const std::vector<double>& marginal,
                      const std::vector<Profile>& known, StopWatch& watch, std::size_t& stored,
-                     const DpSettings& settings, std::vector<int>& best, bool& solved, std::string& where) {
+                     const DpSettings& settings, ExactTies* ties, std::vector<int>& best, bool& solved,
+                     std::string& where) {
   const BasicSubgame<Mask> sub = make_subgame_of<Mask>(
       game, members, static_cast<int>(members.size()) >= settings.frontier_from, action_ranges(game, members));
   SubgameProgram<Mask> program(game, sub, marginal, watch, stored, settings.pricing_from);
-  program.configure(settings);
+  program.configure(settings, ties);
   for (const Profile& profile : known) {
     std::vector<int> slots = restrict_to(profile, members);
     if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);
@@ -828,6 +921,12 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
     out.message = watch.message();
   }
   std::size_t stored = 0;
+  // Tabulated only when asked for: it refuses models without an exact form (InvalidInput).
+  std::optional<ExactPayoffs> payoffs;
+  ExactDecisions decisions;
+  std::optional<ExactTies> ties;
+  if (settings.exact_arithmetic)
+    ties.emplace(ExactTies{payoffs.emplace(game), objective == ExactObjective::welfare, decisions});
   const int cap = std::min(settings.lanes_at_most, kMaxProgramFrontier);
   for (const std::vector<int>& members : independent_subgames(game)) {
     std::vector<int> best = restrict_to(known.front(), members);
@@ -846,7 +945,8 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
       const auto solve = lanes <= 64    ? solve_subgame<std::uint64_t>
                          : lanes <= 128 ? solve_subgame<WideMask<2>>
                                         : solve_subgame<WideMask<4>>;
-      bound = solve(game, members, marginal, known, watch, stored, settings, best, solved, where);
+      bound =
+          solve(game, members, marginal, known, watch, stored, settings, ties ? &*ties : nullptr, best, solved, where);
       if (!solved) {
         out.stop = watch.reason();
         out.message = watch.message() + where;
@@ -860,6 +960,12 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
   // rounding, and the reported figure is the evaluation's.
   out.value = objective_of(game, out.profile, objective);
   if (out.proven) out.bound = std::max(out.bound, out.value);
+  if (ties) {
+    std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
+    for (std::size_t i = 0; i < everyone.size(); ++i) everyone[i] = static_cast<int>(i);
+    out.report = std::make_shared<ExactMaximumReport>(
+        decisions, exact_objective(game, *payoffs, everyone, out.profile, ties->welfare), ties->welfare);
+  }
   return out;
 }
 
@@ -881,9 +987,19 @@ MaximiserEngine dynamic_program_engine() {
                      static_cast<std::int64_t>(kMaxSubgameVehicles + 1),
                      0,
                      1e9,
-                     {}}};
+                     {}},
+                    {"arithmetic",
+                     "tolerance: comparisons of the objective in doubles; exact: those within 1e-9 decided in "
+                     "rationals of the file's decimals, so the profile maximises exactly (counted in "
+                     "exact_arithmetic, with the exact value)",
+                     OptionSpec::Type::choice,
+                     std::string("tolerance"),
+                     0,
+                     0,
+                     {"tolerance", "exact"}}};
   engine.maximise = [](const Game& game, ExactObjective objective, const OptionValues& values, StopWatch& watch) {
     DpSettings settings;
+    settings.exact_arithmetic = values.get_string("arithmetic") == "exact";
     settings.pricing_from = values.get_real("pricing-from");
     settings.frontier_from = static_cast<int>(values.get_integer("frontier-from"));
     return maximise(game, objective, watch, nullptr, settings);

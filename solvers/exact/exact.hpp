@@ -39,6 +39,10 @@ struct DpSettings {
   /// Sub-games whose frontier is wider are refused (size-cap): `enumerate`, whose own
   /// searches stop at kMaxFrontier, asks no more of the program than that.
   int lanes_at_most = kMaxProgramFrontier;
+  /// Arithmetic `exact`: the program's comparisons of W or Phi that the doubles cannot
+  /// settle (within 1e-9) are decided in rationals of the file's decimals, so the profile
+  /// is a maximiser exactly (for Phi an NE with no gain at all, as Gambit decides).
+  bool exact_arithmetic = false;
 };
 
 /// The dynamic program: the game is split into independent sub-games, and each is solved

@@ -4,12 +4,17 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <tuple>
 
+#include "model/errors.hpp"
 #include "model/evaluation.hpp"
 #include "model/exact_payoffs.hpp"
 #include "model/game_state.hpp"
+#include "model/number_text.hpp"
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/enumeration/enumerate.hpp"
@@ -318,6 +323,214 @@ TEST(Exact, ExactArithmeticNeedsEveryEquilibriumListed) {
   EXPECT_EQ(r.stop, StopReason::size_cap);
   EXPECT_NE(r.message.find("raise max-listed"), std::string::npos) << r.message;
   EXPECT_TRUE(improvements(game, r.profile).empty()) << "still an NE";
+}
+
+/// A road of two 80 km segments with kp 5e-5 and kt 0.013, and preferred times on
+/// multiples of 307.6923076923077 s: following over 80 km saves 4 $ of W, and one step of
+/// waiting costs 4 $ less 1e-16 exactly, where the doubles make it 4.4e-16 less than 4 $.
+/// So W and Phi have ties that the doubles break on the wrong side.
+Game sub_ulp_game(Rng& rng, int most_vehicles = 5, int steps = 4) {
+  const double step = 307.6923076923077;
+  std::string vehicles;
+  const int n = 2 + static_cast<int>(rng.below(static_cast<std::uint64_t>(most_vehicles) - 1));
+  for (int v = 0; v < n; ++v) {
+    const int k = static_cast<int>(rng.below(static_cast<std::uint64_t>(steps)));
+    const int reach = 1 + static_cast<int>(rng.below(2));
+    const double preferred = k * step;
+    const double lo = std::max(0, k - reach) * step;
+    const double hi = (k + reach) * step;
+    vehicles += std::string(v == 0 ? "" : ",") + R"({"id":"T)" + std::to_string(v) + R"(","destination":")" +
+                (rng.below(2) == 0 ? "v2" : "v3") + R"(","preferred":)" + shortest_text(preferred) + R"(,"window":[)" +
+                shortest_text(lo) + "," + shortest_text(hi) + "]}";
+  }
+  return testing::game_from_json(R"({"format":"platoon-instance/1",
+    "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":80000},{"from":"v2","to":"v3","length":80000}]},
+    "saving":{"model":"follower","kp":5e-5},"deviation":{"model":"linear","kt":0.013},"vehicles":[)" +
+                                 vehicles + "]}");
+}
+
+/// The exact maximum of W (`welfare`) or Phi over every profile: the doubles find the
+/// profiles within rounding of their maximum, rationals decide among them.
+Rational exact_brute_maximum(const Game& game, bool welfare) {
+  const ExactPayoffs exact(game);
+  std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
+  for (std::size_t i = 0; i < everyone.size(); ++i) everyone[i] = static_cast<int>(i);
+  std::vector<std::pair<double, Profile>> all;
+  double top = -1e308;
+  for (long long code = 0; code < testing::profile_count(game); ++code) {
+    const Profile s = testing::decode_profile(game, code);
+    const Evaluation ev = evaluate(game, s);
+    all.emplace_back(welfare ? ev.welfare : ev.potential, s);
+    top = std::max(top, all.back().first);
+  }
+  std::optional<Rational> best;
+  for (const auto& [value, s] : all) {
+    if (value < top - 1e-9) continue;
+    const Rational v = exact_objective(game, exact, everyone, s, welfare);
+    if (!best || v > *best) best = v;
+  }
+  return *best;
+}
+
+/// The same by a plain program over the slots in time order, all in rationals: the state
+/// is who has not left yet, every subset of those free at a slot may leave there, and a
+/// group's value is summed edge by edge from the exact savings (no bounds, no doubles).
+Rational exact_program_maximum(const Game& game, bool welfare) {
+  const ExactPayoffs exact(game);
+  const int n = game.vehicle_count();
+  const auto group_value = [&](std::uint64_t group, int slot) {
+    Rational v = 0;
+    for (int e = 0; e < game.network().edge_count(); ++e) {
+      int users = 0;
+      for (int i = 0; i < n; ++i)
+        users += ((group >> i) & 1) != 0 && game.network().on_path(e, game.vehicle(i).destination);
+      if (users == 0) continue;
+      if (welfare) {
+        v += Rational(users) * exact.saving(e, users);
+      } else {
+        for (int k = 1; k <= users; ++k) v += exact.saving(e, k);
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      if ((group >> i) & 1) v -= exact.deviation(i, slot);
+    }
+    return v;
+  };
+  std::map<std::uint64_t, Rational> states{{(std::uint64_t{1} << n) - 1, Rational(0)}};
+  for (int t = 0; t < game.slot_count(); ++t) {
+    std::map<std::uint64_t, Rational> next;
+    for (const auto& [waiting, value] : states) {
+      std::uint64_t must = 0, may = 0;
+      for (int i = 0; i < n; ++i) {
+        if (((waiting >> i) & 1) == 0 || game.first_slot(i) > t) continue;
+        (game.last_slot(i) == t ? must : may) |= std::uint64_t{1} << i;
+      }
+      for (std::uint64_t sub = may;; sub = (sub - 1) & may) {
+        const std::uint64_t group = must | sub;
+        const Rational v = value + group_value(group, t);
+        auto [at, fresh] = next.try_emplace(waiting & ~group, v);
+        if (!fresh && v > at->second) at->second = v;
+        if (sub == 0) break;
+      }
+    }
+    states = std::move(next);
+  }
+  return states.at(0);
+}
+
+Rational exact_objective_of(const Game& game, const Profile& s, bool welfare) {
+  std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
+  for (std::size_t i = 0; i < everyone.size(); ++i) everyone[i] = static_cast<int>(i);
+  return exact_objective(game, ExactPayoffs(game), everyone, s, welfare);
+}
+
+std::string reported_exact_value(const Game& game, const Result& r, const char* member) {
+  nlohmann::ordered_json json;
+  if (r.report == nullptr) return "no report";
+  r.report->write_json(game, json);
+  return json.contains("exact_arithmetic") ? json["exact_arithmetic"][member].get<std::string>() : "none";
+}
+
+/// Two trucks to v2 over one edge of 80 km, B `gap` seconds after A, each free to take
+/// the other's slot.
+Game two_trucks(const char* kp, const char* kt, const char* gap) {
+  return testing::game_from_json(std::string(R"({"format":"platoon-instance/1",
+    "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":80000}]},
+    "saving":{"model":"follower","kp":)") +
+                                 kp + R"(},"deviation":{"model":"linear","kt":)" + kt + R"(},
+    "vehicles":[{"id":"A","destination":"v2","preferred":0,"window":[0,)" +
+                                 gap + R"(]},
+                {"id":"B","destination":"v2","preferred":)" +
+                                 gap + R"(,"window":[0,)" + gap + "]}]}");
+}
+
+TEST(Exact, ExactArithmeticMaximisesWhereTheDoublesGetTheSignWrong) {
+  // Together, W = kp 80000 - kt gap. Here 4 - 0.013 * 307.6923076923077 = -1e-16 exactly
+  // and +4.4e-16 in doubles: apart (W = 0) is the optimum, which the program's merge of
+  // the two ways to "nobody waits" must see.
+  const Game apart = two_trucks("5e-5", "0.013", "307.6923076923077");
+  const Result tolerant = solve(apart, "optimum");
+  ASSERT_EQ(tolerant.status, Status::optimal);
+  EXPECT_EQ(tolerant.profile[0], tolerant.profile[1]) << "the doubles' optimum: together";
+  EXPECT_EQ(rational_text(exact_objective_of(apart, tolerant.profile, true)), "-1/10000000000000000");
+  const Result exact = solve(apart, "optimum", exact_arithmetic());
+  ASSERT_EQ(exact.status, Status::optimal) << exact.message;
+  EXPECT_NE(exact.profile[0], exact.profile[1]) << "apart, exactly better";
+  EXPECT_EQ(reported_exact_value(apart, exact, "welfare"), "0");
+  // enumerate's W* (for PoA and PoS) is the same program's, exact with its arithmetic.
+  EXPECT_GT(solve(apart, "enumerate").report_as<EquilibriumSummary>()->social_optimum, 0.0);
+  EXPECT_EQ(solve(apart, "enumerate", exact_arithmetic()).report_as<EquilibriumSummary>()->social_optimum, 0.0);
+
+  // And 2.4 - 0.07 * 34.285714285714285 = +5e-17 exactly, -4.4e-16 in doubles: together
+  // is the optimum, though the incumbent (best response's NE: apart) is ahead in doubles.
+  const Game together = two_trucks("3e-5", "0.07", "34.285714285714285");
+  const Result doubles = solve(together, "optimum");
+  EXPECT_NE(doubles.profile[0], doubles.profile[1]) << "the doubles' optimum: apart";
+  const Result exactly = solve(together, "optimum", exact_arithmetic());
+  EXPECT_EQ(exactly.profile[0], exactly.profile[1]) << "together, exactly better";
+  EXPECT_EQ(reported_exact_value(together, exactly, "welfare"), "1/20000000000000000");
+}
+
+TEST(Exact, ExactArithmeticMaximisersAgreeWithARationalBruteForce) {
+  Rng rng(2718);
+  int doubles_wrong = 0;
+  std::int64_t fallbacks = 0;
+  for (int g = 0; g < 150; ++g) {
+    const Game game = sub_ulp_game(rng);
+    for (const bool welfare : {true, false}) {
+      const char* solver = welfare ? "optimum" : "potential-max";
+      const Rational truth = exact_brute_maximum(game, welfare);
+      ASSERT_EQ(exact_program_maximum(game, welfare), truth) << "the two references, game " << g;
+      const Result exact = solve(game, solver, exact_arithmetic());
+      ASSERT_EQ(exact.status, Status::optimal) << exact.message;
+      EXPECT_EQ(exact_objective_of(game, exact.profile, welfare), truth) << solver << ", game " << g;
+      EXPECT_EQ(reported_exact_value(game, exact, welfare ? "welfare" : "potential"), rational_text(truth));
+      nlohmann::ordered_json json;
+      exact.report->write_json(game, json);
+      fallbacks += json["exact_arithmetic"]["fallbacks"].get<std::int64_t>();
+      // A maximiser of Phi exactly is an NE with no gain at all: Gambit's.
+      if (!welfare) {
+        EXPECT_TRUE(exact_equilibria(game).count(exact.profile) == 1) << "game " << g;
+      }
+      const Result tolerant = solve(game, solver);
+      if (exact_objective_of(game, tolerant.profile, welfare) < truth) ++doubles_wrong;
+    }
+  }
+  EXPECT_GE(doubles_wrong, 10) << "the family's premise: the doubles' maximisers are often not exact ones";
+  EXPECT_GT(fallbacks, 0);
+}
+
+TEST(Exact, ExactArithmeticMaximisersAgreeWithARationalProgramOnLongerChains) {
+  // Chains of up to 12 trucks over 8 steps: the incumbents are rarely optimal, so the
+  // program's own merges must decide the ties (the brute force above is too slow here).
+  Rng rng(1618);
+  int doubles_wrong = 0;
+  for (int g = 0; g < 40; ++g) {
+    const Game game = sub_ulp_game(rng, 12, 8);
+    for (const bool welfare : {true, false}) {
+      const char* solver = welfare ? "optimum" : "potential-max";
+      const Rational truth = exact_program_maximum(game, welfare);
+      const Result exact = solve(game, solver, exact_arithmetic());
+      ASSERT_EQ(exact.status, Status::optimal) << exact.message;
+      EXPECT_EQ(exact_objective_of(game, exact.profile, welfare), truth) << solver << ", game " << g;
+      const Result tolerant = solve(game, solver);
+      if (exact_objective_of(game, tolerant.profile, welfare) < truth) ++doubles_wrong;
+    }
+  }
+  EXPECT_GE(doubles_wrong, 5) << "the family's premise";
+}
+
+TEST(Exact, ExactArithmeticIsTheProgramsOnly) {
+  const Game game = testing::paper_game(6, 1500, 1);
+  Options o = exact_arithmetic();
+  o.values.set("engine", std::string("milp"));
+  if (testing::has_engine("milp")) {
+    EXPECT_THROW(solve(game, "optimum", o), InvalidInput);
+  }
+  // auto takes the engine whose option is given.
+  const Result r = solve(game, "optimum", exact_arithmetic());
+  EXPECT_EQ(r.status, Status::optimal);
+  EXPECT_NE(reported_exact_value(game, r, "welfare"), "none");
 }
 
 TEST(Exact, PaperSetUpAgreesWithBruteForceAtEightVehicles) {
