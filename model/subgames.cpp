@@ -1,6 +1,7 @@
 #include "model/subgames.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <stdexcept>
 #include <utility>
@@ -10,6 +11,14 @@
 namespace platoon {
 
 std::vector<std::vector<int>> independent_subgames(const Game& game) {
+  std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
+  std::iota(everyone.begin(), everyone.end(), 0);
+  return independent_subgames(game, action_ranges(game, everyone));
+}
+
+std::vector<std::vector<int>> independent_subgames(const Game& game, const std::vector<SlotRange>& windows) {
+  const auto first = [&](int i) { return windows[static_cast<std::size_t>(i)].first; };
+  const auto last = [&](int i) { return windows[static_cast<std::size_t>(i)].last; };
   const int n = game.vehicle_count();
   std::vector<int> order(static_cast<std::size_t>(n));
   std::iota(order.begin(), order.end(), 0);
@@ -17,20 +26,20 @@ std::vector<std::vector<int>> independent_subgames(const Game& game) {
   // group while its window starts before the group's windows end.
   std::sort(order.begin(), order.end(), [&](int a, int b) {
     if (game.root_branch(a) != game.root_branch(b)) return game.root_branch(a) < game.root_branch(b);
-    if (game.first_slot(a) != game.first_slot(b)) return game.first_slot(a) < game.first_slot(b);
+    if (first(a) != first(b)) return first(a) < first(b);
     return a < b;
   });
   std::vector<std::vector<int>> groups;
   int branch = -1;
   int reach = -1;
   for (int i : order) {
-    if (groups.empty() || game.root_branch(i) != branch || game.first_slot(i) > reach) {
+    if (groups.empty() || game.root_branch(i) != branch || first(i) > reach) {
       groups.emplace_back();
       branch = game.root_branch(i);
       reach = -1;
     }
     groups.back().push_back(i);
-    reach = std::max(reach, game.last_slot(i));
+    reach = std::max(reach, last(i));
   }
   for (auto& g : groups) std::sort(g.begin(), g.end());
   std::sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
@@ -83,6 +92,77 @@ std::vector<SlotRange> action_ranges(const Game& game, const std::vector<int>& m
   out.reserve(members.size());
   for (int i : members) out.push_back({game.first_slot(i), game.last_slot(i)});
   return out;
+}
+
+std::vector<SlotRange> admissible_windows(const Game& game, Objective objective) {
+  const int n = game.vehicle_count();
+  const int slots = game.slot_count();
+  const int edges = game.network().edge_count();
+  const std::vector<double>& h = game.marginals(objective);  // h[m]: what the (m+1)-th user brings
+  // most[c], least[c]: the largest and least h[m] over m < c (c users at most, the vehicle one of them).
+  std::vector<double> most(static_cast<std::size_t>(n) + 1, -1e308), least(static_cast<std::size_t>(n) + 1, 1e308);
+  for (int c = 1; c <= n; ++c) {
+    const auto at = static_cast<std::size_t>(c);
+    most[at] = std::max(most[at - 1], h[at - 1]);
+    least[at] = std::min(least[at - 1], h[at - 1]);
+  }
+  std::vector<int> everyone(static_cast<std::size_t>(n));
+  std::iota(everyone.begin(), everyone.end(), 0);
+  std::vector<SlotRange> windows = action_ranges(game, everyone);
+  // users[s * edges + e]: vehicles whose windows hold slot s and use edge e.
+  std::vector<int> users;
+  std::vector<double> low, high;
+  for (bool changed = true; changed;) {
+    changed = false;
+    users.assign((static_cast<std::size_t>(slots) + 1) * static_cast<std::size_t>(edges), 0);
+    const auto cell = [&](int s, int e) {
+      return static_cast<std::size_t>(s) * static_cast<std::size_t>(edges) + static_cast<std::size_t>(e);
+    };
+    for (int i = 0; i < n; ++i) {
+      for (int e : game.path(i)) {
+        ++users[cell(windows[static_cast<std::size_t>(i)].first, e)];
+        --users[cell(windows[static_cast<std::size_t>(i)].last + 1, e)];
+      }
+    }
+    for (int s = 1; s < slots; ++s) {
+      for (int e = 0; e < edges; ++e) users[cell(s, e)] += users[cell(s - 1, e)];
+    }
+    for (int i = 0; i < n; ++i) {
+      SlotRange& w = windows[static_cast<std::size_t>(i)];
+      const auto path = game.path(i);
+      const auto lengths = game.path_lengths(i);
+      low.clear();
+      high.clear();
+      double floor = -1e308;
+      for (int s = w.first; s <= w.last; ++s) {
+        const double beta = game.deviation(i, s);
+        double lo = -beta, hi = -beta;
+        for (std::size_t q = 0; q < path.size(); ++q) {
+          const auto c = static_cast<std::size_t>(users[cell(s, path[q])]);
+          lo += least[c] * lengths[q];
+          hi += most[c] * lengths[q];
+        }
+        low.push_back(lo);
+        high.push_back(hi);
+        floor = std::max(floor, lo);
+      }
+      const double margin = kTolerance + 1e-9 * std::max(1.0, std::abs(floor));
+      int kept_first = w.last + 1, kept_last = w.first - 1;
+      for (int s = w.first; s <= w.last; ++s) {
+        const double hi = high[static_cast<std::size_t>(s - w.first)];
+        if (hi < floor - margin - 1e-9 * std::abs(hi)) continue;
+        kept_first = std::min(kept_first, s);
+        kept_last = std::max(kept_last, s);
+      }
+      // The slot of max L always stays (U >= L there); only NaN could empty a window.
+      if (kept_first > kept_last) continue;
+      if (kept_first != w.first || kept_last != w.last) {
+        w = {kept_first, kept_last};
+        changed = true;
+      }
+    }
+  }
+  return windows;
 }
 
 FrontierWidth frontier_width(const Game& game, const std::vector<int>& members) {

@@ -127,6 +127,21 @@ struct SlotRange {
 /// The members' action sets S_i.
 std::vector<SlotRange> action_ranges(const Game& game, const std::vector<int>& members);
 
+/// independent_subgames with every vehicle i's window narrowed to windows[i] (inside S_i).
+std::vector<std::vector<int>> independent_subgames(const Game& game, const std::vector<SlotRange>& windows);
+
+/// Per vehicle, the part of S_i where an NE (objective utility) or a maximiser of W
+/// (welfare) may put it; Phi's maximisers are NE. At slot s a vehicle brings its
+/// objective at most U(s): per edge of its path the largest marginal h(n) d(e) over the n
+/// that the vehicles whose windows hold s allow, less beta_i(s); at any slot t at least
+/// L(t), the same with the least h. Where U(s) is below max_t L(t) by more than the
+/// tolerance, a move to that t gains more than the tolerance, so s is ruled out (with the
+/// rounding's margin); ruled-out slots lower the others' counts, so this is repeated until
+/// nothing changes. Each range is the hull of what is left: it always holds the slot of
+/// max L (for the paper's savings the preferred slot). Slots outside need no check either:
+/// moving there never gains.
+std::vector<SlotRange> admissible_windows(const Game& game, Objective objective);
+
 /// The frontier's width of `members` (the most windows that hold one slot) and the first
 /// slot where it is reached.
 struct FrontierWidth {

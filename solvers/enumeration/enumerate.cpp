@@ -58,10 +58,8 @@ class SubgameSearch {
     for (std::size_t j = 0; j < path.size(); ++j) v += f_[static_cast<std::size_t>(c[path[j]] - self)] * lengths[j];
     return v;
   }
-  int window_start(int m) const {
-    return game_.first_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot;
-  }
-  int window_end(int m) const { return game_.last_slot(sub_.vehicles[static_cast<std::size_t>(m)]) - sub_.first_slot; }
+  int window_start(int m) const { return sub_.window_start(m); }
+  int window_end(int m) const { return sub_.window_end(m); }
 
   void place(int m, int k, int delta) {
     int* c = counts_at(k);
@@ -307,9 +305,9 @@ class SubgameSearch {
 /// width already checked), into `set`; what `set` lists already stays (the listing search
 /// gave up after max_listed NE), otherwise the best NE stands for the sub-game in listed
 /// products. False when a limit stopped it.
-bool count_over_frontier(const Game& game, const std::vector<int>& group, StopWatch& watch, std::size_t max_listed,
-                         LocalSet& set) {
-  const Subgame sub = make_subgame(game, group, true);
+bool count_over_frontier(const Game& game, const std::vector<int>& group, const std::vector<SlotRange>& windows,
+                         StopWatch& watch, std::size_t max_listed, LocalSet& set) {
+  const Subgame sub = make_subgame(game, group, true, windows);
   FrontierEquilibria counted;
   if (!count_equilibria(game, sub, watch, counted)) return false;
   set.count = counted.count.approximate();
@@ -329,16 +327,19 @@ constexpr int kHandOverWidth = 12;
 
 /// Every sub-game searched as far as the limits allow; `stopped` tells whether one was cut.
 /// A listed sub-game with more than max_listed NE is counted over the frontier instead
-/// when its frontier is narrow (kHandOverWidth).
-std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups, StopWatch& watch,
-                                      std::size_t max_listed, std::int64_t count_from, Result& result) {
+/// when its frontier is narrow (kHandOverWidth). Vehicle i searches windows[i] only.
+std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups,
+                                      const std::vector<SlotRange>& windows, StopWatch& watch, std::size_t max_listed,
+                                      std::int64_t count_from, Result& result) {
   std::vector<LocalSet> sets(groups.size());
   // Narrow sub-games first: when a limit stops the search it stops in the hardest, and
   // every one searched before it multiplies the count's lower bound.
   std::vector<FrontierWidth> widths(groups.size());
+  std::vector<std::vector<SlotRange>> group_windows(groups.size());
   std::vector<std::size_t> order(groups.size());
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    widths[g] = frontier_width(game, groups[g]);
+    for (int i : groups[g]) group_windows[g].push_back(windows[static_cast<std::size_t>(i)]);
+    widths[g] = frontier_width(group_windows[g]);
     order[g] = g;
   }
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -353,13 +354,13 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
         result.message = frontier_message(game, groups[g].size(), widths[g]);
         break;
       }
-      if (!count_over_frontier(game, groups[g], watch, max_listed, sets[g])) {
+      if (!count_over_frontier(game, groups[g], group_windows[g], watch, max_listed, sets[g])) {
         mark_stopped(result, watch);
         break;
       }
       continue;
     }
-    const Subgame sub = make_subgame(game, groups[g]);
+    const Subgame sub = make_subgame(game, groups[g], false, group_windows[g]);
     // Past the list a narrow frontier counts far faster than the listing, leaf by leaf
     // (the hub day's 400 trucks: 1.2 s against 64 s); a wide one can be far slower
     // (N = 20 in alpha 1500, seed 6, width 17: 20 s against 1 s).
@@ -368,7 +369,7 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
     if (search.run(sets[g])) continue;
     if (!search.overflowed()) {
       mark_stopped(result, watch);
-    } else if (!count_over_frontier(game, groups[g], watch, max_listed, sets[g])) {
+    } else if (!count_over_frontier(game, groups[g], group_windows[g], watch, max_listed, sets[g])) {
       mark_stopped(result, watch);
       break;
     }
@@ -503,9 +504,12 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   StopWatch watch(options.limits, hooks.cancel);
   const std::size_t max_listed = static_cast<std::size_t>(options.values.get_integer("max-listed"));
   Result result;
-  const std::vector<std::vector<int>> groups = independent_subgames(game);
+  // No NE puts a vehicle where a move certainly gains more than the tolerance: those slots
+  // are left out of the search (and a move to one never needs checking).
+  const std::vector<SlotRange> windows = admissible_windows(game, Objective::utility);
+  const std::vector<std::vector<int>> groups = independent_subgames(game, windows);
   std::vector<LocalSet> sets =
-      search_subgames(game, groups, watch, max_listed, options.values.get_integer("frontier-from"), result);
+      search_subgames(game, groups, windows, watch, max_listed, options.values.get_integer("frontier-from"), result);
   auto summary = std::make_shared<EquilibriumSummary>();
   if (options.values.get_string("arithmetic") == "exact" && result.stop == StopReason::none) {
     summary->exact_decisions = ExactDecisions{};

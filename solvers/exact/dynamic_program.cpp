@@ -739,11 +739,14 @@ class ExactMaximumReport : public SolverReport {
   bool welfare_;
 };
 
-/// The members' slots in `profile`, in member order.
-std::vector<int> restrict_to(const Profile& profile, const std::vector<int>& members) {
+/// The members' slots in `profile`, in member order, each moved into the member's window
+/// where it lies outside (an incumbent needs only be a profile of the narrowed game).
+std::vector<int> restrict_to(const Profile& profile, const std::vector<int>& members,
+                             const std::vector<SlotRange>& windows) {
   std::vector<int> slots;
   slots.reserve(members.size());
-  for (int i : members) slots.push_back(profile[static_cast<std::size_t>(i)]);
+  for (std::size_t k = 0; k < members.size(); ++k)
+    slots.push_back(std::clamp(profile[static_cast<std::size_t>(members[k])], windows[k].first, windows[k].last));
   return slots;
 }
 
@@ -757,14 +760,14 @@ double objective_of(const Game& game, const Profile& s, ExactObjective objective
 template <class Mask>
 double solve_subgame(const Game& game, const std::vector<int>& members, const std::vector<double>& marginal,
                      const std::vector<Profile>& known, StopWatch& watch, std::size_t& stored,
-                     const DpSettings& settings, ExactTies* ties, std::vector<int>& best, bool& solved,
-                     std::string& where) {
-  const BasicSubgame<Mask> sub = make_subgame_of<Mask>(
-      game, members, static_cast<int>(members.size()) >= settings.frontier_from, action_ranges(game, members));
+                     const std::vector<SlotRange>& windows, const DpSettings& settings, ExactTies* ties,
+                     std::vector<int>& best, bool& solved, std::string& where) {
+  const BasicSubgame<Mask> sub =
+      make_subgame_of<Mask>(game, members, static_cast<int>(members.size()) >= settings.frontier_from, windows);
   SubgameProgram<Mask> program(game, sub, marginal, watch, stored, settings.pricing_from);
   program.configure(settings, ties);
   for (const Profile& profile : known) {
-    std::vector<int> slots = restrict_to(profile, members);
+    std::vector<int> slots = restrict_to(profile, members, windows);
     if (program.value_of(slots) > program.value_of(best)) best = std::move(slots);
   }
   double value = 0;
@@ -928,11 +931,21 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
   if (settings.exact_arithmetic)
     ties.emplace(ExactTies{payoffs.emplace(game), objective == ExactObjective::welfare, decisions});
   const int cap = std::min(settings.lanes_at_most, kMaxProgramFrontier);
-  for (const std::vector<int>& members : independent_subgames(game)) {
-    std::vector<int> best = restrict_to(known.front(), members);
+  // Every maximiser keeps each vehicle where a move cannot raise the objective: the slots
+  // where one certainly would are left out, which splits chains and narrows frontiers.
+  std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
+  for (std::size_t i = 0; i < everyone.size(); ++i) everyone[i] = static_cast<int>(i);
+  const std::vector<SlotRange> windows =
+      settings.narrow_windows
+          ? admissible_windows(game, objective == ExactObjective::welfare ? Objective::welfare : Objective::utility)
+          : action_ranges(game, everyone);
+  for (const std::vector<int>& members : independent_subgames(game, windows)) {
+    std::vector<SlotRange> member_windows;
+    for (int i : members) member_windows.push_back(windows[static_cast<std::size_t>(i)]);
+    std::vector<int> best = restrict_to(known.front(), members, member_windows);
     double bound = trivial_bound(game, members);
     bool solved = false;
-    const FrontierWidth width = frontier_width(game, members);
+    const FrontierWidth width = frontier_width(member_windows);
     if (width.width > cap) {
       if (out.stop == StopReason::none) {
         out.stop = StopReason::size_cap;
@@ -945,8 +958,8 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
       const auto solve = lanes <= 64    ? solve_subgame<std::uint64_t>
                          : lanes <= 128 ? solve_subgame<WideMask<2>>
                                         : solve_subgame<WideMask<4>>;
-      bound =
-          solve(game, members, marginal, known, watch, stored, settings, ties ? &*ties : nullptr, best, solved, where);
+      bound = solve(game, members, marginal, known, watch, stored, member_windows, settings, ties ? &*ties : nullptr,
+                    best, solved, where);
       if (!solved) {
         out.stop = watch.reason();
         out.message = watch.message() + where;

@@ -43,6 +43,9 @@ struct DpSettings {
   /// settle (within 1e-9) are decided in rationals of the file's decimals, so the profile
   /// is a maximiser exactly (for Phi an NE with no gain at all, as Gambit decides).
   bool exact_arithmetic = false;
+  /// Each vehicle's window narrowed to the slots where some maximiser may put it
+  /// (admissible_windows); tests set false to check that the optimum is the same.
+  bool narrow_windows = true;
 };
 
 /// The dynamic program: the game is split into independent sub-games, and each is solved

@@ -747,6 +747,49 @@ TEST(Exact, IndependentSubgamesNeverShareASlotAndAnEdge) {
   }
 }
 
+TEST(Exact, AdmissibleWindowsHoldEveryEquilibriumAndEveryMaximiser) {
+  Rng rng(1729);
+  int narrowed_ne = 0, narrowed_w = 0, games = 0;
+  for (int g = 0; g < 300; ++g) {
+    const Game game = small_game(rng);
+    const std::vector<SlotRange> ne_windows = admissible_windows(game, Objective::utility);
+    const std::vector<SlotRange> w_windows = admissible_windows(game, Objective::welfare);
+    const auto inside = [&](const Profile& s, const std::vector<SlotRange>& windows) {
+      for (int i = 0; i < game.vehicle_count(); ++i) {
+        const SlotRange w = windows[static_cast<std::size_t>(i)];
+        if (s[static_cast<std::size_t>(i)] < w.first || s[static_cast<std::size_t>(i)] > w.last) return false;
+      }
+      return true;
+    };
+    const BruteForce truth = brute_force(game);
+    for (const Profile& s : truth.equilibria) EXPECT_TRUE(inside(s, ne_windows)) << "an NE outside, game " << g;
+    for (long long code = 0; code < testing::profile_count(game); ++code) {
+      const Profile s = testing::decode_profile(game, code);
+      const Evaluation ev = evaluate(game, s);
+      if (ev.welfare >= truth.optimum - 1e-12) {
+        EXPECT_TRUE(inside(s, w_windows)) << "a W maximiser outside, game " << g;
+      }
+      if (ev.potential >= truth.max_potential - 1e-12) {
+        EXPECT_TRUE(inside(s, ne_windows)) << "a Phi maximiser outside, game " << g;
+      }
+    }
+    bool cut_ne = false, cut_w = false;
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      cut_ne = cut_ne || ne_windows[k].first > game.first_slot(i) || ne_windows[k].last < game.last_slot(i);
+      cut_w = cut_w || w_windows[k].first > game.first_slot(i) || w_windows[k].last < game.last_slot(i);
+      EXPECT_TRUE(game.first_slot(i) <= ne_windows[k].first && ne_windows[k].last <= game.last_slot(i));
+    }
+    narrowed_ne += cut_ne ? 1 : 0;
+    narrowed_w += cut_w ? 1 : 0;
+    ++games;
+  }
+  // The premise of the brute-force comparisons above, which search these same games with
+  // the narrowed windows: narrowing happens in many of them.
+  EXPECT_GE(narrowed_ne, 60);
+  EXPECT_GE(narrowed_w, 60);
+}
+
 TEST(Exact, TinyLimitsReportLimitReachedWithAValidProfile) {
   const Game game = testing::paper_game(12, 300, 2);
   for (const char* name : {"enumerate", "optimum", "potential-max"}) {
