@@ -94,6 +94,13 @@ std::vector<SlotRange> action_ranges(const Game& game, const std::vector<int>& m
   return out;
 }
 
+std::vector<SlotRange> windows_of(const std::vector<SlotRange>& windows, const std::vector<int>& members) {
+  std::vector<SlotRange> out;
+  out.reserve(members.size());
+  for (int i : members) out.push_back(windows[static_cast<std::size_t>(i)]);
+  return out;
+}
+
 std::vector<SlotRange> admissible_windows(const Game& game, Objective objective) {
   const int n = game.vehicle_count();
   const int slots = game.slot_count();

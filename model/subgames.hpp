@@ -127,6 +127,9 @@ struct SlotRange {
 /// The members' action sets S_i.
 std::vector<SlotRange> action_ranges(const Game& game, const std::vector<int>& members);
 
+/// windows[i] for the members i, in member order.
+std::vector<SlotRange> windows_of(const std::vector<SlotRange>& windows, const std::vector<int>& members);
+
 /// independent_subgames with every vehicle i's window narrowed to windows[i] (inside S_i).
 std::vector<std::vector<int>> independent_subgames(const Game& game, const std::vector<SlotRange>& windows);
 

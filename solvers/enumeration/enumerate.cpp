@@ -338,7 +338,7 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
   std::vector<std::vector<SlotRange>> group_windows(groups.size());
   std::vector<std::size_t> order(groups.size());
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    for (int i : groups[g]) group_windows[g].push_back(windows[static_cast<std::size_t>(i)]);
+    group_windows[g] = windows_of(windows, groups[g]);
     widths[g] = frontier_width(group_windows[g]);
     order[g] = g;
   }

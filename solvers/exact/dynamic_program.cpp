@@ -940,8 +940,7 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
           ? admissible_windows(game, objective == ExactObjective::welfare ? Objective::welfare : Objective::utility)
           : action_ranges(game, everyone);
   for (const std::vector<int>& members : independent_subgames(game, windows)) {
-    std::vector<SlotRange> member_windows;
-    for (int i : members) member_windows.push_back(windows[static_cast<std::size_t>(i)]);
+    const std::vector<SlotRange> member_windows = windows_of(windows, members);
     std::vector<int> best = restrict_to(known.front(), members, member_windows);
     double bound = trivial_bound(game, members);
     bool solved = false;
