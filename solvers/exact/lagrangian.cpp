@@ -1,6 +1,7 @@
 #include "solvers/exact/lagrangian.hpp"
 
 #include <algorithm>
+#include <span>
 
 namespace platoon {
 
@@ -38,40 +39,51 @@ SlotRelaxation<Mask>::SlotRelaxation(const BasicSubgame<Mask>& sub, const std::v
 template <class Mask>
 void SlotRelaxation<Mask>::gather(int t, Mask allowed) {
   for (std::vector<int>& own : own_order_) own.clear();
-  for (int m : sub_.present(t)) {
+  // After the steps the prices are fixed, so each slot's members are sorted once.
+  const bool sorted = !by_cost_.empty();
+  for (int m : sorted ? std::span<const int>(by_cost_[static_cast<std::size_t>(t)]) : sub_.present(t)) {
     if (has_lane(allowed, sub_.lane[static_cast<std::size_t>(m)]))
       own_order_[static_cast<std::size_t>(end_edge_[static_cast<std::size_t>(m)])].push_back(m);
   }
 }
 
 template <class Mask>
-void SlotRelaxation<Mask>::solve_edge(int e, int t) {
+void SlotRelaxation<Mask>::solve_edge(int e, int t, bool record) {
   const std::size_t at = static_cast<std::size_t>(e);
   std::vector<int>& own = own_order_[at];
   const auto cost = [&](int m) { return sub_.deviation(m, t) + prices_[static_cast<std::size_t>(m)]; };
-  std::sort(own.begin(), own.end(), [&](int a, int b) { return cost(a) < cost(b); });
-  std::vector<double> current(own.size() + 1, 0.0);
+  if (by_cost_.empty()) std::sort(own.begin(), own.end(), [&](int a, int b) { return cost(a) < cost(b); });
+  // The buffers are kept between calls: this runs millions of times inside the choices.
+  std::vector<double>& current = current_;
+  current.assign(own.size() + 1, 0.0);
   for (std::size_t j = 0; j < own.size(); ++j) current[j + 1] = current[j] - cost(own[j]);
-  split_[at].resize(children_[at].size());
+  if (record) split_[at].resize(children_[at].size());
   for (std::size_t c = 0; c < children_[at].size(); ++c) {
     const std::vector<double>& child = best_[static_cast<std::size_t>(children_[at][c])];
-    std::vector<double> merged(current.size() + child.size() - 1, -1e308);
-    std::vector<int>& from_child = split_[at][c];
-    from_child.assign(merged.size(), 0);
-    for (std::size_t a = 0; a < current.size(); ++a) {
-      for (std::size_t b = 0; b < child.size(); ++b) {
-        const double v = current[a] + child[b];
-        if (v > merged[a + b]) {
-          merged[a + b] = v;
-          from_child[a + b] = static_cast<int>(b);
+    std::vector<double>& merged = merged_;
+    merged.assign(current.size() + child.size() - 1, -1e308);
+    if (record) {
+      std::vector<int>& from_child = split_[at][c];
+      from_child.assign(merged.size(), 0);
+      for (std::size_t a = 0; a < current.size(); ++a) {
+        for (std::size_t b = 0; b < child.size(); ++b) {
+          const double v = current[a] + child[b];
+          if (v > merged[a + b]) {
+            merged[a + b] = v;
+            from_child[a + b] = static_cast<int>(b);
+          }
         }
       }
+    } else {
+      for (std::size_t a = 0; a < current.size(); ++a) {
+        for (std::size_t b = 0; b < child.size(); ++b) merged[a + b] = std::max(merged[a + b], current[a] + child[b]);
+      }
     }
-    current = std::move(merged);
+    std::swap(current, merged);
   }
   const std::size_t base = offsets_ != nullptr && e < sub_.edge_count ? static_cast<std::size_t>((*offsets_)[at]) : 0;
   for (std::size_t j = 0; j < current.size(); ++j) current[j] += (term_[base + j] - term_[base]) * lengths_[at];
-  best_[at] = std::move(current);
+  best_[at].assign(current.begin(), current.end());
 }
 
 template <class Mask>
@@ -96,8 +108,8 @@ template <class Mask>
 double SlotRelaxation<Mask>::solve_slot(int t, Mask& chosen) {
   // A parent's id is below its children's (ids follow the paths from the origin).
   gather(t, sub_.in_window[static_cast<std::size_t>(t)]);
-  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t);
-  solve_edge(sub_.edge_count, t);
+  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t, true);
+  solve_edge(sub_.edge_count, t, true);
   const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
   const auto best = std::max_element(top.begin(), top.end());
   chosen = Mask{};
@@ -115,6 +127,7 @@ void SlotRelaxation<Mask>::optimise(double target, int iterations,
   std::vector<int> slot_of(n);
   double theta = 1.0;
   int stale = 0;
+  by_cost_.clear();  // the prices move again
   for (int it = 0; it < iterations && !watch_.should_stop(); ++it) {
     std::fill(times_chosen.begin(), times_chosen.end(), 0);
     std::fill(slot_of.begin(), slot_of.end(), -1);
@@ -147,6 +160,14 @@ void SlotRelaxation<Mask>::optimise(double target, int iterations,
   }
   // What is solved from now on (forced_increment) is solved at the best prices.
   prices_ = best_prices_;
+  by_cost_.assign(span, {});
+  for (std::size_t t = 0; t < span; ++t) {
+    const int k = static_cast<int>(t);
+    const auto cost = [&](int m) { return sub_.deviation(m, k) + prices_[static_cast<std::size_t>(m)]; };
+    const auto present = sub_.present(k);
+    by_cost_[t].assign(present.begin(), present.end());
+    std::sort(by_cost_[t].begin(), by_cost_[t].end(), [&](int a, int b) { return cost(a) < cost(b); });
+  }
   // The members not yet on a lane at slot t are by_start's tail: their prices, summed.
   double later = 0;
   std::size_t next = best_prices_.size();
@@ -163,12 +184,12 @@ double SlotRelaxation<Mask>::forced_increment(int t, Mask optional, const std::v
   gather(t, optional);
   for (int e = sub_.edge_count - 1; e >= 0; --e) {
     if (any(sub_.users_at(t, e) & optional)) {
-      solve_edge(e, t);
+      solve_edge(e, t, false);
     } else {
       best_[static_cast<std::size_t>(e)].assign(1, 0.0);
     }
   }
-  solve_edge(sub_.edge_count, t);
+  solve_edge(sub_.edge_count, t, false);
   offsets_ = nullptr;
   const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
   return *std::max_element(top.begin(), top.end());

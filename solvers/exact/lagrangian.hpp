@@ -52,8 +52,9 @@ class SlotRelaxation {
   double solve_slot(int t, Mask& chosen);
   /// Sorts the members at slot index t on the lanes `allowed` by where their paths end.
   void gather(int t, Mask allowed);
-  /// Best value of each number of gathered members taken in the subtree of local edge e.
-  void solve_edge(int e, int t);
+  /// Best value of each number of gathered members taken in the subtree of local edge e;
+  /// `record`: also how many each child gives (for take).
+  void solve_edge(int e, int t, bool record);
   void take(int e, int count, Mask& chosen) const;
 
   const BasicSubgame<Mask>& sub_;
@@ -76,6 +77,8 @@ class SlotRelaxation {
   std::vector<std::vector<double>> best_;
   std::vector<std::vector<int>> own_order_;  // per edge, the gathered members ending there, cheapest first
   std::vector<std::vector<std::vector<int>>> split_;
+  std::vector<double> current_, merged_;   // solve_edge's buffers
+  std::vector<std::vector<int>> by_cost_;  // per slot index once the prices are final: its members, cheapest first
 };
 
 }  // namespace platoon
