@@ -773,6 +773,17 @@ TEST(Exact, AdmissibleWindowsHoldEveryEquilibriumAndEveryMaximiser) {
         EXPECT_TRUE(inside(s, ne_windows)) << "a Phi maximiser outside, game " << g;
       }
     }
+    // The program on the narrowed windows (whether or not they narrow the widest frontier
+    // enough for the solvers to use them).
+    DpSettings narrowed;
+    narrowed.narrow_windows_always = true;
+    for (const bool welfare : {true, false}) {
+      StopWatch watch(Limits{0, 0, 0}, nullptr);
+      const Maximum m =
+          maximise(game, welfare ? ExactObjective::welfare : ExactObjective::potential, watch, nullptr, narrowed);
+      ASSERT_TRUE(m.proven);
+      EXPECT_NEAR(m.value, welfare ? truth.optimum : truth.max_potential, 1e-9) << "game " << g;
+    }
     bool cut_ne = false, cut_w = false;
     for (int i = 0; i < game.vehicle_count(); ++i) {
       const auto k = static_cast<std::size_t>(i);
