@@ -188,6 +188,7 @@ class SubgameProgram {
   /// bound: a heuristic. Raises `floor` and `best` when its profile, improved by local
   /// moves, beats them. False when a limit stopped it.
   bool beam_search(std::vector<int>& best, double& floor) {
+    exact_merges_ = false;  // a heuristic: its merges need not be exact
     const double margin = rounding_margin(floor);
     start_ = Layer{};
     layers_.assign(static_cast<std::size_t>(sub_.slot_span()), Layer{});
