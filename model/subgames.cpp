@@ -11,9 +11,7 @@
 namespace platoon {
 
 std::vector<std::vector<int>> independent_subgames(const Game& game) {
-  std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
-  std::iota(everyone.begin(), everyone.end(), 0);
-  return independent_subgames(game, action_ranges(game, everyone));
+  return independent_subgames(game, action_ranges(game));
 }
 
 std::vector<std::vector<int>> independent_subgames(const Game& game, const std::vector<SlotRange>& windows) {
@@ -113,9 +111,7 @@ std::vector<SlotRange> admissible_windows(const Game& game, Objective objective)
     most[at] = std::max(most[at - 1], h[at - 1]);
     least[at] = std::min(least[at - 1], h[at - 1]);
   }
-  std::vector<int> everyone(static_cast<std::size_t>(n));
-  std::iota(everyone.begin(), everyone.end(), 0);
-  std::vector<SlotRange> windows = action_ranges(game, everyone);
+  std::vector<SlotRange> windows = action_ranges(game);
   // users[s * edges + e]: vehicles whose windows hold slot s and use edge e.
   std::vector<int> users;
   std::vector<double> low, high;
@@ -170,6 +166,13 @@ std::vector<SlotRange> admissible_windows(const Game& game, Objective objective)
     }
   }
   return windows;
+}
+
+std::vector<SlotRange> action_ranges(const Game& game) {
+  std::vector<SlotRange> out;
+  out.reserve(static_cast<std::size_t>(game.vehicle_count()));
+  for (int i = 0; i < game.vehicle_count(); ++i) out.push_back({game.first_slot(i), game.last_slot(i)});
+  return out;
 }
 
 FrontierWidth frontier_width(const Game& game, const std::vector<int>& members) {

@@ -126,6 +126,8 @@ struct SlotRange {
 };
 /// The members' action sets S_i.
 std::vector<SlotRange> action_ranges(const Game& game, const std::vector<int>& members);
+/// Every vehicle's S_i, by vehicle.
+std::vector<SlotRange> action_ranges(const Game& game);
 
 /// windows[i] for the members i, in member order.
 std::vector<SlotRange> windows_of(const std::vector<SlotRange>& windows, const std::vector<int>& members);

@@ -952,9 +952,7 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
   const int cap = std::min(settings.lanes_at_most, kMaxProgramFrontier);
   // Every maximiser keeps each vehicle where a move cannot raise the objective: the slots
   // where one certainly would are left out, which splits chains and narrows frontiers.
-  std::vector<int> everyone(static_cast<std::size_t>(game.vehicle_count()));
-  for (std::size_t i = 0; i < everyone.size(); ++i) everyone[i] = static_cast<int>(i);
-  std::vector<SlotRange> windows = action_ranges(game, everyone);
+  std::vector<SlotRange> windows = action_ranges(game);
   if (settings.narrow_windows) {
     std::vector<SlotRange> narrowed =
         admissible_windows(game, objective == ExactObjective::welfare ? Objective::welfare : Objective::utility);
