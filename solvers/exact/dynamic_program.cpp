@@ -15,6 +15,7 @@
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
+#include "solvers/exact/local_moves.hpp"
 #include "solvers/exact/state_table.hpp"
 
 namespace platoon {
@@ -391,7 +392,9 @@ class SubgameProgram {
   }
 
   /// Subgradient steps on the prices toward `floor`, each relaxed solution repaired into
-  /// a profile that raises `floor` and `best` when it beats them.
+  /// a profile, improved by local moves, that raises `floor` and `best` when it beats them
+  /// (a higher floor also makes the steps aim closer; on 100 trucks in alpha 1,500, seed 1,
+  /// the floor is then max Phi before any search).
   void reprice(std::vector<int>& best, double& floor) {
     relaxation_->optimise(floor, kPriceIterations, [&](const std::vector<int>& slot_of) {
       std::vector<int> repaired(slot_of.size());
@@ -403,7 +406,7 @@ class SubgameProgram {
                                          sub_.window_end(k));
         repaired[m] = sub_.first_slot + (slot_of[m] >= 0 ? slot_of[m] : preferred);
       }
-      const double v = value_of(repaired);
+      const double v = improve(repaired);
       if (v > floor) {
         floor = v;
         best = std::move(repaired);
@@ -470,53 +473,9 @@ class SubgameProgram {
     }
   }
 
-  /// Moves one member at a time to the slot of its window that raises the objective most,
-  /// until none does; returns the objective. A move changes only the two slots' groups, so
-  /// its gain is read off the per-slot counts (a chain of thousands stays cheap).
+  /// improve_by_local_moves, then the objective by the program's own sum.
   double improve(std::vector<int>& slots) {
-    const std::size_t edges = static_cast<std::size_t>(sub_.edge_count);
-    std::vector<int> load(static_cast<std::size_t>(sub_.slot_span()) * edges, 0);
-    const auto at = [&](int t, int e) { return static_cast<std::size_t>(t) * edges + static_cast<std::size_t>(e); };
-    for (int m = 0; m < sub_.size(); ++m) {
-      for (int e : sub_.paths[static_cast<std::size_t>(m)])
-        ++load[at(slots[static_cast<std::size_t>(m)] - sub_.first_slot, e)];
-    }
-    // What m brings to the group at slot index t (`inside`: m is counted there already).
-    const auto brings = [&](int m, int t, bool inside) {
-      const auto& path = sub_.paths[static_cast<std::size_t>(m)];
-      const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
-      double gain = -sub_.deviation(m, t);
-      for (std::size_t j = 0; j < path.size(); ++j)
-        gain += h_[static_cast<std::size_t>(load[at(t, path[j])] - (inside ? 1 : 0))] * lengths[j];
-      return gain;
-    };
-    double value = value_of(slots);
-    for (bool moved = true; moved && !watch_.should_stop();) {
-      moved = false;
-      for (int m = 0; m < sub_.size(); ++m) {
-        const int kept = slots[static_cast<std::size_t>(m)] - sub_.first_slot;
-        const double stays = brings(m, kept, true);
-        int best = kept;
-        double best_gain = 0;
-        for (int t = sub_.window_start(m); t <= sub_.window_end(m); ++t) {
-          if (t == kept) continue;
-          const double gain = brings(m, t, false) - stays;
-          // A relative margin keeps rounding from cycling between equal profiles.
-          if (gain > best_gain + 1e-12 * std::max(1.0, std::abs(value + best_gain))) {
-            best_gain = gain;
-            best = t;
-          }
-        }
-        if (best == kept) continue;
-        for (int e : sub_.paths[static_cast<std::size_t>(m)]) {
-          --load[at(kept, e)];
-          ++load[at(best, e)];
-        }
-        slots[static_cast<std::size_t>(m)] = sub_.first_slot + best;
-        value += best_gain;
-        moved = true;
-      }
-    }
+    improve_by_local_moves(sub_, h_, platoon_term_, slots, watch_);
     return value_of(slots);
   }
 

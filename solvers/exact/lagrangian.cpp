@@ -5,6 +5,13 @@
 
 namespace platoon {
 
+/// Steps without a better bound before the step size halves. Measured on 100 trucks in
+/// alpha 1,500 (max Phi, 300 steps): with 5 the steps shrink to nothing early and the bound
+/// stays 0.19 % (seed 1) and 0.56 % (seed 4) above the optimum, neither proven in 60 s;
+/// with 40 it ends 0.098 % and 0.073 % above, proven in 3.3 and 7.3 s. 10 left four of the
+/// five slowest W and Phi solves unproven, 80 was the same as 40.
+constexpr int kPatience = 40;
+
 template <class Mask>
 SlotRelaxation<Mask>::SlotRelaxation(const BasicSubgame<Mask>& sub, const std::vector<double>& platoon_term,
                                      StopWatch& watch)
@@ -147,7 +154,7 @@ void SlotRelaxation<Mask>::optimise(double target, int iterations,
       best_prices_ = prices_;
       best_suffix_ = suffix;
       stale = 0;
-    } else if (++stale >= 5) {
+    } else if (++stale >= kPatience) {
       theta /= 2;
       stale = 0;
     }

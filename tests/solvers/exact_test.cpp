@@ -10,16 +10,20 @@
 #include <set>
 #include <tuple>
 
+#include "model/deviation_cost.hpp"
 #include "model/errors.hpp"
 #include "model/evaluation.hpp"
 #include "model/exact_payoffs.hpp"
 #include "model/game_state.hpp"
+#include "model/generator.hpp"
 #include "model/number_text.hpp"
+#include "model/saving_model.hpp"
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/enumeration/enumerate.hpp"
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
+#include "solvers/exact/local_moves.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/report_format.hpp"
 #include "tests/support.hpp"
@@ -575,6 +579,124 @@ TEST(Exact, CrowdedPaperWindowsAgreeWithBruteForce) {
                     1e-9);
       }
     }
+  }
+}
+
+/// The objective's edge term per metre for a platoon of n, from its marginals.
+std::vector<double> platoon_terms(const Game& game, Objective objective) {
+  std::vector<double> term(1, 0.0);
+  for (double h : game.marginals(objective)) term.push_back(term.back() + h);
+  return term;
+}
+
+double objective_of(const Game& game, const Profile& s, Objective objective) {
+  const Evaluation ev = evaluate(game, s);
+  return objective == Objective::welfare ? ev.welfare : ev.potential;
+}
+
+TEST(Exact, LocalMovesEndWhereNoMemberAndNoWholeGroupGains) {
+  // From random profiles of one-sub-game games (small random tables, and the paper's
+  // trucks in dense windows, where platoons are large): after the local search no member
+  // gains by a move alone, no slot's whole group gains by moving to a slot all its
+  // members allow, and the objective never fell, each checked by evaluating the moved
+  // profile (W for the welfare marginals, Phi for the utility's).
+  Rng rng(91);
+  std::vector<Game> games;
+  for (int g = 0; g < 400 && games.size() < 60; ++g) {
+    Game game = small_game(rng);
+    if (independent_subgames(game).size() == 1) games.push_back(std::move(game));
+  }
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    GeneratorOptions o;
+    o.vehicles = 10 + static_cast<int>(seed % 4) * 4;
+    o.alpha = 400;
+    o.window = 300;
+    o.seed = seed;
+    Game game(generate_instance(o));
+    if (independent_subgames(game).size() == 1) games.push_back(std::move(game));
+  }
+  ASSERT_GE(games.size(), 60U);
+  StopWatch watch(Limits{}, nullptr);
+  int group_moves_checked = 0;
+  for (std::size_t g = 0; g < games.size(); ++g) {
+    const Game& game = games[g];
+    const auto groups = independent_subgames(game);
+    const Subgame sub = make_subgame(game, groups.front());
+    for (Objective objective : {Objective::welfare, Objective::utility}) {
+      std::vector<int> slots(static_cast<std::size_t>(sub.size()));
+      Profile start(static_cast<std::size_t>(game.vehicle_count()));
+      for (int m = 0; m < sub.size(); ++m) {
+        const int i = sub.vehicles[static_cast<std::size_t>(m)];
+        slots[static_cast<std::size_t>(m)] =
+            game.first_slot(i) + static_cast<int>(rng.below(static_cast<std::uint64_t>(game.action_count(i))));
+        start[static_cast<std::size_t>(i)] = slots[static_cast<std::size_t>(m)];
+      }
+      improve_by_local_moves(sub, game.marginals(objective), platoon_terms(game, objective), slots, watch);
+      Profile s(static_cast<std::size_t>(game.vehicle_count()));
+      for (int m = 0; m < sub.size(); ++m)
+        s[static_cast<std::size_t>(sub.vehicles[static_cast<std::size_t>(m)])] = slots[static_cast<std::size_t>(m)];
+      game.check_profile(s);
+      const double value = objective_of(game, s, objective);
+      const double margin = 1e-9 * std::max(1.0, std::abs(value));
+      EXPECT_GE(value, objective_of(game, start, objective) - margin) << "game " << g;
+      for (int i = 0; i < game.vehicle_count(); ++i) {
+        for (int t = game.first_slot(i); t <= game.last_slot(i); ++t) {
+          Profile moved = s;
+          moved[static_cast<std::size_t>(i)] = t;
+          EXPECT_LE(objective_of(game, moved, objective), value + margin) << "game " << g << " vehicle " << i;
+        }
+      }
+      for (int from = 0; from < game.slot_count(); ++from) {
+        int lo = 0;
+        int hi = game.slot_count() - 1;
+        bool any = false;
+        for (int i = 0; i < game.vehicle_count(); ++i) {
+          if (s[static_cast<std::size_t>(i)] != from) continue;
+          any = true;
+          lo = std::max(lo, game.first_slot(i));
+          hi = std::min(hi, game.last_slot(i));
+        }
+        for (int to = lo; any && to <= hi; ++to) {
+          Profile moved = s;
+          for (int& slot : moved) slot = slot == from ? to : slot;
+          EXPECT_LE(objective_of(game, moved, objective), value + margin) << "game " << g << " slot " << from;
+          ++group_moves_checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(group_moves_checked, 1000);
+}
+
+TEST(Exact, LocalMovesShiftAWholePlatoon) {
+  // Four trucks to v4 preferring 0, 14, 16 and 30 s, all leaving at 0: each saves far more
+  // in the platoon than its deviation costs, so no one moves alone, but the platoon as a
+  // whole saves 28 s of deviation (0.42 $) at 14 s. The local search must find that.
+  Instance instance;
+  instance.network = RoadTree::build("v1", paper_road_segments());
+  instance.saving = std::make_shared<FollowerSaving>(5e-5);
+  instance.deviation = std::make_shared<LinearDeviation>(0.015);
+  for (double t : {0.0, 14.0, 16.0, 30.0}) {
+    Vehicle v;
+    v.id = std::to_string(instance.vehicles.size() + 1);
+    v.destination = instance.network.find_node("v4");
+    v.preferred = t;
+    v.earliest = t - 60;
+    v.latest = t + 60;
+    instance.vehicles.push_back(std::move(v));
+  }
+  const Game game(std::move(instance));
+  const Subgame sub = make_subgame(game, {0, 1, 2, 3});
+  StopWatch watch(Limits{}, nullptr);
+  for (Objective objective : {Objective::welfare, Objective::utility}) {
+    std::vector<int> slots(4, game.find_slot(0.0));
+    const double before = objective_of(game, Profile(4, game.find_slot(0.0)), objective);
+    improve_by_local_moves(sub, game.marginals(objective), platoon_terms(game, objective), slots, watch);
+    Profile s(4);
+    for (int m = 0; m < 4; ++m)
+      s[static_cast<std::size_t>(sub.vehicles[static_cast<std::size_t>(m)])] = slots[static_cast<std::size_t>(m)];
+    EXPECT_EQ(std::set<int>(s.begin(), s.end()).size(), 1U) << "the platoon stays together";
+    EXPECT_NEAR(objective_of(game, s, objective), before + 0.015 * 28, 1e-9);
   }
 }
 
