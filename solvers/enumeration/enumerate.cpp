@@ -583,10 +583,14 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
   summary.listed_all = summary.complete && summary.count == static_cast<double>(summary.equilibria.size());
 
   // The best NE is within PoS of W*: a far better incumbent than the cooperative sweep.
-  // A frontier this search refuses is refused by the program too (at once, not after
-  // minutes of a wide program's search for bounds the answer cannot use).
+  // A frontier this search refuses is refused by the program too, at once (on a day of
+  // thousands the wide program runs for minutes), unless a time limit bounds the wait:
+  // then the program, up to its own cap, has the time left, and its W* and bound tighten
+  // the bounds on PoA and PoS (10,000 trucks in a day, 60 s: PoS <= 1.042 and PoA >=
+  // 1.038 against 1.249 and 1 from the cooperative sweep and the plain bound).
   DpSettings within_cap;
-  within_cap.lanes_at_most = kMaxFrontier;
+  const bool wide_refused = result.stop == StopReason::size_cap;
+  within_cap.lanes_at_most = wide_refused && watch.limits().time_seconds > 0 ? kMaxProgramFrontier : kMaxFrontier;
   within_cap.exact_arithmetic = summary.exact_decisions.has_value();  // W* exact too: PoA and PoS of exact NE
   const Maximum optimum = maximise(game, ExactObjective::welfare, watch, any_missing ? nullptr : &best, within_cap);
   summary.social_optimum = optimum.value;

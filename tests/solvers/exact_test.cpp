@@ -226,6 +226,28 @@ TEST(Exact, EnumerateRefusesAWideFrontierWithoutTheWideProgram) {
   EXPECT_EQ(solve(game, "optimum", dp).status, Status::optimal) << "the program itself takes it";
 }
 
+TEST(Exact, EnumerateGivesTheWideProgramTheTimeLeftUnderATimeLimit) {
+  // The same game with a time limit: the count still stops at the 64 lanes, but W* is the
+  // wide program's, proven, and PoS's bound is W* over the best NE seen, PoA's W* over the
+  // worst.
+  const Game game = testing::paper_game(100, 1500, 2);
+  Options limited;
+  limited.limits.time_seconds = 600;
+  const Result r = solve(game, "enumerate", limited);
+  EXPECT_EQ(r.stop, StopReason::size_cap);
+  const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
+  ASSERT_TRUE(sum.optimum_proven);
+  Options dp;
+  dp.values.set("engine", std::string("dp"));
+  const Result optimum = solve(game, "optimum", dp);
+  ASSERT_EQ(optimum.status, Status::optimal);
+  EXPECT_NEAR(sum.social_optimum, evaluate(game, optimum.profile).welfare, 1e-9 * sum.social_optimum);
+  ASSERT_TRUE(sum.price_of_stability_at_most && sum.price_of_anarchy_at_least);
+  EXPECT_NEAR(*sum.price_of_stability_at_most, sum.social_optimum / sum.best_welfare, 1e-9);
+  EXPECT_NEAR(*sum.price_of_anarchy_at_least, sum.social_optimum / sum.worst_welfare, 1e-9);
+  EXPECT_GE(*sum.price_of_stability_at_most, 1 - 1e-12);
+}
+
 TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
   if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
   // N = 20 in alpha 1500: the indicator LP lies 42 % above W* (CBC then stops at 10 s);
