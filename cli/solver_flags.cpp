@@ -1,23 +1,31 @@
 #include "cli/solver_flags.hpp"
 
+#include <algorithm>
+
 #include "model/errors.hpp"
 
 namespace platoon::cli {
 
 void SolverFlags::add_to(CLI::App& command) {
   // One flag per name: solvers that share an option name share its flag, and each solver
-  // checks the value against its own table after parsing.
-  std::map<std::string, std::string> owners;
+  // checks the value against its own table after parsing. Where they describe it
+  // differently (arithmetic: a move's gain for the dynamics, the objective's comparisons
+  // for the maximisers) the help gives each description with the solvers it belongs to.
+  std::map<std::string, std::vector<std::pair<std::string, std::string>>> described;  // text, solvers
   for (const SolverEntry& solver : registered_solvers()) {
-    for (const OptionSpec& o : solver.options) owners[o.name] += (owners[o.name].empty() ? "" : ", ") + solver.name;
-  }
-  for (const auto& [name, solvers] : owners) {
-    std::string description;
-    for (const SolverEntry& solver : registered_solvers()) {
-      if (const OptionSpec* o = solver.option(name); o != nullptr && description.empty()) description = o->description;
+    for (const OptionSpec& o : solver.options) {
+      auto& texts = described[o.name];
+      auto same = std::find_if(texts.begin(), texts.end(), [&](const auto& t) { return t.first == o.description; });
+      if (same == texts.end()) {
+        texts.emplace_back(o.description, solver.name);
+      } else {
+        same->second += ", " + solver.name;
+      }
     }
-    std::string help = description;
-    help += " (" + solvers + ")";
+  }
+  for (const auto& [name, texts] : described) {
+    std::string help;
+    for (const auto& [text, solvers] : texts) help += (help.empty() ? "" : "; ") + text + " (" + solvers + ")";
     flags_[name] = command.add_option("--" + name, text_[name], help);
   }
   command.add_option("--option", pairs_, "a solver option as NAME=VALUE (repeatable; see `platoon solvers`)");

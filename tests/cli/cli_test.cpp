@@ -3,9 +3,11 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -403,6 +405,25 @@ TEST_F(Cli, SolverOptionsComeFromTheRegistryAndAreCheckedByName) {
   EXPECT_EQ(help.status, 0);
   EXPECT_NE(help.out.find("Options of solver enumerate"), std::string::npos) << help.out;
   EXPECT_NE(help.out.find("--max-listed <integer>  default 10000"), std::string::npos) << help.out;
+  // The list over all solvers gives a shared option every solver's own description,
+  // each with the solvers that use it (the help is wrapped: compare without whitespace).
+  CommandRun all = run("solve --help");
+  ASSERT_EQ(all.status, 0);
+  const auto squeeze = [](std::string text) {
+    std::erase_if(text, [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; });
+    return text;
+  };
+  const std::string flat = squeeze(all.out);
+  std::map<std::string, std::vector<std::string>> users;  // description of `arithmetic`, solvers
+  for (const platoon::SolverEntry& e : platoon::registered_solvers()) {
+    if (const platoon::OptionSpec* o = e.option("arithmetic")) users[o->description].push_back(e.name);
+  }
+  ASSERT_GE(users.size(), 2U) << "the dynamics and the maximisers describe it differently";
+  for (const auto& [text, solvers] : users) {
+    std::string owners;
+    for (const std::string& name : solvers) owners += (owners.empty() ? "" : ",") + name;
+    EXPECT_NE(flat.find(squeeze(text + " (" + owners + ")")), std::string::npos) << text;
+  }
 }
 
 }  // namespace
