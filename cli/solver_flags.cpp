@@ -25,7 +25,11 @@ void SolverFlags::add_to(CLI::App& command) {
   }
   for (const auto& [name, texts] : described) {
     std::string help;
-    for (const auto& [text, solvers] : texts) help += (help.empty() ? "" : "; ") + text + " (" + solvers + ")";
+    for (const auto& [text, solvers] : texts) {
+      if (!help.empty()) help += "; ";
+      help += text;
+      help += " (" + solvers + ")";
+    }
     flags_[name] = command.add_option("--" + name, text_[name], help);
   }
   command.add_option("--option", pairs_, "a solver option as NAME=VALUE (repeatable; see `platoon solvers`)");

@@ -83,8 +83,8 @@ void improve_by_local_moves(const BasicSubgame<Mask>& sub, const std::vector<dou
           const int here = load[at(s, static_cast<int>(e))];
           if (here == 0) continue;
           const int there = load[at(t, static_cast<int>(e))];
-          gain += (platoon_term[static_cast<std::size_t>(here + there)] - platoon_term[static_cast<std::size_t>(here)] -
-                   platoon_term[static_cast<std::size_t>(there)]) *
+          gain += (platoon_term[static_cast<std::size_t>(here) + static_cast<std::size_t>(there)] -
+                   platoon_term[static_cast<std::size_t>(here)] - platoon_term[static_cast<std::size_t>(there)]) *
                   sub.edge_lengths[e];
         }
         for (int m : members) gain -= sub.deviation(m, t) - sub.deviation(m, s);
