@@ -735,24 +735,6 @@ double solve_subgame(const Game& game, const std::vector<int>& members, const st
   return solved ? value : std::min(trivial_bound(game, members), program.bound());
 }
 
-/// The widest frontier of any sub-game when every vehicle i has windows[i].
-int widest_frontier(const Game& game, const std::vector<SlotRange>& windows) {
-  int widest = 0;
-  for (const std::vector<int>& members : independent_subgames(game, windows))
-    widest = std::max(widest, frontier_width(windows_of(windows, members)).width);
-  return widest;
-}
-
-/// Whether the program runs on the narrowed windows: where they leave the widest frontier
-/// nearly as wide they gain little, and they change the relaxation's subgradient path
-/// (measured on 100 trucks in alpha 1500, seed 6: widths 69 and 67, max Phi proven in
-/// 0.25 s on the full windows, not in 60 s on the narrowed ones, whose prices end 0.5 %
-/// looser); the +-1,800 s hub day's 68 become 36. Both are exact.
-bool use_narrowed(const Game& game, const std::vector<SlotRange>& full, const std::vector<SlotRange>& narrowed,
-                  bool always) {
-  return always || widest_frontier(game, narrowed) <= 0.9 * widest_frontier(game, full);
-}
-
 Result to_result(const Maximum& m, const StopWatch& watch) {
   Result r;
   r.status = m.proven ? Status::optimal : Status::limit_reached;
@@ -911,12 +893,14 @@ Maximum maximise(const Game& game, ExactObjective objective, StopWatch& watch, c
   const int cap = std::min(settings.lanes_at_most, kMaxProgramFrontier);
   // Every maximiser keeps each vehicle where a move cannot raise the objective: the slots
   // where one certainly would are left out, which splits chains and narrows frontiers.
-  std::vector<SlotRange> windows = action_ranges(game);
-  if (settings.narrow_windows) {
-    std::vector<SlotRange> narrowed =
-        admissible_windows(game, objective == ExactObjective::welfare ? Objective::welfare : Objective::utility);
-    if (use_narrowed(game, windows, narrowed, settings.narrow_windows_always)) windows = std::move(narrowed);
-  }
+  // (Until the subgradient's patience was raised, narrowing was kept to where it made
+  // the widest frontier a tenth narrower: on 100 trucks in alpha 1500, seed 6, it had
+  // changed the prices' path for the worse. Measured again with patience 40 and group
+  // moves, always narrowing is as fast or faster on the dense and hub-day sets.)
+  const std::vector<SlotRange> windows =
+      settings.narrow_windows
+          ? admissible_windows(game, objective == ExactObjective::welfare ? Objective::welfare : Objective::utility)
+          : action_ranges(game);
   for (const std::vector<int>& members : independent_subgames(game, windows)) {
     const std::vector<SlotRange> member_windows = windows_of(windows, members);
     std::vector<int> best = restrict_to(known.front(), members, member_windows);

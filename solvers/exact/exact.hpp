@@ -44,10 +44,8 @@ struct DpSettings {
   /// is a maximiser exactly (for Phi an NE with no gain at all, as Gambit decides).
   bool exact_arithmetic = false;
   /// Each vehicle's window narrowed to the slots where some maximiser may put it
-  /// (admissible_windows) where that narrows the widest frontier by a tenth or more, or
-  /// always; tests set these to check that the optimum is the same either way.
+  /// (admissible_windows); tests set false to check that the optimum is the same.
   bool narrow_windows = true;
-  bool narrow_windows_always = false;
 };
 
 /// The dynamic program: the game is split into independent sub-games, and each is solved

@@ -917,10 +917,8 @@ TEST(Exact, AdmissibleWindowsHoldEveryEquilibriumAndEveryMaximiser) {
         EXPECT_TRUE(inside(s, ne_windows)) << "a Phi maximiser outside, game " << g;
       }
     }
-    // The program on the narrowed windows (whether or not they narrow the widest frontier
-    // enough for the solvers to use them).
-    DpSettings narrowed;
-    narrowed.narrow_windows_always = true;
+    // The program on the narrowed windows (the default).
+    const DpSettings narrowed;
     for (const bool welfare : {true, false}) {
       StopWatch watch(Limits{0, 0, 0}, nullptr);
       const Maximum m =
