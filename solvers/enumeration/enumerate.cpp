@@ -500,6 +500,19 @@ void list_products(const Game& game, const std::vector<std::vector<int>>& groups
   }
 }
 
+/// The W* program's settings. A frontier the NE searches refuse is refused by the program
+/// too, at once (on a day of thousands the wide program runs for minutes), unless a time
+/// limit bounds the wait: then the program, up to its own cap, has the time, and its W* and
+/// bound tighten the bounds on PoA and PoS (10,000 trucks in a day, 60 s: PoS <= 1.042 and
+/// PoA >= 1.038 against 1.249 and 1 from the cooperative sweep and the plain bound). With
+/// `exact`, W* is exact too: PoA and PoS of exact NE.
+DpSettings optimum_settings(bool time_limited, bool exact) {
+  DpSettings settings;
+  settings.lanes_at_most = time_limited ? kMaxProgramFrontier : kMaxFrontier;
+  settings.exact_arithmetic = exact;
+  return settings;
+}
+
 Result solve_enumerate(const Game& game, const Options& options, const Hooks& hooks) {
   StopWatch watch(options.limits, hooks.cancel);
   const std::size_t max_listed = static_cast<std::size_t>(options.values.get_integer("max-listed"));
@@ -508,6 +521,13 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   // are left out of the search (and a move to one never needs checking).
   const std::vector<SlotRange> windows = admissible_windows(game, Objective::utility);
   const std::vector<std::vector<int>> groups = independent_subgames(game, windows);
+  // Under a time limit W* comes first: a count stopped by the limit would leave W* no time
+  // (the hub day, 60 s: W* unproven, PoS <= 1.85), and W* is what every bound on PoA and
+  // PoS divides. Its profile also starts the dynamics that stand in for stopped groups.
+  std::optional<Maximum> optimum;
+  if (watch.limits().time_seconds > 0)
+    optimum = maximise(game, ExactObjective::welfare, watch, nullptr,
+                       optimum_settings(true, options.values.get_string("arithmetic") == "exact"));
   std::vector<LocalSet> sets =
       search_subgames(game, groups, windows, watch, max_listed, options.values.get_integer("frontier-from"), result);
   auto summary = std::make_shared<EquilibriumSummary>();
@@ -516,16 +536,18 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
     keep_exact_equilibria(game, groups, sets, result, *summary->exact_decisions);
   }
   // A sub-game of a potential game has at least one NE: a stopped search still counts 1,
-  // and best response's NE stands in for the groups it found none of.
-  std::optional<Profile> known;
+  // and NE of best response stand in for the groups it found none of: from s = t, and
+  // from W*'s profile when it is known (the best NE is usually near it).
+  std::vector<Profile> known;
   if (result.stop != StopReason::none ||
       std::any_of(sets.begin(), sets.end(), [](const LocalSet& set) { return set.count == 0; })) {
     StopWatch unlimited(Limits{0, 0, 0}, nullptr);
-    known = sweep_dynamics(game, Objective::utility, unlimited).profile;
+    known.push_back(sweep_dynamics(game, Objective::utility, unlimited).profile);
+    if (optimum) known.push_back(sweep_dynamics(game, Objective::utility, unlimited, &optimum->profile).profile);
   }
-  const std::optional<Profile> best =
-      join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result, *summary, known ? &*known : nullptr);
-  result.profile = best ? *best : *known;
+  const std::optional<Profile> best = join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result,
+                                                      *summary, known, optimum ? &*optimum : nullptr);
+  result.profile = best ? *best : known.front();
   // A stopped maximiser's "best known" W* is at least the NE being returned.
   if (!summary->optimum_proven)
     summary->social_optimum = std::max(summary->social_optimum, evaluate(game, result.profile).welfare);
@@ -541,11 +563,16 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
 std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::vector<int>>& groups,
                                        const std::vector<LocalSet>& sets, bool at_least_one, std::size_t max_listed,
                                        const Hooks& hooks, StopWatch& watch, Result& result,
-                                       EquilibriumSummary& summary, const Profile* known) {
+                                       EquilibriumSummary& summary, const std::vector<Profile>& known,
+                                       const Maximum* known_optimum) {
   summary.complete = result.stop == StopReason::none;
   summary.count = 1;
   bool any_missing = false, stood_in = false;
-  const Evaluation known_evaluation = known != nullptr ? evaluate(game, *known) : Evaluation{};
+  // The known NE count only where the search was stopped.
+  std::vector<Evaluation> known_evaluations;
+  if (!summary.complete) {
+    for (const Profile& p : known) known_evaluations.push_back(evaluate(game, p));
+  }
   Profile best = game.preferred_profile();
   Profile worst = best;
   for (std::size_t g = 0; g < groups.size(); ++g) {
@@ -558,41 +585,46 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
     } else {
       summary.exact_count.multiply(static_cast<std::uint64_t>(factor));
     }
-    // A stopped search's best and worst are only those it saw: the known NE's restriction
-    // (an NE of the group) may be better or worse, and stands in where none was seen.
-    double known_welfare = 0;
-    const bool use_known = known != nullptr && !summary.complete;
-    if (use_known) {
-      for (int v : groups[g]) known_welfare += known_evaluation.utilities[static_cast<std::size_t>(v)];
-    }
-    if (set.count == 0 && !use_known) {
+    if (set.count == 0 && known_evaluations.empty()) {
       any_missing = true;
       continue;
     }
     stood_in = stood_in || set.count == 0;
-    const bool known_best = set.count == 0 || (use_known && known_welfare > set.best.welfare);
-    const bool known_worst = set.count == 0 || (use_known && known_welfare < set.worst.welfare);
+    // A stopped search's best and worst are only those it saw: a known NE's restriction
+    // (an NE of the group) may be better or worse, and stands in where none was seen.
+    const Profile* best_from = nullptr;
+    const Profile* worst_from = nullptr;
+    double best_welfare = set.count == 0 ? -1e308 : set.best.welfare;
+    double worst_welfare = set.count == 0 ? 1e308 : set.worst.welfare;
+    for (std::size_t j = 0; j < known_evaluations.size(); ++j) {
+      double welfare = 0;
+      for (int v : groups[g]) welfare += known_evaluations[j].utilities[static_cast<std::size_t>(v)];
+      if (welfare > best_welfare || (set.count == 0 && best_from == nullptr)) {
+        best_welfare = welfare;
+        best_from = &known[j];
+      }
+      if (welfare < worst_welfare || (set.count == 0 && worst_from == nullptr)) {
+        worst_welfare = welfare;
+        worst_from = &known[j];
+      }
+    }
     for (std::size_t k = 0; k < groups[g].size(); ++k) {
       const auto v = static_cast<std::size_t>(groups[g][k]);
-      best[v] = known_best ? (*known)[v] : set.best.slots[k];
-      worst[v] = known_worst ? (*known)[v] : set.worst.slots[k];
+      best[v] = best_from != nullptr ? (*best_from)[v] : set.best.slots[k];
+      worst[v] = worst_from != nullptr ? (*worst_from)[v] : set.worst.slots[k];
     }
   }
   // Products of listed sub-game NE are NE: list the first max_listed of them.
   if (!any_missing && !stood_in && max_listed > 0) list_products(game, groups, sets, max_listed, hooks, summary);
   summary.listed_all = summary.complete && summary.count == static_cast<double>(summary.equilibria.size());
 
-  // The best NE is within PoS of W*: a far better incumbent than the cooperative sweep.
-  // A frontier this search refuses is refused by the program too, at once (on a day of
-  // thousands the wide program runs for minutes), unless a time limit bounds the wait:
-  // then the program, up to its own cap, has the time left, and its W* and bound tighten
-  // the bounds on PoA and PoS (10,000 trucks in a day, 60 s: PoS <= 1.042 and PoA >=
-  // 1.038 against 1.249 and 1 from the cooperative sweep and the plain bound).
-  DpSettings within_cap;
-  const bool wide_refused = result.stop == StopReason::size_cap;
-  within_cap.lanes_at_most = wide_refused && watch.limits().time_seconds > 0 ? kMaxProgramFrontier : kMaxFrontier;
-  within_cap.exact_arithmetic = summary.exact_decisions.has_value();  // W* exact too: PoA and PoS of exact NE
-  const Maximum optimum = maximise(game, ExactObjective::welfare, watch, any_missing ? nullptr : &best, within_cap);
+  // Unless given, W* now, with the best NE as its incumbent (the best NE is within PoS of
+  // W*: a far better one than the cooperative sweep).
+  const Maximum optimum =
+      known_optimum != nullptr
+          ? *known_optimum
+          : maximise(game, ExactObjective::welfare, watch, any_missing ? nullptr : &best,
+                     optimum_settings(watch.limits().time_seconds > 0, summary.exact_decisions.has_value()));
   summary.social_optimum = optimum.value;
   summary.optimum_proven = optimum.proven;
   if (result.stop == StopReason::none && !optimum.proven) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "model/exact_payoffs.hpp"
+#include "solvers/maximiser.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/report_format.hpp"
 
@@ -76,13 +77,16 @@ struct LocalSet {
 /// PoA and PoS, into `summary`; `result` gets W*'s limit if one stopped it. A stopped group
 /// counts at least 1 when `at_least_one` (true in a potential game). Returns the best NE,
 /// or nullopt when some group has none.
-/// With `known` (an NE of the whole game), a stopped group with no NE found stands in for
-/// the best and the worst by known's slots: the summary then has an NE of the whole game
-/// and the bounds on PoA and PoS (products are listed only from searched groups).
+/// With `known` (NE of the whole game), a stopped group's best and worst are the best and
+/// worst of what its search saw and of the known NE's slots there (which stand in where
+/// none was seen): the summary then has an NE of the whole game and the bounds on PoA and
+/// PoS (products are listed only from searched groups). With `known_optimum`, W* is that
+/// (already maximised) instead.
 std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::vector<int>>& groups,
                                        const std::vector<LocalSet>& sets, bool at_least_one, std::size_t max_listed,
                                        const Hooks& hooks, StopWatch& watch, Result& result,
-                                       EquilibriumSummary& summary, const Profile* known = nullptr);
+                                       EquilibriumSummary& summary, const std::vector<Profile>& known = {},
+                                       const Maximum* known_optimum = nullptr);
 
 /// `enumerate`: splits the game into independent sub-games (their NE sets multiply) and
 /// searches each over its slots in time order: at each slot a subset of the members whose

@@ -246,6 +246,37 @@ TEST(Exact, EnumerateGivesTheWideProgramTheTimeLeftUnderATimeLimit) {
   EXPECT_NEAR(*sum.price_of_stability_at_most, sum.social_optimum / sum.best_welfare, 1e-9);
   EXPECT_NEAR(*sum.price_of_anarchy_at_least, sum.social_optimum / sum.worst_welfare, 1e-9);
   EXPECT_GE(*sum.price_of_stability_at_most, 1 - 1e-12);
+  // The best NE known is at least as good as best response from W*'s profile (the dynamics
+  // from s = t alone gave a best NE 0.5 % worse), and the best and the worst are NE.
+  StopWatch unlimited(Limits{0, 0, 0}, nullptr);
+  const Profile from_optimum = sweep_dynamics(game, Objective::utility, unlimited, &optimum.profile).profile;
+  EXPECT_GE(sum.best_welfare, evaluate(game, from_optimum).welfare - 1e-9);
+  EXPECT_TRUE(improvements(game, r.profile).empty());
+  EXPECT_TRUE(improvements(game, sum.worst).empty());
+}
+
+TEST(Exact, EnumerateProvesTheOptimumBeforeCountingUnderATimeLimit) {
+  // A hub day: the count does not end in 15 s (its chain of 231 trucks takes minutes), W*
+  // takes under a second. Under a time limit W* comes first, so it is proven when the
+  // count stops, and best response from its profile bounds PoS closely (counted first,
+  // W* had no time left: unproven, PoS <= 1.85).
+  const Game game = testing::paper_game(1000, 86400, 1);
+  Options limited;
+  limited.limits.time_seconds = 15;
+  const Result r = solve(game, "enumerate", limited);
+  EXPECT_EQ(r.stop, StopReason::time_limit);
+  const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
+  EXPECT_FALSE(sum.complete);
+  ASSERT_TRUE(sum.optimum_proven);
+  Options dp;
+  dp.values.set("engine", std::string("dp"));
+  EXPECT_NEAR(sum.social_optimum, evaluate(game, solve(game, "optimum", dp).profile).welfare,
+              1e-9 * sum.social_optimum);
+  ASSERT_TRUE(sum.price_of_stability_at_most && sum.price_of_anarchy_at_least);
+  EXPECT_LT(*sum.price_of_stability_at_most, 1.01);
+  EXPECT_NEAR(*sum.price_of_anarchy_at_least, sum.social_optimum / sum.worst_welfare, 1e-9);
+  EXPECT_TRUE(improvements(game, r.profile).empty());
+  EXPECT_TRUE(improvements(game, sum.worst).empty());
 }
 
 TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
