@@ -7,7 +7,9 @@ usage: plot_hub.py OUTPUT_DIR [--png FILE]
 Per number of trucks N: PoA and PoS from the `enumerate` rows whose count is exact and
 whose W* is proven (PoA and PoS are empty otherwise), and W* / W of `best-response` where
 the `optimum` row of the same instance is proven. Every instance is a point; the line
-joins the means. Prints the table it plots (instances used of those run, per N), so that
+joins the means. Where the count stopped, its bounds (PoA >= `poa_at_least`, PoS <=
+`pos_at_most`) are drawn apart, as hollow points with their own lines, never mixed into
+the exact means. Prints the table it plots (instances used of those run, per N), so that
 missing points are never silent.
 """
 import csv
@@ -34,7 +36,9 @@ def main():
     for r in rows:
         by_instance[r["instance"]][r["solver"]] = r
     series = {"PoA (worst NE)": defaultdict(list), "PoS (best NE)": defaultdict(list),
-              "W* / W of Algorithm 1's NE": defaultdict(list)}
+              "W* / W of Algorithm 1's NE": defaultdict(list),
+              "PoA at least (count stopped)": defaultdict(list),
+              "PoS at most (count stopped)": defaultdict(list)}
     runs = defaultdict(int)
     for solvers in by_instance.values():
         any_row = next(iter(solvers.values()))
@@ -44,6 +48,9 @@ def main():
         if en and en["poa"] and en["pos"]:
             series["PoA (worst NE)"][n].append(float(en["poa"]))
             series["PoS (best NE)"][n].append(float(en["pos"]))
+        elif en and en.get("poa_at_least") and en.get("pos_at_most"):
+            series["PoA at least (count stopped)"][n].append(float(en["poa_at_least"]))
+            series["PoS at most (count stopped)"][n].append(float(en["pos_at_most"]))
         opt, brd = solvers.get("optimum"), solvers.get("best-response")
         if opt and brd and opt["status"] == "optimal" and float(brd["welfare"]) > 0:
             series["W* / W of Algorithm 1's NE"][n].append(float(opt["welfare"]) / float(brd["welfare"]))
@@ -58,11 +65,17 @@ def main():
     if matplotlib is None:
         sys.exit(f"plot_hub.py: matplotlib is missing for {sys.executable} (Debian: python3-matplotlib); no plot drawn")
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for (name, values), marker, colour in zip(series.items(), ["^", "s", "o"], ["C0", "C1", "C2"]):
+    styles = [("^", "C0", "full"), ("s", "C1", "full"), ("o", "C2", "full"), ("^", "C0", "none"), ("s", "C1", "none")]
+    for (name, values), (marker, colour, fill) in zip(series.items(), styles):
         xs = [n for n in sizes if values.get(n)]
+        if not xs:
+            continue
+        face = colour if fill == "full" else "none"
         for n in xs:
-            ax.scatter([n] * len(values[n]), values[n], marker=marker, s=12, alpha=0.4, color=colour)
-        ax.plot(xs, [sum(values[n]) / len(values[n]) for n in xs], marker=marker, label=name, color=colour)
+            ax.scatter([n] * len(values[n]), values[n], marker=marker, s=12, alpha=0.4, facecolors=face,
+                       edgecolors=colour)
+        ax.plot(xs, [sum(values[n]) / len(values[n]) for n in xs], marker=marker, label=name, color=colour,
+                fillstyle=fill, linestyle="-" if fill == "full" else "--")
     ax.set_xlabel("trucks per day at the hub (t ~ U(0, 86400 s), window ±500 s)")
     ax.set_ylabel("ratio to W*")
     ax.set_title("What selfishness costs at a hub (points: instances; lines: means)")

@@ -680,8 +680,8 @@ void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& ou
 }
 
 std::vector<std::string> EquilibriumSummary::csv_columns() {
-  return {"equilibrium_count", "equilibrium_count_exact",   "poa", "pos", "worst_welfare",
-          "worst_fuel_saving", "worst_non_platooning_share"};
+  return {"equilibrium_count", "equilibrium_count_exact",    "poa",          "pos",        "worst_welfare",
+          "worst_fuel_saving", "worst_non_platooning_share", "poa_at_least", "pos_at_most"};
 }
 
 std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
@@ -690,12 +690,15 @@ std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
                                  price_of_stability ? format_number(*price_of_stability) : ""};
   if (worst.empty()) {
     cells.insert(cells.end(), 3, "");
-    return cells;
+  } else {
+    const Evaluation ev = evaluate(game, worst);
+    cells.push_back(format_number(ev.welfare));
+    cells.push_back(format_number(ev.fuel_saving));
+    cells.push_back(format_number(ev.non_platooning_share));
   }
-  const Evaluation ev = evaluate(game, worst);
-  cells.push_back(format_number(ev.welfare));
-  cells.push_back(format_number(ev.fuel_saving));
-  cells.push_back(format_number(ev.non_platooning_share));
+  // A stopped search's bounds, for studies that reach past what the count finishes.
+  cells.push_back(price_of_anarchy_at_least ? format_number(*price_of_anarchy_at_least) : "");
+  cells.push_back(price_of_stability_at_most ? format_number(*price_of_stability_at_most) : "");
   return cells;
 }
 

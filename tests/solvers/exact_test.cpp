@@ -253,6 +253,16 @@ TEST(Exact, EnumerateGivesTheWideProgramTheTimeLeftUnderATimeLimit) {
   EXPECT_GE(sum.best_welfare, evaluate(game, from_optimum).welfare - 1e-9);
   EXPECT_TRUE(improvements(game, r.profile).empty());
   EXPECT_TRUE(improvements(game, sum.worst).empty());
+  // A study's row carries the bounds (PoA and PoS themselves are empty).
+  const std::vector<std::string> columns = EquilibriumSummary::csv_columns();
+  const std::vector<std::string> cells = sum.csv_cells(game);
+  ASSERT_EQ(cells.size(), columns.size());
+  const auto cell = [&](const std::string& name) {
+    return cells[static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin())];
+  };
+  EXPECT_EQ(cell("poa"), "");
+  EXPECT_EQ(cell("poa_at_least"), format_number(*sum.price_of_anarchy_at_least));
+  EXPECT_EQ(cell("pos_at_most"), format_number(*sum.price_of_stability_at_most));
 }
 
 TEST(Exact, EnumerateProvesTheOptimumBeforeCountingUnderATimeLimit) {
