@@ -93,7 +93,8 @@ struct InstanceSpec {
   double alpha = 0;
   std::uint64_t seed = 0;
   std::string file;
-  int fleets = 0;  ///< owners given to the generated trucks (0: none)
+  int fleets = 0;       ///< owners given to the generated trucks (0: none)
+  double window = 500;  ///< the generated trucks' half-width, s
 };
 
 /// Gives the trucks of a generated draw to k owners "F1".."Fk" by the config's split. Its
@@ -131,9 +132,10 @@ Instance make_instance(const StudyConfig& c, const InstanceSpec& spec) {
   o.nodes = c.nodes;
   o.vehicles = spec.vehicles;
   o.alpha = spec.alpha;
-  o.window = c.window;
+  o.window = spec.window;
   o.seed = spec.seed;
   Instance instance = generate_instance(o);
+  if (c.windows.size() > 1) instance.name += "-w" + number(spec.window);
   instance.saving = c.saving;
   instance.deviation = c.deviation;
   if (spec.fleets > 0) assign_fleets(c, spec.fleets, spec.seed, instance);
@@ -184,11 +186,13 @@ std::vector<InstanceSpec> study_instances(const StudyConfig& c) {
     return checked_files(c, std::move(out));
   }
   for (int n : c.vehicles) {
-    for (double alpha : c.alphas) {
-      for (int k = 0; k < c.seeds; ++k) {
-        const std::uint64_t seed = c.first_seed + static_cast<std::uint64_t>(k);
-        if (c.fleets.empty()) out.push_back({n, alpha, seed, "", 0});
-        for (int owners : c.fleets) out.push_back({n, alpha, seed, "", owners});
+    for (double window : c.windows) {
+      for (double alpha : c.alphas) {
+        for (int k = 0; k < c.seeds; ++k) {
+          const std::uint64_t seed = c.first_seed + static_cast<std::uint64_t>(k);
+          if (c.fleets.empty()) out.push_back({n, alpha, seed, "", 0, window});
+          for (int owners : c.fleets) out.push_back({n, alpha, seed, "", owners, window});
+        }
       }
     }
   }
@@ -221,10 +225,12 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
   cells["N"] = std::to_string(game.vehicle_count());
   cells["alpha"] = spec.file.empty() ? number(spec.alpha) : "";
   cells["seed"] = spec.file.empty() ? std::to_string(spec.seed) : "";
-  // Generated draws with owners pool by their number of owners.
-  cells["group"] = !spec.file.empty() ? file_group(game.instance().name)
-                   : spec.fleets > 0  ? "fleets-" + std::to_string(spec.fleets)
-                                      : "";
+  // Generated draws with owners pool by their number of owners, draws of several window
+  // widths by their width.
+  cells["group"] = !spec.file.empty()     ? file_group(game.instance().name)
+                   : spec.fleets > 0      ? "fleets-" + std::to_string(spec.fleets)
+                   : c.windows.size() > 1 ? "window-" + number(spec.window)
+                                          : "";
   cells["solver"] = solver.label;
   cells["status"] = to_string(r.status);
   cells["stopped_by"] = to_string(r.stop);
@@ -268,7 +274,7 @@ std::string header_line(const std::vector<std::string>& columns) {
 void write_evolution(const StudyConfig& c, const std::string& dir) {
   if (c.example_vehicles <= 0) return;
   // The study's own network and models, so the example is one of its instances.
-  const Game game(make_instance(c, {c.example_vehicles, c.example_alpha, c.example_seed, "", 0}));
+  const Game game(make_instance(c, {c.example_vehicles, c.example_alpha, c.example_seed, "", 0, c.windows.front()}));
   Options options;
   options.trace = true;
   const Result r = require_solver("best-response", "example").solve(game, options, Hooks{});
@@ -873,8 +879,9 @@ void serve_rank_zero(const Plan& plan, const StudyRun& run) {
 /// Refuses, before anything is built or written, a study whose row count alone is absurd.
 void check_planned_rows(const StudyConfig& c) {
   if (!c.instances_dir.empty() || c.force) return;
-  const double planned = static_cast<double>(c.vehicles.size()) * static_cast<double>(c.alphas.size()) * c.seeds *
-                         static_cast<double>(c.solvers.size());
+  const double planned = static_cast<double>(c.vehicles.size()) * static_cast<double>(c.windows.size()) *
+                         static_cast<double>(c.alphas.size()) * c.seeds * static_cast<double>(c.solvers.size()) *
+                         static_cast<double>(std::max<std::size_t>(1, c.fleets.size()));
   if (planned > kMaxEstimatedRows) {
     throw InvalidInput("study", number(planned) + " rows is more than " + number(kMaxEstimatedRows) +
                                     "; set \"force\": true in the config to run it anyway");

@@ -33,7 +33,9 @@ struct StudyConfig {
   std::vector<double> alphas;  ///< default 0, 100, ..., 1500
   std::uint64_t first_seed = 1;
   int seeds = 100;
-  double window = 500;
+  /// Window half-widths, s: every draw is generated once per width (with several, the
+  /// rows of each width pool as group "window-W").
+  std::vector<double> windows = {500};
   /// Fleet owners per instance (`fleets.counts`): each generated draw is studied once per
   /// count k, its trucks given to k owners by `fleet_split`; empty: no owners (every
   /// truck its own player, as in the paper).

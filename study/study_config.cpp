@@ -1,10 +1,12 @@
 // The study config (`platoon-study/1`): reading it strictly and writing it back.
+#include <algorithm>
 #include <cmath>
 #include <set>
 
 #include "model/errors.hpp"
 #include "model/instance.hpp"
 #include "model/json_reader.hpp"
+#include "solvers/report_format.hpp"
 #include "study/study.hpp"
 
 namespace platoon {
@@ -86,6 +88,20 @@ std::vector<int> read_vehicle_counts(const nlohmann::json& v) {
   }
   if (counts.empty()) throw InvalidInput("vehicles", "needs at least one count");
   return counts;
+}
+
+/// A half-width or a list of distinct ones, each at least 0 s.
+std::vector<double> read_windows(const nlohmann::json& v) {
+  if (v.is_number()) return {json_number(v, "window", 0)};
+  std::vector<double> widths;
+  for (std::size_t k = 0; k < json_array(v, "window").size(); ++k) {
+    const double w = json_number(v[k], json_path("window", k), 0);
+    if (std::find(widths.begin(), widths.end(), w) != widths.end())
+      throw InvalidInput(json_path("window", k), format_number(w) + " appears twice");
+    widths.push_back(w);
+  }
+  if (widths.empty()) throw InvalidInput("window", "needs at least one half-width");
+  return widths;
 }
 
 std::vector<StudySolver> read_study_solvers(const nlohmann::json& v) {
@@ -172,7 +188,10 @@ StudyConfig parse_study_config(const std::string& text) {
   if (const auto* v = top.optional("alphas")) c.alphas = read_alphas(*v);
   c.first_seed = static_cast<std::uint64_t>(top.optional_integer("first_seed", 1, 0, std::int64_t{1} << 53));
   c.seeds = static_cast<int>(top.optional_integer("seeds", c.seeds, 1, 10'000'000));
-  c.window = top.optional_number("window", c.window, 0);
+  if (const auto* v = top.optional("window")) c.windows = read_windows(*v);
+  if (c.windows.size() > 1 && top.has("fleets")) {
+    throw InvalidInput("window", "takes one width in a study with \"fleets\" (their rows pool by owners)");
+  }
   if (const auto* v = top.optional("fleets")) read_fleets(*v, c);
   // The same readers as the instance files', so the models mean the same in both.
   if (const auto* v = top.optional("saving")) c.saving = parse_saving_model(*v, "saving");
@@ -213,7 +232,12 @@ nlohmann::ordered_json study_config_to_json(const StudyConfig& c) {
     j["alphas"] = c.alphas;
     j["first_seed"] = c.first_seed;
     j["seeds"] = c.seeds;
-    j["window"] = c.window;
+    // One width as a number, as configs before lists were allowed read (and fingerprint).
+    if (c.windows.size() == 1) {
+      j["window"] = c.windows.front();
+    } else {
+      j["window"] = c.windows;
+    }
     if (c.fleet_split == "shares") {
       j["fleets"] = {{"shares", c.fleet_shares}};
     } else if (!c.fleets.empty()) {

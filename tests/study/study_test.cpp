@@ -5,12 +5,16 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "model/errors.hpp"
+#include "model/evaluation.hpp"
 #include "model/game_state.hpp"
 #include "model/generator.hpp"
 #include "model/instance.hpp"
+#include "solvers/registry.hpp"
+#include "solvers/report_format.hpp"
 #include "study/study.hpp"
 #include "tests/support.hpp"
 
@@ -285,6 +289,10 @@ TEST(StudyConfig, RejectsUnknownAndInvalidKeysByName) {
   rejects(R"({"format": "platoon-study/1", "fleets": {"shares": [0, 0]}})", "fleets.shares");
   rejects(R"({"format": "platoon-study/1", "fleets": {"shares": [1], "counts": [2]}})", "fleets.shares");
   rejects(R"({"format": "platoon-study/1", "instances": "x", "fleets": {"counts": [2]}})", "fleets");
+  rejects(R"({"format": "platoon-study/1", "window": []})", "window");
+  rejects(R"({"format": "platoon-study/1", "window": [500, -1]})", "window[1]");
+  rejects(R"({"format": "platoon-study/1", "window": [500, 500]})", "window[1]");
+  rejects(R"({"format": "platoon-study/1", "window": [500, 900], "fleets": {"counts": [2]}})", "window");
   const StudyConfig c =
       parse_study_config(R"({"format": "platoon-study/1", "alphas": {"from": 0, "to": 1500, "step": 500}})");
   EXPECT_EQ(c.alphas, (std::vector<double>{0, 500, 1000, 1500}));
@@ -331,6 +339,44 @@ TEST_F(Study, OwnersSplitTheSameTrucksAndTheSummaryComparesBothGames) {
   EXPECT_EQ(fleets[1][8], "0") << "one owner's dynamics end at W*";
   EXPECT_NE(slurp((base_ / "owners" / "summary.md").string()).find("Fleet owners against single trucks"),
             std::string::npos);
+}
+
+TEST_F(Study, EveryWindowWidthGivesItsOwnDrawsAndGroup) {
+  config_ = parse_study_config(R"({"format": "platoon-study/1", "vehicles": [6], "alphas": [900], "seeds": 2,
+    "window": [200, 700], "solvers": ["best-response", "optimum"], "example": {"vehicles": 0, "alpha": 0, "seed": 1}})");
+  EXPECT_EQ(config_.windows, (std::vector<double>{200, 700}));
+  // The saved config reads back to the same widths; one width is saved as a number.
+  EXPECT_EQ(parse_study_config(study_config_to_json(config_).dump()).windows, config_.windows);
+  EXPECT_TRUE(study_config_to_json(parse_study_config(R"({"format": "platoon-study/1", "window": [300]})"))
+                  .at("window")
+                  .is_number());
+  run("widths", 2);
+  const auto rows = testing::csv_rows(slurp((base_ / "widths" / "runs.csv").string()));
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
+  };
+  ASSERT_EQ(rows.size(), 1u + 2 * 2 * 2);
+  std::set<std::string> instances;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const auto& row = rows[r];
+    const std::string width = row[column("group")] == "window-200" ? "200" : "700";
+    ASSERT_TRUE(row[column("group")] == "window-" + width) << row[column("group")];
+    // The row's instance is the generator's draw with that width.
+    GeneratorOptions o;
+    o.vehicles = 6;
+    o.alpha = 900;
+    o.window = std::stod(width);
+    o.seed = std::stoull(row[column("seed")]);
+    const Game game(generate_instance(o));
+    EXPECT_EQ(row[column("instance")], game.instance().name + "-w" + width);
+    instances.insert(row[column("instance")]);
+    if (row[column("solver")] == "optimum") {
+      const Result opt = require_solver("optimum", "test").solve(game, Options{});
+      EXPECT_EQ(row[column("welfare")], format_number(evaluate(game, opt.profile).welfare)) << row[column("instance")];
+    }
+  }
+  EXPECT_EQ(instances.size(), 4u);
+  EXPECT_NE(slurp((base_ / "widths" / "summary.md").string()).find("optimum (window-700)"), std::string::npos);
 }
 
 TEST_F(Study, SavedConfigRerunsTheSameStudy) {
