@@ -536,14 +536,28 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
     keep_exact_equilibria(game, groups, sets, result, *summary->exact_decisions);
   }
   // A sub-game of a potential game has at least one NE: a stopped search still counts 1,
-  // and NE of best response stand in for the groups it found none of: from s = t, and
-  // from W*'s profile when it is known (the best NE is usually near it).
+  // and NE of best response stand in for the groups it found none of: from s = t; where
+  // the search stopped also from W*'s profile when it is known (the best NE is usually
+  // near it) and from every vehicle at its earliest and at its latest slot (spread apart,
+  // best response ends in smaller platoons: on the hub day, seed 1, PoA >= 1.119 against
+  // 1.067 from the two others; a beam of 300 states per slot through the frontier count,
+  // tried, gave 1.118 in 11 s, and with 100 states it lost every path).
   std::vector<Profile> known;
   if (result.stop != StopReason::none ||
       std::any_of(sets.begin(), sets.end(), [](const LocalSet& set) { return set.count == 0; })) {
     StopWatch unlimited(Limits{0, 0, 0}, nullptr);
     known.push_back(sweep_dynamics(game, Objective::utility, unlimited).profile);
-    if (optimum) known.push_back(sweep_dynamics(game, Objective::utility, unlimited, &optimum->profile).profile);
+    if (result.stop != StopReason::none) {
+      if (optimum) known.push_back(sweep_dynamics(game, Objective::utility, unlimited, &optimum->profile).profile);
+      Profile earliest(static_cast<std::size_t>(game.vehicle_count()));
+      Profile latest = earliest;
+      for (int i = 0; i < game.vehicle_count(); ++i) {
+        earliest[static_cast<std::size_t>(i)] = game.first_slot(i);
+        latest[static_cast<std::size_t>(i)] = game.last_slot(i);
+      }
+      known.push_back(sweep_dynamics(game, Objective::utility, unlimited, &earliest).profile);
+      known.push_back(sweep_dynamics(game, Objective::utility, unlimited, &latest).profile);
+    }
   }
   const std::optional<Profile> best = join_equilibria(game, groups, sets, true, max_listed, hooks, watch, result,
                                                       *summary, known, optimum ? &*optimum : nullptr);

@@ -285,6 +285,13 @@ TEST(Exact, EnumerateProvesTheOptimumBeforeCountingUnderATimeLimit) {
   ASSERT_TRUE(sum.price_of_stability_at_most && sum.price_of_anarchy_at_least);
   EXPECT_LT(*sum.price_of_stability_at_most, 1.01);
   EXPECT_NEAR(*sum.price_of_anarchy_at_least, sum.social_optimum / sum.worst_welfare, 1e-9);
+  // The worst NE known is no better than best response from every vehicle's latest slot.
+  Profile latest(static_cast<std::size_t>(game.vehicle_count()));
+  for (int i = 0; i < game.vehicle_count(); ++i) latest[static_cast<std::size_t>(i)] = game.last_slot(i);
+  StopWatch unlimited(Limits{0, 0, 0}, nullptr);
+  EXPECT_LE(sum.worst_welfare,
+            evaluate(game, sweep_dynamics(game, Objective::utility, unlimited, &latest).profile).welfare + 1e-9);
+  EXPECT_GT(*sum.price_of_anarchy_at_least, 1.1);
   EXPECT_TRUE(improvements(game, r.profile).empty());
   EXPECT_TRUE(improvements(game, sum.worst).empty());
 }
