@@ -10,8 +10,8 @@ and whose W* is proven (PoA and PoS are empty otherwise), and W* / W of `best-re
 where the `optimum` row of the same instance is proven. Where the count stopped, its
 bounds (PoA >= `poa_at_least`, PoS <= `pos_at_most`) are drawn apart, as hollow points
 with dashed lines, never mixed into the exact means; where W* is not proven, W / W of
-Algorithm 1's NE is at least optimum's W and at most its bound over it, drawn the same
-way. Every instance is a point; the line joins the means. Prints the table it plots
+Algorithm 1's NE is at least optimum's W and at most its bound over it, both drawn the
+same way. Every instance is a point; the line joins the means. Prints the table it plots
 (instances used of those run, per width and N), so that missing points are never silent.
 """
 import csv
@@ -33,6 +33,7 @@ SERIES = [  # name, marker, colour, exact (filled) or a bound (hollow)
     ("PoA at least (count stopped)", "^", "C0", False),
     ("PoS at most (count stopped)", "s", "C1", False),
     ("W* / W of Algorithm 1's NE at most (W* not proven)", "o", "C2", False),
+    ("W* / W of Algorithm 1's NE at least (W* not proven)", "v", "C2", False),
 ]
 
 
@@ -42,6 +43,7 @@ def window_of(row, default):
 
 
 def main():
+    csv.field_size_limit(sys.maxsize)  # a day of 10,000 trucks has departures cells of 180 kB
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     out_dir = sys.argv[1]
@@ -79,6 +81,8 @@ def main():
             elif opt.get("bound"):
                 s["W* / W of Algorithm 1's NE at most (W* not proven)"][n].append(
                     float(opt["bound"]) / float(brd["welfare"]))
+                s["W* / W of Algorithm 1's NE at least (W* not proven)"][n].append(
+                    float(opt["welfare"]) / float(brd["welfare"]))
     widths = sorted(series)
     print("window | N | instances | " + " | ".join(f"{name}: mean (instances)" for name, *_ in SERIES))
     for w in widths:

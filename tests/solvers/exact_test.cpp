@@ -226,33 +226,47 @@ TEST(Exact, EnumerateRefusesAWideFrontierWithoutTheWideProgram) {
   EXPECT_EQ(solve(game, "optimum", dp).status, Status::optimal) << "the program itself takes it";
 }
 
-TEST(Exact, EnumerateGivesTheWideProgramTheTimeLeftUnderATimeLimit) {
-  // The same game with a time limit: the count still stops at the 64 lanes, but W* is the
-  // wide program's, proven, and PoS's bound is W* over the best NE seen, PoA's W* over the
-  // worst.
-  const Game game = testing::paper_game(100, 1500, 2);
+Result enumerate_within(const Game& game, double seconds) {
   Options limited;
-  limited.limits.time_seconds = 600;
-  const Result r = solve(game, "enumerate", limited);
-  EXPECT_EQ(r.stop, StopReason::size_cap);
+  limited.limits.time_seconds = seconds;
+  return solve(game, "enumerate", limited);
+}
+
+/// A stopped `enumerate` with a proven W*: W* is the program's optimum (returned), PoS's
+/// bound is W* over the best NE seen, PoA's W* over the worst, and both are NE.
+Profile expect_bounds_of_a_stopped_count(const Game& game, const Result& r) {
   const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
-  ASSERT_TRUE(sum.optimum_proven);
+  EXPECT_FALSE(sum.complete);
+  EXPECT_TRUE(sum.optimum_proven);
   Options dp;
   dp.values.set("engine", std::string("dp"));
   const Result optimum = solve(game, "optimum", dp);
-  ASSERT_EQ(optimum.status, Status::optimal);
+  EXPECT_EQ(optimum.status, Status::optimal);
   EXPECT_NEAR(sum.social_optimum, evaluate(game, optimum.profile).welfare, 1e-9 * sum.social_optimum);
-  ASSERT_TRUE(sum.price_of_stability_at_most && sum.price_of_anarchy_at_least);
-  EXPECT_NEAR(*sum.price_of_stability_at_most, sum.social_optimum / sum.best_welfare, 1e-9);
-  EXPECT_NEAR(*sum.price_of_anarchy_at_least, sum.social_optimum / sum.worst_welfare, 1e-9);
-  EXPECT_GE(*sum.price_of_stability_at_most, 1 - 1e-12);
-  // The best NE known is at least as good as best response from W*'s profile (the dynamics
-  // from s = t alone gave a best NE 0.5 % worse), and the best and the worst are NE.
-  StopWatch unlimited(Limits{0, 0, 0}, nullptr);
-  const Profile from_optimum = sweep_dynamics(game, Objective::utility, unlimited, &optimum.profile).profile;
-  EXPECT_GE(sum.best_welfare, evaluate(game, from_optimum).welfare - 1e-9);
+  EXPECT_TRUE(sum.price_of_stability_at_most && sum.price_of_anarchy_at_least);
+  if (sum.price_of_stability_at_most && sum.price_of_anarchy_at_least) {
+    EXPECT_NEAR(*sum.price_of_stability_at_most, sum.social_optimum / sum.best_welfare, 1e-9);
+    EXPECT_NEAR(*sum.price_of_anarchy_at_least, sum.social_optimum / sum.worst_welfare, 1e-9);
+    EXPECT_GE(*sum.price_of_stability_at_most, 1 - 1e-12);
+  }
   EXPECT_TRUE(improvements(game, r.profile).empty());
   EXPECT_TRUE(improvements(game, sum.worst).empty());
+  return optimum.profile;
+}
+
+TEST(Exact, EnumerateGivesTheWideProgramTheTimeLeftUnderATimeLimit) {
+  // The same game with a time limit: the count still stops at the 64 lanes, but W* is the
+  // wide program's, proven.
+  const Game game = testing::paper_game(100, 1500, 2);
+  const Result r = enumerate_within(game, 600);
+  EXPECT_EQ(r.stop, StopReason::size_cap);
+  const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
+  const Profile optimum = expect_bounds_of_a_stopped_count(game, r);
+  // The best NE known is at least as good as best response from W*'s profile (the dynamics
+  // from s = t alone gave a best NE 0.5 % worse).
+  StopWatch unlimited(Limits{0, 0, 0}, nullptr);
+  const Profile from_optimum = sweep_dynamics(game, Objective::utility, unlimited, &optimum).profile;
+  EXPECT_GE(sum.best_welfare, evaluate(game, from_optimum).welfare - 1e-9);
   // A study's row carries the bounds (PoA and PoS themselves are empty).
   const std::vector<std::string> columns = EquilibriumSummary::csv_columns();
   const std::vector<std::string> cells = sum.csv_cells(game);
@@ -271,20 +285,12 @@ TEST(Exact, EnumerateProvesTheOptimumBeforeCountingUnderATimeLimit) {
   // count stops, and best response from its profile bounds PoS closely (counted first,
   // W* had no time left: unproven, PoS <= 1.85).
   const Game game = testing::paper_game(1000, 86400, 1);
-  Options limited;
-  limited.limits.time_seconds = 15;
-  const Result r = solve(game, "enumerate", limited);
+  const Result r = enumerate_within(game, 15);
   EXPECT_EQ(r.stop, StopReason::time_limit);
   const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
-  EXPECT_FALSE(sum.complete);
-  ASSERT_TRUE(sum.optimum_proven);
-  Options dp;
-  dp.values.set("engine", std::string("dp"));
-  EXPECT_NEAR(sum.social_optimum, evaluate(game, solve(game, "optimum", dp).profile).welfare,
-              1e-9 * sum.social_optimum);
+  expect_bounds_of_a_stopped_count(game, r);
   ASSERT_TRUE(sum.price_of_stability_at_most && sum.price_of_anarchy_at_least);
   EXPECT_LT(*sum.price_of_stability_at_most, 1.01);
-  EXPECT_NEAR(*sum.price_of_anarchy_at_least, sum.social_optimum / sum.worst_welfare, 1e-9);
   // The worst NE known is no better than best response from every vehicle's latest slot.
   Profile latest(static_cast<std::size_t>(game.vehicle_count()));
   for (int i = 0; i < game.vehicle_count(); ++i) latest[static_cast<std::size_t>(i)] = game.last_slot(i);
@@ -292,8 +298,6 @@ TEST(Exact, EnumerateProvesTheOptimumBeforeCountingUnderATimeLimit) {
   EXPECT_LE(sum.worst_welfare,
             evaluate(game, sweep_dynamics(game, Objective::utility, unlimited, &latest).profile).welfare + 1e-9);
   EXPECT_GT(*sum.price_of_anarchy_at_least, 1.1);
-  EXPECT_TRUE(improvements(game, r.profile).empty());
-  EXPECT_TRUE(improvements(game, sum.worst).empty());
 }
 
 TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
