@@ -41,11 +41,12 @@ void improve_by_local_moves(const BasicSubgame<Mask>& sub, const std::vector<dou
     for (int m = 0; m < sub.size(); ++m)
       for (int t = sub.window_start(m); t <= sub.window_end(m); ++t) reach[fill[static_cast<std::size_t>(t)]++] = m;
   }
-  std::vector<int> queue;  // members to look at again, first in first out
+  // Members to look at again, first in first out: at first every one.
+  std::vector<int> queue(static_cast<std::size_t>(sub.size()));
+  for (std::size_t m = 0; m < queue.size(); ++m) queue[m] = static_cast<int>(m);
   std::size_t head = 0;
   std::vector<char> queued(static_cast<std::size_t>(sub.size()), 1);
   std::vector<char> slot_dirty(static_cast<std::size_t>(span), 1);
-  for (int m = 0; m < sub.size(); ++m) queue.push_back(m);
   // The loads at slot index t changed: every member that could move there or away from
   // there, and the group each is in, may have a new best move.
   const auto touch = [&](int t) {
