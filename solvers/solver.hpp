@@ -76,14 +76,15 @@ class StopWatch {
     if (limits_.time_seconds > 0 && seconds() + more >= limits_.time_seconds) return stop(StopReason::time_limit);
     return false;
   }
-  /// Why the last stop was called for, `none` if it was not.
+  /// Why the first stop was called for, `none` if it was not (a later check, e.g. of the
+  /// memory a stopped search would still ask for, does not hide the limit that stopped it).
   StopReason reason() const { return reason_; }
   /// A readable reason, e.g. "time limit reached"; empty for none.
   std::string message() const;
 
  private:
   bool stop(StopReason why) {
-    reason_ = why;
+    if (reason_ == StopReason::none) reason_ = why;
     return true;
   }
   bool memory_above(std::size_t extra);

@@ -530,6 +530,9 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
                        optimum_settings(true, options.values.get_string("arithmetic") == "exact"));
   std::vector<LocalSet> sets =
       search_subgames(game, groups, windows, watch, max_listed, options.values.get_integer("frontier-from"), result);
+  // A limit that stopped W* left the count nothing: say so, and where W* stopped.
+  if (optimum && !optimum->proven && optimum->stop != StopReason::size_cap && result.stop == optimum->stop)
+    result.message = optimum->message + "; W* comes first under a time limit, and the count had no time left";
   auto summary = std::make_shared<EquilibriumSummary>();
   if (options.values.get_string("arithmetic") == "exact" && result.stop == StopReason::none) {
     summary->exact_decisions = ExactDecisions{};

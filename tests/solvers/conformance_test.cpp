@@ -179,6 +179,19 @@ std::vector<OptionValue> forbidden_values(const OptionSpec& o) {
   return {};
 }
 
+TEST(Conformance, AStopWatchKeepsTheLimitThatStoppedIt) {
+  // A stopped search that still asks for memory (or looks at the clock) must not have its
+  // reason turned into another limit: the first one stopped it.
+  StopWatch watch(Limits{0, 1, std::size_t{1} << 30}, nullptr);
+  EXPECT_FALSE(watch.count_node());
+  EXPECT_TRUE(watch.count_node());
+  EXPECT_EQ(watch.reason(), StopReason::node_limit);
+  EXPECT_TRUE(watch.would_exceed_memory(std::size_t{1} << 40));
+  EXPECT_EQ(watch.reason(), StopReason::node_limit);
+  EXPECT_TRUE(watch.should_stop());
+  EXPECT_EQ(watch.reason(), StopReason::node_limit);
+}
+
 TEST(Conformance, BadOptionsAreRefusedByName) {
   const Game game = testing::paper_game(5, 300, 1);
   for (const SolverEntry& solver : registered_solvers()) {

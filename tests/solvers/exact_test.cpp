@@ -300,6 +300,20 @@ TEST(Exact, EnumerateProvesTheOptimumBeforeCountingUnderATimeLimit) {
   EXPECT_GT(*sum.price_of_anarchy_at_least, 1.1);
 }
 
+TEST(Exact, EnumerateSaysWhenTheOptimumTookTheWholeTimeLimit) {
+  // 3,000 trucks in a day: W* does not end in 2 s (it takes minutes), so the count that
+  // comes after it under a time limit never starts; the message says where W* stopped
+  // and why nothing was counted, and the reason is the time (not the memory the count's
+  // tables would have asked for afterwards).
+  const Game game = testing::paper_game(3000, 86400, 1);
+  const Result r = enumerate_within(game, 2);
+  EXPECT_EQ(r.stop, StopReason::time_limit);
+  EXPECT_EQ(r.message.rfind("time limit reached (", 0), 0u) << r.message;
+  EXPECT_NE(r.message.find("the count had no time left"), std::string::npos) << r.message;
+  EXPECT_FALSE(r.report_as<EquilibriumSummary>()->optimum_proven);
+  EXPECT_TRUE(improvements(game, r.profile).empty());
+}
+
 TEST(Exact, EnvelopeRootBoundIsTightOnThePapersSetUp) {
   if (!testing::has_engine("milp")) GTEST_SKIP() << "built without PLATOON_WITH_CBC";
   // N = 20 in alpha 1500: the indicator LP lies 42 % above W* (CBC then stops at 10 s);
