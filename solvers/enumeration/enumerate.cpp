@@ -325,12 +325,51 @@ bool count_over_frontier(const Game& game, const std::vector<int>& group, const 
 /// 8-12 on the hub day's sub-games, 14-17 on N = 20 in alpha 1500).
 constexpr int kHandOverWidth = 12;
 
+/// The share of the time left that branch and bound may take; the count gets the rest (and
+/// whatever branch and bound leaves). On the hub day (seed 1) it takes 6 s, the count's
+/// lower bound comes from the narrow sub-games in under a second, and no time limit lets
+/// the count finish the long chains.
+constexpr double kBestShare = 0.75;
+
+/// The best NE of every sub-game whose frontier the count takes, narrow first, by branch
+/// and bound from the best of the `known` NE's restrictions (best_equilibrium), into
+/// sets[g] with best_proven, within kBestShare of the time left. Every sub-game, not only
+/// the long chains: the count stops at the first it cannot finish and never reaches those
+/// after it (the hub day, seeds 1-3: the phase takes 6.1 / 1.1 / 3.1 s with every
+/// sub-game, the same as with the 40 vehicles or more alone).
+void prove_best_equilibria(const Game& game, const std::vector<std::vector<int>>& groups,
+                           const std::vector<std::vector<SlotRange>>& group_windows,
+                           const std::vector<FrontierWidth>& widths, const std::vector<std::size_t>& order,
+                           const std::vector<Evaluation>& known, StopWatch& watch, const std::atomic<bool>* cancel,
+                           std::vector<LocalSet>& sets) {
+  const double left = watch.limits().time_seconds - watch.seconds();
+  if (left <= 0) return;
+  StopWatch share(Limits{kBestShare * left, 0, watch.limits().memory_bytes}, cancel);
+  for (const std::size_t g : order) {
+    if (widths[g].width > kMaxFrontier) continue;
+    double floor = -1e308;
+    for (const Evaluation& ev : known) {
+      double welfare = 0;
+      for (int v : groups[g]) welfare += ev.utilities[static_cast<std::size_t>(v)];
+      floor = std::max(floor, welfare);
+    }
+    const Subgame sub = make_subgame(game, groups[g], true, group_windows[g]);
+    std::optional<LocalEquilibrium> best;
+    if (!best_equilibrium(game, sub, floor, share, best)) break;
+    if (best) sets[g].best = std::move(*best);
+    sets[g].best_proven = true;
+  }
+  watch.add_nodes(share.nodes());
+}
+
 /// Every sub-game searched as far as the limits allow; `stopped` tells whether one was cut.
 /// A listed sub-game with more than max_listed NE is counted over the frontier instead
-/// when its frontier is narrow (kHandOverWidth). Vehicle i searches windows[i] only.
+/// when its frontier is narrow (kHandOverWidth). Vehicle i searches windows[i] only. With
+/// `known` NE every sub-game's best NE is proven first (prove_best_equilibria).
 std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups,
                                       const std::vector<SlotRange>& windows, StopWatch& watch, std::size_t max_listed,
-                                      std::int64_t count_from, Result& result) {
+                                      std::int64_t count_from, const std::vector<Evaluation>& known,
+                                      const std::atomic<bool>* cancel, Result& result) {
   std::vector<LocalSet> sets(groups.size());
   // Narrow sub-games first: when a limit stops the search it stops in the hardest, and
   // every one searched before it multiplies the count's lower bound.
@@ -345,8 +384,14 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return std::pair(widths[a].width, groups[a].size()) < std::pair(widths[b].width, groups[b].size());
   });
+  if (!known.empty()) prove_best_equilibria(game, groups, group_windows, widths, order, known, watch, cancel, sets);
   for (std::size_t at = 0; at < order.size() && result.stop == StopReason::none; ++at) {
     const std::size_t g = order[at];
+    // A stopped search's best is only what it saw: the proven one stays.
+    const LocalEquilibrium proven = sets[g].best;
+    const auto keep_proven = [&] {
+      if (sets[g].best_proven && proven.welfare > sets[g].best.welfare) sets[g].best = proven;
+    };
     if (static_cast<std::int64_t>(groups[g].size()) >= count_from ||
         static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
       if (widths[g].width > kMaxFrontier) {
@@ -356,6 +401,7 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
       }
       if (!count_over_frontier(game, groups[g], group_windows[g], watch, max_listed, sets[g])) {
         mark_stopped(result, watch);
+        keep_proven();
         break;
       }
       continue;
@@ -369,8 +415,10 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
     if (search.run(sets[g])) continue;
     if (!search.overflowed()) {
       mark_stopped(result, watch);
+      keep_proven();
     } else if (!count_over_frontier(game, groups[g], group_windows[g], watch, max_listed, sets[g])) {
       mark_stopped(result, watch);
+      keep_proven();
       break;
     }
   }
@@ -528,30 +576,45 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   if (watch.limits().time_seconds > 0)
     optimum = maximise(game, ExactObjective::welfare, watch, nullptr,
                        optimum_settings(true, options.values.get_string("arithmetic") == "exact"));
+  // NE of best response stand in where a search stops: from s = t, and from W*'s profile
+  // when it is known (the best NE is usually near it). Under a time limit they come first:
+  // they are the floor from which the large sub-games' best NE are proven before the
+  // count, so that PoS is exact even where the count stops (arithmetic exact needs every
+  // NE listed: not there).
+  StopWatch unlimited(Limits{0, 0, 0}, nullptr);
+  std::vector<Profile> known;
+  const auto add_stand_ins = [&] {
+    if (!known.empty()) return;
+    known.push_back(sweep_dynamics(game, Objective::utility, unlimited).profile);
+    if (optimum) known.push_back(sweep_dynamics(game, Objective::utility, unlimited, &optimum->profile).profile);
+  };
+  const bool exact = options.values.get_string("arithmetic") == "exact";
+  std::vector<Evaluation> floors;
+  if (watch.limits().time_seconds > 0 && !exact) {
+    add_stand_ins();
+    for (const Profile& p : known) floors.push_back(evaluate(game, p));
+  }
   std::vector<LocalSet> sets =
-      search_subgames(game, groups, windows, watch, max_listed, options.values.get_integer("frontier-from"), result);
+      search_subgames(game, groups, windows, watch, max_listed, options.values.get_integer("frontier-from"), floors,
+                      hooks.cancel, result);
   // A limit that stopped W* left the count nothing: say so, and where W* stopped.
   if (optimum && !optimum->proven && optimum->stop != StopReason::size_cap && result.stop == optimum->stop)
     result.message = optimum->message + "; W* comes first under a time limit, and the count had no time left";
   auto summary = std::make_shared<EquilibriumSummary>();
-  if (options.values.get_string("arithmetic") == "exact" && result.stop == StopReason::none) {
+  if (exact && result.stop == StopReason::none) {
     summary->exact_decisions = ExactDecisions{};
     keep_exact_equilibria(game, groups, sets, result, *summary->exact_decisions);
   }
   // A sub-game of a potential game has at least one NE: a stopped search still counts 1,
-  // and NE of best response stand in for the groups it found none of: from s = t; where
-  // the search stopped also from W*'s profile when it is known (the best NE is usually
-  // near it) and from every vehicle at its earliest and at its latest slot (spread apart,
-  // best response ends in smaller platoons: on the hub day, seed 1, PoA >= 1.119 against
-  // 1.067 from the two others; a beam of 300 states per slot through the frontier count,
-  // tried, gave 1.118 in 11 s, and with 100 states it lost every path).
-  std::vector<Profile> known;
+  // and the stand-ins stand in for the groups it found none of; where the search stopped
+  // also best response from every vehicle at its earliest and at its latest slot (spread
+  // apart, best response ends in smaller platoons: on the hub day, seed 1, PoA >= 1.119
+  // against 1.067 from the two others; a beam of 300 states per slot through the frontier
+  // count, tried, gave 1.118 in 11 s, and with 100 states it lost every path).
   if (result.stop != StopReason::none ||
       std::any_of(sets.begin(), sets.end(), [](const LocalSet& set) { return set.count == 0; })) {
-    StopWatch unlimited(Limits{0, 0, 0}, nullptr);
-    known.push_back(sweep_dynamics(game, Objective::utility, unlimited).profile);
+    add_stand_ins();
     if (result.stop != StopReason::none) {
-      if (optimum) known.push_back(sweep_dynamics(game, Objective::utility, unlimited, &optimum->profile).profile);
       Profile earliest(static_cast<std::size_t>(game.vehicle_count()));
       Profile latest = earliest;
       for (int i = 0; i < game.vehicle_count(); ++i) {
@@ -583,6 +646,8 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
                                        EquilibriumSummary& summary, const std::vector<Profile>& known,
                                        const Maximum* known_optimum) {
   summary.complete = result.stop == StopReason::none;
+  summary.best_proven =
+      std::all_of(sets.begin(), sets.end(), [&](const LocalSet& set) { return summary.complete || set.best_proven; });
   summary.count = 1;
   bool any_missing = false, stood_in = false;
   // The known NE count only where the search was stopped.
@@ -611,12 +676,12 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
     // (an NE of the group) may be better or worse, and stands in where none was seen.
     const Profile* best_from = nullptr;
     const Profile* worst_from = nullptr;
-    double best_welfare = set.count == 0 ? -1e308 : set.best.welfare;
+    double best_welfare = set.count == 0 && !set.best_proven ? -1e308 : set.best.welfare;
     double worst_welfare = set.count == 0 ? 1e308 : set.worst.welfare;
     for (std::size_t j = 0; j < known_evaluations.size(); ++j) {
       double welfare = 0;
       for (int v : groups[g]) welfare += known_evaluations[j].utilities[static_cast<std::size_t>(v)];
-      if (welfare > best_welfare || (set.count == 0 && best_from == nullptr)) {
+      if (welfare > best_welfare || (best_from == nullptr && set.best.slots.empty())) {
         best_welfare = welfare;
         best_from = &known[j];
       }
@@ -661,7 +726,11 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
     // W* is at least the best known NE's W, whatever the maximiser had time for.
     const double optimum_at_least = std::max(optimum.value, summary.best_welfare);
     if (summary.worst_welfare > 0) summary.price_of_anarchy_at_least = optimum_at_least / summary.worst_welfare;
-    if (summary.best_welfare > 0) summary.price_of_stability_at_most = optimum.bound / summary.best_welfare;
+    if (summary.best_proven && optimum.proven) {
+      summary.price_of_stability = welfare_ratio(optimum.value, summary.best_welfare);
+    } else if (summary.best_welfare > 0) {
+      summary.price_of_stability_at_most = optimum.bound / summary.best_welfare;
+    }
   }
   return best;
 }
@@ -725,15 +794,22 @@ void EquilibriumSummary::write_text(const Game&, std::ostream& out) const {
   out << "W*       " << format_number(social_optimum) << " $" << (optimum_proven ? "" : " (best known, not proven)")
       << "\n";
   if (!worst.empty()) {
+    const char* which = complete      ? ""
+                        : best_proven ? " (the best proven, the worst known)"
+                                      : " (the best and worst known)";
     out << "best NE  W = " << format_number(best_welfare) << " $, worst NE W = " << format_number(worst_welfare) << " $"
-        << (complete ? "" : " (the best and worst known)") << "\n";
+        << which << "\n";
   }
   auto ratio = [](const std::optional<double>& r) { return r ? format_number(*r) : std::string("not known"); };
-  out << "PoA      " << ratio(price_of_anarchy) << ", PoS " << ratio(price_of_stability)
-      << (complete && optimum_proven ? "" : " (given only when every NE was seen and W* is proven)") << "\n";
+  const char* given = complete && optimum_proven ? ""
+                      : price_of_stability
+                          ? " (PoA given only when every NE was seen; PoS exact: W* and the best NE are proven)"
+                          : " (given only when every NE was seen and W* is proven)";
+  out << "PoA      " << ratio(price_of_anarchy) << ", PoS " << ratio(price_of_stability) << given << "\n";
   if (price_of_anarchy_at_least || price_of_stability_at_most) {
-    out << "bounds   PoA >= " << ratio(price_of_anarchy_at_least) << ", PoS <= " << ratio(price_of_stability_at_most)
-        << " (from the best and worst NE known)\n";
+    out << "bounds   PoA >= " << ratio(price_of_anarchy_at_least);
+    if (!price_of_stability) out << ", PoS <= " << ratio(price_of_stability_at_most);
+    out << " (from the best and worst NE known)\n";
   }
   if (exact_decisions) {
     out << "exact    " << exact_decisions->decisions << " NE decisions, " << exact_decisions->fallbacks

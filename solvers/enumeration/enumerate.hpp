@@ -35,12 +35,17 @@ class EquilibriumSummary : public SolverReport {
   Profile worst;              ///< empty when no NE was found
   double social_optimum = 0;  ///< W* (the best known when not proven)
   bool optimum_proven = true;
-  /// Exact only when complete and W* proven; absent otherwise (never a partial ratio).
+  /// The best NE's W is exact though the count may not be (every sub-game's best NE was
+  /// proven: the search ended, or branch and bound found it first).
+  bool best_proven = true;
+  /// PoA exact only when complete and W* proven, PoS when the best NE and W* are proven;
+  /// absent otherwise (never a partial ratio).
   std::optional<double> price_of_anarchy;
   std::optional<double> price_of_stability;
   /// Where those are absent but an NE of every sub-game is known: PoA >= W* (best known) /
-  /// the worst known NE's W, PoS <= W*'s proven bound / the best known NE's W, each where
-  /// its denominator is positive. Bounds, however the search was stopped.
+  /// the worst known NE's W, PoS <= W*'s proven bound / the best known NE's W (absent when
+  /// PoS is exact), each where its denominator is positive. Bounds, however the search was
+  /// stopped.
   std::optional<double> price_of_anarchy_at_least;
   std::optional<double> price_of_stability_at_most;
   std::optional<ExactDecisions> exact_decisions;  ///< with arithmetic exact
@@ -70,6 +75,9 @@ struct LocalSet {
   std::optional<ExactCount> exact;
   LocalEquilibrium best{{}, -1e308, 0};
   LocalEquilibrium worst{{}, 1e308, 0};
+  /// The best NE is known exactly though the search may have stopped (best_equilibrium
+  /// ran to its end): the better of `best` and the known NE's restrictions is it.
+  bool best_proven = false;
 };
 
 /// The whole game's NE from its independent groups' (they multiply): the count, the

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
+#include <optional>
+
+#include "solvers/exact/lagrangian.hpp"
 
 namespace platoon {
 namespace {
@@ -11,6 +15,12 @@ namespace {
 constexpr double kNothingPassed = -1e308;
 /// No utility the member can still have passes the test.
 constexpr double kNone = 1e308;
+/// Subgradient steps for best_equilibrium's bound (as many as the maximisers take).
+constexpr int kPriceIterations = 300;
+/// best_equilibrium's first floor: this fraction of the bound under it; each pass that
+/// finds no NE lowers it by this factor.
+constexpr double kFirstGap = 1e-4;
+constexpr double kGapGrowth = 1.5;
 
 /// One state of a layer: who waits, the frontier's numbers (in the layer's value array),
 /// how many partial profiles reach it and the best and worst welfare among them.
@@ -93,23 +103,32 @@ class Layer {
 
 class FrontierProgram {
  public:
-  FrontierProgram(const Game& game, const Subgame& sub, StopWatch& watch)
+  /// With `relaxation`, the program is branch and bound under `floor` (best_equilibrium).
+  FrontierProgram(const Game& game, const Subgame& sub, StopWatch& watch,
+                  SlotRelaxation<std::uint64_t>* relaxation = nullptr, double floor = -1e308)
       : game_(game),
         sub_(sub),
         watch_(watch),
         f_(game.marginals(Objective::utility)),
         counts_(static_cast<std::size_t>(sub.edge_count), 0),
         numbers_(static_cast<std::size_t>(sub.width) + 1, 0.0),
-        next_(static_cast<std::size_t>(sub.width) + 1, 0.0) {
+        next_(static_cast<std::size_t>(sub.width) + 1, 0.0),
+        relaxation_(relaxation),
+        floor_(floor) {
     std::size_t depth = 0;
     for (const auto& path : sub.paths) depth = std::max(depth, path.size());
     caps_.assign(depth, 0);
   }
 
+  /// Branch and bound: the W a state must be able to reach from now on.
+  void set_floor(double floor) { floor_ = floor; }
+
+  /// May run again (another floor): the utility tables are kept.
   bool run(FrontierEquilibria& out) {
     // The utility tables grow with the frontier's width to the power of the paths' depth:
     // ask for their memory first, and build them under the watch.
-    if (watch_.would_exceed_memory(table_bytes()) || !tabulate_utilities()) return false;
+    if (tables_.empty() && (watch_.would_exceed_memory(table_bytes()) || !tabulate_utilities())) return false;
+    layers_.clear();
     layers_.reserve(static_cast<std::size_t>(sub_.slot_span()) + 1);
     layers_.emplace_back(0);
     bool fresh = false;
@@ -118,6 +137,7 @@ class FrontierProgram {
     start.best_welfare = start.worst_welfare = 0;
     for (int k = 0; k < sub_.slot_span(); ++k) {
       if (!expand(k)) return false;
+      if (relaxation_ != nullptr) drop_dominated(layers_.back());
     }
     const std::vector<State>& last = layers_.back().states();
     if (last.empty()) return true;  // no NE (possible only outside potential games)
@@ -268,6 +288,7 @@ class FrontierProgram {
     for (std::size_t id = 0; id < prior.states().size(); ++id) {
       if ((id & 63) == 0 && (watch_.should_stop() || watch_.would_exceed_memory(after.bytes()))) return false;
       const State& s = prior.states()[id];
+      if (s.best_welfare == kDominated) continue;
       from_ = static_cast<std::uint32_t>(id);
       // The numbers of the members carried into this slot, by lane.
       const double* numbers = prior.values_of(s);
@@ -331,8 +352,39 @@ class FrontierProgram {
     return sub_.deviation(static_cast<int>(m), slot_) > kTolerance + 1e-12 * std::max(1.0, std::abs(u));
   }
 
+  /// W (and Phi) of the slot's group as chosen so far.
+  double slot_welfare(std::uint64_t group, double* potential) const {
+    double welfare = 0, phi = 0;
+    for (int e = 0; e < sub_.edge_count; ++e) {
+      const int n = counts_[static_cast<std::size_t>(e)];
+      if (n == 0) continue;
+      welfare += game_.welfare_term(n) * sub_.edge_lengths[static_cast<std::size_t>(e)];
+      phi += game_.potential_term(n) * sub_.edge_lengths[static_cast<std::size_t>(e)];
+    }
+    for (std::uint64_t g = group; g != 0; g &= g - 1) {
+      const double beta = sub_.deviation(static_cast<int>(member(std::countr_zero(g))), slot_);
+      welfare -= beta;
+      phi -= beta;
+    }
+    if (potential != nullptr) *potential = phi;
+    return welfare;
+  }
+
+  /// Branch and bound in the tree of choices: whether no choice of the free members from
+  /// `next` on can bring the state's W over the floor. Each of them either joins (the slot
+  /// gains its edge terms, less its deviation; the bound on the rest loses its price) or
+  /// waits, so the most is the relaxation's forced_increment over them.
+  bool below_floor(std::size_t next, std::uint64_t group, std::uint64_t waiting, const Layer& prior) {
+    std::uint64_t optional = 0;
+    for (std::size_t j = next; j < free_.size(); ++j) optional |= std::uint64_t{1} << free_[j];
+    const double most = prior.states()[from_].best_welfare + slot_welfare(group, nullptr) + tail_bound(waiting) +
+                        relaxation_->forced_increment(slot_, optional, counts_);
+    return most < floor_;
+  }
+
   bool choose(std::size_t next, std::uint64_t group, std::uint64_t waiting, const Layer& prior, Layer& after) {
     if (next == free_.size()) return settle(group, waiting, prior, after);
+    if (relaxation_ && free_.size() - next >= kBoundDepth && below_floor(next, group, waiting, prior)) return true;
     const int lane = free_[next];
     const std::uint64_t bit = std::uint64_t{1} << lane;
     // High in the tree of choices, a member left waiting that no later slot can satisfy
@@ -356,6 +408,7 @@ class FrontierProgram {
   }
 
   static constexpr std::size_t kPruneDepth = 6;
+  static constexpr std::size_t kBoundDepth = 2;
 
   /// Whether the member on `lane`, waiting past this slot with the group chosen so far,
   /// can no longer leave at a utility within the tolerance of the best it passed up (as
@@ -374,6 +427,10 @@ class FrontierProgram {
   bool settle(std::uint64_t group, std::uint64_t waiting, const Layer& prior, Layer& after) {
     if (watch_.count_node()) return false;
     const std::size_t t = static_cast<std::size_t>(slot_);
+    double potential = 0;
+    const double welfare = slot_welfare(group, &potential);
+    // Branch and bound: the cheapest test first.
+    if (relaxation_ && prior.states()[from_].best_welfare + welfare + tail_bound(waiting) < floor_) return true;
     // First every comparison with this slot, then (for the states that survive) the
     // numbers the later comparisons need.
     for (std::uint64_t p = sub_.in_window[t]; p != 0; p &= p - 1) {
@@ -412,18 +469,6 @@ class FrontierProgram {
     int j = 0;
     for (std::uint64_t c = after.carried(); c != 0; c &= c - 1)
       numbers_[static_cast<std::size_t>(j++)] = next_[static_cast<std::size_t>(std::countr_zero(c))];
-    double welfare = 0, potential = 0;
-    for (int e = 0; e < sub_.edge_count; ++e) {
-      const int n = counts_[static_cast<std::size_t>(e)];
-      if (n == 0) continue;
-      welfare += game_.welfare_term(n) * sub_.edge_lengths[static_cast<std::size_t>(e)];
-      potential += game_.potential_term(n) * sub_.edge_lengths[static_cast<std::size_t>(e)];
-    }
-    for (std::uint64_t g = group; g != 0; g &= g - 1) {
-      const double beta = sub_.deviation(static_cast<int>(member(std::countr_zero(g))), slot_);
-      welfare -= beta;
-      potential -= beta;
-    }
     const State& from = prior.states()[from_];
     bool fresh = false;
     State& to = after.find_or_add(waiting, numbers_.data(), fresh);
@@ -441,6 +486,56 @@ class FrontierProgram {
       to.worst_group = group;
     }
     return true;
+  }
+
+  /// Branch and bound looks for the best NE only: a state is dropped when another with the
+  /// same waiting members has W so far at least its own and asks no more of the rest (each
+  /// decided member's number at least its, each waiting one's at most): every way on from
+  /// it is a way on from the other, as good. Each state is held against the first
+  /// kDominanceChecks kept before it (best W first), which catches most: on the hub day's
+  /// 493-truck chain the last pass took 4.0 s against 5.9 s.
+  void drop_dominated(Layer& layer) {
+    std::vector<State>& states = layer.states();
+    std::vector<std::uint32_t> order(states.size());
+    for (std::size_t id = 0; id < order.size(); ++id) order[id] = static_cast<std::uint32_t>(id);
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      const State& x = states[a];
+      const State& y = states[b];
+      return x.waiting != y.waiting ? x.waiting < y.waiting : x.best_welfare > y.best_welfare;
+    });
+    const auto asks_no_more = [&](const State& a, const State& b) {
+      const double* x = layer.values_of(a);
+      const double* y = layer.values_of(b);
+      int j = 0;
+      for (std::uint64_t c = layer.carried(); c != 0; c &= c - 1, ++j) {
+        const bool waits = ((a.waiting >> std::countr_zero(c)) & 1) != 0;
+        if (waits ? x[j] > y[j] : x[j] < y[j]) return false;
+      }
+      return true;
+    };
+    std::vector<std::uint32_t> kept;
+    for (std::size_t at = 0; at < order.size(); ++at) {
+      State& s = states[order[at]];
+      if (at == 0 || states[order[at - 1]].waiting != s.waiting) kept.clear();
+      const std::size_t checks = std::min(kept.size(), kDominanceChecks);
+      bool dominated = false;
+      for (std::size_t k = 0; k < checks && !dominated; ++k) dominated = asks_no_more(states[kept[k]], s);
+      if (dominated) {
+        s.best_welfare = kDominated;
+      } else {
+        kept.push_back(order[at]);
+      }
+    }
+  }
+  static constexpr std::size_t kDominanceChecks = 64;
+  static constexpr double kDominated = -1e308;
+
+  /// What the members waiting after the current slot and those whose windows open later
+  /// can add to W from the next slot on, at most (lagrangian.hpp).
+  double tail_bound(std::uint64_t waiting) const {
+    const int next = slot_ + 1;
+    if (next >= sub_.slot_span()) return 0;
+    return relaxation_->bound(next, waiting | sub_.starts[static_cast<std::size_t>(next)]);
   }
 
   LocalEquilibrium trace(const State& end, bool best) const {
@@ -475,6 +570,8 @@ class FrontierProgram {
   std::uint64_t decided_ = 0;  // lanes of members that left before this slot
   std::uint32_t from_ = 0;
   int slot_ = 0;
+  SlotRelaxation<std::uint64_t>* relaxation_;  // branch and bound: the bound on what is left
+  double floor_;                               // and the W a state must be able to reach
 };
 
 }  // namespace
@@ -482,6 +579,37 @@ class FrontierProgram {
 bool count_equilibria(const Game& game, const Subgame& sub, StopWatch& watch, FrontierEquilibria& out) {
   FrontierProgram program(game, sub, watch);
   return program.run(out);
+}
+
+bool best_equilibrium(const Game& game, const Subgame& sub, double known, StopWatch& watch,
+                      std::optional<LocalEquilibrium>& out) {
+  std::vector<double> platoon_term(static_cast<std::size_t>(sub.size()) + 1, 0.0);
+  for (int n = 1; n <= sub.size(); ++n) platoon_term[static_cast<std::size_t>(n)] = game.welfare_term(n);
+  SlotRelaxation<std::uint64_t> relaxation(sub, platoon_term, watch);
+  // No profile is repaired from the relaxed solutions: the known NE is the target.
+  relaxation.optimise(known, kPriceIterations, [](const std::vector<int>&) { return -1e308; });
+  const double bound = relaxation.total_bound();
+  // The known NE's floor is held a little low, so that rounding in another order of
+  // summation never cuts the path of an NE as good as it.
+  const double lowest = known - 1e-9 * std::max(1.0, std::abs(known));
+  // Floors from just under the bound down to the known NE's: a pass that finds an NE has
+  // found the best (every NE above its floor was kept), and one with a high floor is
+  // quick, so the slack the last pass carries is at most twice what was needed (the hub
+  // day's chain of 493 trucks: the known NE 16.6 under the bound, its best NE 2.4).
+  FrontierProgram program(game, sub, watch, &relaxation);
+  for (double gap = kFirstGap * std::max(1.0, std::abs(bound));; gap *= kGapGrowth) {
+    const double floor = std::max(lowest, bound - gap);
+    program.set_floor(floor);
+    FrontierEquilibria found;
+    if (!program.run(found)) return false;
+    if (!found.count.is_zero()) {
+      out = found.best;
+      return true;
+    }
+    if (floor == lowest) break;
+  }
+  out.reset();
+  return true;
 }
 
 }  // namespace platoon

@@ -21,6 +21,7 @@
 #include "model/subgames.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/enumeration/enumerate.hpp"
+#include "solvers/enumeration/equilibrium_frontier.hpp"
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
 #include "solvers/exact/local_moves.hpp"
@@ -243,11 +244,16 @@ Profile expect_bounds_of_a_stopped_count(const Game& game, const Result& r) {
   const Result optimum = solve(game, "optimum", dp);
   EXPECT_EQ(optimum.status, Status::optimal);
   EXPECT_NEAR(sum.social_optimum, evaluate(game, optimum.profile).welfare, 1e-9 * sum.social_optimum);
-  EXPECT_TRUE(sum.price_of_stability_at_most && sum.price_of_anarchy_at_least);
-  if (sum.price_of_stability_at_most && sum.price_of_anarchy_at_least) {
-    EXPECT_NEAR(*sum.price_of_stability_at_most, sum.social_optimum / sum.best_welfare, 1e-9);
+  // PoS is exact where the best NE was proven (then there is no bound on it), a bound
+  // otherwise; PoA is a bound.
+  EXPECT_NE(sum.price_of_stability.has_value(), sum.price_of_stability_at_most.has_value());
+  EXPECT_EQ(sum.price_of_stability.has_value(), sum.best_proven);
+  const std::optional<double> pos = sum.best_proven ? sum.price_of_stability : sum.price_of_stability_at_most;
+  EXPECT_TRUE(pos && sum.price_of_anarchy_at_least);
+  if (pos && sum.price_of_anarchy_at_least) {
+    EXPECT_NEAR(*pos, sum.social_optimum / sum.best_welfare, 1e-9);
     EXPECT_NEAR(*sum.price_of_anarchy_at_least, sum.social_optimum / sum.worst_welfare, 1e-9);
-    EXPECT_GE(*sum.price_of_stability_at_most, 1 - 1e-12);
+    EXPECT_GE(*pos, 1 - 1e-12);
   }
   EXPECT_TRUE(improvements(game, r.profile).empty());
   EXPECT_TRUE(improvements(game, sum.worst).empty());
@@ -279,25 +285,43 @@ TEST(Exact, EnumerateGivesTheWideProgramTheTimeLeftUnderATimeLimit) {
   EXPECT_EQ(cell("pos_at_most"), format_number(*sum.price_of_stability_at_most));
 }
 
-TEST(Exact, EnumerateProvesTheOptimumBeforeCountingUnderATimeLimit) {
-  // A hub day: the count does not end in 15 s (its chain of 231 trucks takes minutes), W*
-  // takes under a second. Under a time limit W* comes first, so it is proven when the
-  // count stops, and best response from its profile bounds PoS closely (counted first,
-  // W* had no time left: unproven, PoS <= 1.85).
-  const Game game = testing::paper_game(1000, 86400, 1);
-  const Result r = enumerate_within(game, 15);
+TEST(Exact, EnumerateProvesTheOptimumAndTheBestEquilibriumBeforeCountingUnderATimeLimit) {
+  // A hub day (seed 2): the count does not end in 25 s (its chains of 455 and 340 trucks
+  // take far longer), W* takes under a second and the best NE of every sub-game, by
+  // branch and bound, about one (Release). Under a time limit both come first, so W* and
+  // PoS are exact when the count stops; PoA stays a bound.
+  const Game game = testing::paper_game(1000, 86400, 2);
+  const Result r = enumerate_within(game, 25);
   EXPECT_EQ(r.stop, StopReason::time_limit);
   const EquilibriumSummary& sum = *r.report_as<EquilibriumSummary>();
   expect_bounds_of_a_stopped_count(game, r);
-  ASSERT_TRUE(sum.price_of_stability_at_most && sum.price_of_anarchy_at_least);
-  EXPECT_LT(*sum.price_of_stability_at_most, 1.01);
+  EXPECT_TRUE(sum.best_proven);
+  ASSERT_TRUE(sum.price_of_stability && sum.price_of_anarchy_at_least);
+  EXPECT_LT(*sum.price_of_stability, 1.01);
+  // The best NE is at least as good as every stand-in, and what `enumerate` returns.
+  StopWatch unlimited(Limits{0, 0, 0}, nullptr);
+  Options dp;
+  dp.values.set("engine", std::string("dp"));
+  const Profile optimum = solve(game, "optimum", dp).profile;
+  for (const Profile* start : std::vector<const Profile*>{nullptr, &optimum}) {
+    const Profile ne = sweep_dynamics(game, Objective::utility, unlimited, start).profile;
+    EXPECT_GE(sum.best_welfare, evaluate(game, ne).welfare - 1e-9);
+  }
+  EXPECT_NEAR(evaluate(game, r.profile).welfare, sum.best_welfare, 1e-9);
   // The worst NE known is no better than best response from every vehicle's latest slot.
   Profile latest(static_cast<std::size_t>(game.vehicle_count()));
   for (int i = 0; i < game.vehicle_count(); ++i) latest[static_cast<std::size_t>(i)] = game.last_slot(i);
-  StopWatch unlimited(Limits{0, 0, 0}, nullptr);
   EXPECT_LE(sum.worst_welfare,
             evaluate(game, sweep_dynamics(game, Objective::utility, unlimited, &latest).profile).welfare + 1e-9);
   EXPECT_GT(*sum.price_of_anarchy_at_least, 1.1);
+  // A study's row has PoS and no bound on it.
+  const std::vector<std::string> columns = EquilibriumSummary::csv_columns();
+  const std::vector<std::string> cells = sum.csv_cells(game);
+  const auto cell = [&](const std::string& name) {
+    return cells[static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin())];
+  };
+  EXPECT_EQ(cell("pos"), format_number(*sum.price_of_stability));
+  EXPECT_EQ(cell("pos_at_most"), "");
 }
 
 TEST(Exact, EnumerateSaysWhenTheOptimumTookTheWholeTimeLimit) {
@@ -1290,6 +1314,109 @@ TEST(FrontierCount, ListingHandsASubgameWithMoreThanMaxListedToTheFrontier) {
     if (truth.equilibria.size() > 2) ++handed_over;
   }
   EXPECT_GE(handed_over, 20) << "too few games exercise the hand-over";
+}
+
+/// W of the members of `group` alone under `profile` (a sub-game's share of W).
+double group_welfare(const Game& game, const Profile& profile, const std::vector<int>& group) {
+  const Evaluation ev = evaluate(game, profile);
+  double welfare = 0;
+  for (int v : group) welfare += ev.utilities[static_cast<std::size_t>(v)];
+  return welfare;
+}
+
+TEST(FrontierBest, BranchAndBoundFindsBruteForcesBestEquilibriumOfEverySubgame) {
+  // From the worst NE's W (every pass of lowered floors runs), from the best NE's own and
+  // from above it (no NE reaches that): the best NE of each independent sub-game must be brute force's,
+  // and its slots, put into brute force's best NE, an NE. Random trees, non-monotone
+  // tables, asymmetric deviation costs and the paper's set-up.
+  Rng rng(4242);
+  std::vector<Game> games;
+  for (int g = 0; g < 150; ++g) games.push_back(small_game(rng));
+  for (double alpha : {200.0, 700.0})
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) games.push_back(testing::paper_game(7, alpha, seed));
+  int searched = 0;
+  for (std::size_t g = 0; g < games.size(); ++g) {
+    const Game& game = games[g];
+    const BruteForce truth = brute_force(game);
+    if (truth.equilibria.empty()) continue;
+    for (const std::vector<int>& group : independent_subgames(game)) {
+      double best = -1e308, worst = 1e308;
+      Profile best_profile;
+      for (const Profile& p : truth.equilibria) {
+        const double w = group_welfare(game, p, group);
+        if (w > best) {
+          best = w;
+          best_profile = p;
+        }
+        worst = std::min(worst, w);
+      }
+      const Subgame sub = make_subgame(game, group, true);
+      StopWatch watch(Limits{0, 0, 0}, nullptr);
+      std::optional<LocalEquilibrium> found;
+      ASSERT_TRUE(best_equilibrium(game, sub, worst, watch, found)) << "game " << g;
+      ASSERT_TRUE(found) << "an NE reaches the known one's W, game " << g;
+      EXPECT_NEAR(found->welfare, best, 1e-9) << "game " << g;
+      Profile p = best_profile;
+      for (std::size_t k = 0; k < group.size(); ++k) p[static_cast<std::size_t>(group[k])] = found->slots[k];
+      EXPECT_TRUE(truth.equilibria.count(p)) << "the best NE is an NE, game " << g;
+      EXPECT_NEAR(group_welfare(game, p, group), best, 1e-9) << "game " << g;
+      if (best > worst + 1e-6) ++searched;
+      // From the best NE's own W the search still ends there, and from above it finds none.
+      std::optional<LocalEquilibrium> again, none;
+      ASSERT_TRUE(best_equilibrium(game, sub, best, watch, again)) << "game " << g;
+      ASSERT_TRUE(again) << "game " << g;
+      EXPECT_NEAR(again->welfare, best, 1e-9) << "game " << g;
+      ASSERT_TRUE(best_equilibrium(game, sub, best + 1e-3, watch, none)) << "game " << g;
+      EXPECT_FALSE(none) << "no NE beats the best, game " << g;
+    }
+  }
+  EXPECT_GE(searched, 40) << "too few sub-games with two NE of different W";
+}
+
+TEST(FrontierBest, BranchAndBoundAgreesWithTheListingWhereManyMembersAreFreeAtOnce) {
+  // Dense windows: many waiting members with different thresholds at once, where states
+  // are dropped as dominated. From the worst NE's W, the best NE of the whole game (the
+  // sub-games' best added up) must be the full listing's.
+  Options listed;
+  listed.values.set("max-listed", std::int64_t{1000000});
+  for (const auto& [n, alpha, seed] : std::vector<std::tuple<int, double, std::uint64_t>>{
+           {10, 100, 1}, {10, 150, 2}, {11, 200, 3}, {11, 200, 4}, {12, 200, 2}, {14, 300, 1}, {14, 300, 2}}) {
+    const Game game = testing::paper_game(n, alpha, seed);
+    const Result all = solve(game, "enumerate", listed);
+    ASSERT_EQ(all.status, Status::optimal);
+    const EquilibriumSummary& sum = *all.report_as<EquilibriumSummary>();
+    double best = 0;
+    for (const std::vector<int>& group : independent_subgames(game)) {
+      const Subgame sub = make_subgame(game, group, true);
+      StopWatch watch(Limits{0, 0, 0}, nullptr);
+      std::optional<LocalEquilibrium> found;
+      ASSERT_TRUE(best_equilibrium(game, sub, group_welfare(game, sum.worst, group), watch, found));
+      ASSERT_TRUE(found);
+      best += found->welfare;
+    }
+    EXPECT_NEAR(best, sum.best_welfare, 1e-9) << "N = " << n << ", seed " << seed;
+  }
+}
+
+TEST(FrontierBest, BranchAndBoundAgreesWithTheCountOnADayOfFourHundredTrucks) {
+  // Chains of up to a hundred trucks, which brute force cannot reach and the count
+  // finishes: from the worst NE's W, the best must be the count's.
+  const Game game = testing::paper_game(400, 86400, 1);
+  const std::vector<SlotRange> windows = admissible_windows(game, Objective::utility);
+  int compared = 0;
+  for (const std::vector<int>& group : independent_subgames(game, windows)) {
+    if (group.size() < 20) continue;
+    const Subgame sub = make_subgame(game, group, true, windows_of(windows, group));
+    StopWatch watch(Limits{0, 0, 0}, nullptr);
+    FrontierEquilibria counted;
+    ASSERT_TRUE(count_equilibria(game, sub, watch, counted));
+    std::optional<LocalEquilibrium> found;
+    ASSERT_TRUE(best_equilibrium(game, sub, counted.worst.welfare, watch, found));
+    ASSERT_TRUE(found) << group.size() << " trucks";
+    EXPECT_NEAR(found->welfare, counted.best.welfare, 1e-9) << group.size() << " trucks";
+    ++compared;
+  }
+  EXPECT_GE(compared, 3);
 }
 
 /// A chain of `blocks` pairs, one sub-game: pair j (to v3 for even j, v4 for odd j) wants
