@@ -5,8 +5,9 @@ the number of trucks per day, from a study's runs.csv (e.g. bench/hub-day.json).
 usage: plot_hub.py OUTPUT_DIR [--png FILE]
 
 Per window width (a study of several widths gives each its group `window-W`, one panel
-each) and number of trucks N: PoA and PoS from the `enumerate` rows whose count is exact
-and whose W* is proven (PoA and PoS are empty otherwise), and W* / W of `best-response`
+each) and number of trucks N: PoA from the `enumerate` rows whose count is exact and
+whose W* is proven, PoS from those whose best NE and W* are proven (a stopped count may
+have proven its best NE first; both are empty otherwise), and W* / W of `best-response`
 where the `optimum` row of the same instance is proven. Where the count stopped, its
 bounds (PoA >= `poa_at_least`, PoS <= `pos_at_most`) are drawn apart, as hollow points
 with dashed lines, never mixed into the exact means; where W* is not proven, W / W of
@@ -68,11 +69,14 @@ def main():
         runs[(w, n)] += 1
         s = series[w]
         en = solvers.get("enumerate")
-        if en and en["poa"] and en["pos"]:
+        # A stopped count can still have proven the best NE: PoS exact, PoA a bound.
+        if en and en["poa"]:
             s["PoA (worst NE)"][n].append(float(en["poa"]))
-            s["PoS (best NE)"][n].append(float(en["pos"]))
-        elif en and en.get("poa_at_least") and en.get("pos_at_most"):
+        elif en and en.get("poa_at_least"):
             s["PoA at least (count stopped)"][n].append(float(en["poa_at_least"]))
+        if en and en["pos"]:
+            s["PoS (best NE)"][n].append(float(en["pos"]))
+        elif en and en.get("pos_at_most"):
             s["PoS at most (count stopped)"][n].append(float(en["pos_at_most"]))
         opt, brd = solvers.get("optimum"), solvers.get("best-response")
         if opt and brd and float(brd["welfare"]) > 0:

@@ -1331,6 +1331,7 @@ TEST(FrontierBest, BranchAndBoundFindsBruteForcesBestEquilibriumOfEverySubgame) 
   // tables, asymmetric deviation costs and the paper's set-up.
   Rng rng(4242);
   std::vector<Game> games;
+  games.reserve(156);
   for (int g = 0; g < 150; ++g) games.push_back(small_game(rng));
   for (double alpha : {200.0, 700.0})
     for (std::uint64_t seed = 1; seed <= 3; ++seed) games.push_back(testing::paper_game(7, alpha, seed));
