@@ -325,6 +325,14 @@ bool count_over_frontier(const Game& game, const std::vector<int>& group, const 
 /// 8-12 on the hub day's sub-games, 14-17 on N = 20 in alpha 1500).
 constexpr int kHandOverWidth = 12;
 
+/// W of the members of `group` alone in an evaluated profile: an independent sub-game's
+/// share of W (their utilities depend on no one else).
+double group_welfare(const Evaluation& ev, const std::vector<int>& group) {
+  double welfare = 0;
+  for (int v : group) welfare += ev.utilities[static_cast<std::size_t>(v)];
+  return welfare;
+}
+
 /// The share of the time left that branch and bound may take; the count gets the rest (and
 /// whatever branch and bound leaves). On the hub day (seed 1) it takes 6 s, the count's
 /// lower bound comes from the narrow sub-games in under a second, and no time limit lets
@@ -348,11 +356,7 @@ void prove_best_equilibria(const Game& game, const std::vector<std::vector<int>>
   for (const std::size_t g : order) {
     if (widths[g].width > kMaxFrontier) continue;
     double floor = -1e308;
-    for (const Evaluation& ev : known) {
-      double welfare = 0;
-      for (int v : groups[g]) welfare += ev.utilities[static_cast<std::size_t>(v)];
-      floor = std::max(floor, welfare);
-    }
+    for (const Evaluation& ev : known) floor = std::max(floor, group_welfare(ev, groups[g]));
     const Subgame sub = make_subgame(game, groups[g], true, group_windows[g]);
     std::optional<LocalEquilibrium> best;
     if (!best_equilibrium(game, sub, floor, share, best)) break;
@@ -572,15 +576,15 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
   // Under a time limit W* comes first: a count stopped by the limit would leave W* no time
   // (the hub day, 60 s: W* unproven, PoS <= 1.85), and W* is what every bound on PoA and
   // PoS divides. Its profile also starts the dynamics that stand in for stopped groups.
+  const bool exact = options.values.get_string("arithmetic") == "exact";
   std::optional<Maximum> optimum;
   if (watch.limits().time_seconds > 0)
-    optimum = maximise(game, ExactObjective::welfare, watch, nullptr,
-                       optimum_settings(true, options.values.get_string("arithmetic") == "exact"));
+    optimum = maximise(game, ExactObjective::welfare, watch, nullptr, optimum_settings(true, exact));
   // NE of best response stand in where a search stops: from s = t, and from W*'s profile
   // when it is known (the best NE is usually near it). Under a time limit they come first:
-  // they are the floor from which the large sub-games' best NE are proven before the
-  // count, so that PoS is exact even where the count stops (arithmetic exact needs every
-  // NE listed: not there).
+  // they are the floor from which every sub-game's best NE is proven before the count,
+  // so that PoS is exact even where the count stops (arithmetic exact needs every NE
+  // listed: not there).
   StopWatch unlimited(Limits{0, 0, 0}, nullptr);
   std::vector<Profile> known;
   const auto add_stand_ins = [&] {
@@ -588,7 +592,6 @@ Result solve_enumerate(const Game& game, const Options& options, const Hooks& ho
     known.push_back(sweep_dynamics(game, Objective::utility, unlimited).profile);
     if (optimum) known.push_back(sweep_dynamics(game, Objective::utility, unlimited, &optimum->profile).profile);
   };
-  const bool exact = options.values.get_string("arithmetic") == "exact";
   std::vector<Evaluation> floors;
   if (watch.limits().time_seconds > 0 && !exact) {
     add_stand_ins();
@@ -679,8 +682,7 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
     double best_welfare = set.count == 0 && !set.best_proven ? -1e308 : set.best.welfare;
     double worst_welfare = set.count == 0 ? 1e308 : set.worst.welfare;
     for (std::size_t j = 0; j < known_evaluations.size(); ++j) {
-      double welfare = 0;
-      for (int v : groups[g]) welfare += known_evaluations[j].utilities[static_cast<std::size_t>(v)];
+      const double welfare = group_welfare(known_evaluations[j], groups[g]);
       if (welfare > best_welfare || (best_from == nullptr && set.best.slots.empty())) {
         best_welfare = welfare;
         best_from = &known[j];

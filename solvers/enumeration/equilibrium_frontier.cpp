@@ -103,9 +103,10 @@ class Layer {
 
 class FrontierProgram {
  public:
-  /// With `relaxation`, the program is branch and bound under `floor` (best_equilibrium).
+  /// With `relaxation`, the program is branch and bound under a floor (set_floor,
+  /// best_equilibrium).
   FrontierProgram(const Game& game, const Subgame& sub, StopWatch& watch,
-                  SlotRelaxation<std::uint64_t>* relaxation = nullptr, double floor = -1e308)
+                  SlotRelaxation<std::uint64_t>* relaxation = nullptr)
       : game_(game),
         sub_(sub),
         watch_(watch),
@@ -113,8 +114,7 @@ class FrontierProgram {
         counts_(static_cast<std::size_t>(sub.edge_count), 0),
         numbers_(static_cast<std::size_t>(sub.width) + 1, 0.0),
         next_(static_cast<std::size_t>(sub.width) + 1, 0.0),
-        relaxation_(relaxation),
-        floor_(floor) {
+        relaxation_(relaxation) {
     std::size_t depth = 0;
     for (const auto& path : sub.paths) depth = std::max(depth, path.size());
     caps_.assign(depth, 0);
@@ -427,10 +427,14 @@ class FrontierProgram {
   bool settle(std::uint64_t group, std::uint64_t waiting, const Layer& prior, Layer& after) {
     if (watch_.count_node()) return false;
     const std::size_t t = static_cast<std::size_t>(slot_);
+    // Branch and bound: the cheapest test first. The count needs W only for the states
+    // that pass the comparisons, below.
     double potential = 0;
-    const double welfare = slot_welfare(group, &potential);
-    // Branch and bound: the cheapest test first.
-    if (relaxation_ && prior.states()[from_].best_welfare + welfare + tail_bound(waiting) < floor_) return true;
+    double welfare = 0;
+    if (relaxation_ != nullptr) {
+      welfare = slot_welfare(group, &potential);
+      if (prior.states()[from_].best_welfare + welfare + tail_bound(waiting) < floor_) return true;
+    }
     // First every comparison with this slot, then (for the states that survive) the
     // numbers the later comparisons need.
     for (std::uint64_t p = sub_.in_window[t]; p != 0; p &= p - 1) {
@@ -469,6 +473,7 @@ class FrontierProgram {
     int j = 0;
     for (std::uint64_t c = after.carried(); c != 0; c &= c - 1)
       numbers_[static_cast<std::size_t>(j++)] = next_[static_cast<std::size_t>(std::countr_zero(c))];
+    if (relaxation_ == nullptr) welfare = slot_welfare(group, &potential);
     const State& from = prior.states()[from_];
     bool fresh = false;
     State& to = after.find_or_add(waiting, numbers_.data(), fresh);
@@ -571,7 +576,7 @@ class FrontierProgram {
   std::uint32_t from_ = 0;
   int slot_ = 0;
   SlotRelaxation<std::uint64_t>* relaxation_;  // branch and bound: the bound on what is left
-  double floor_;                               // and the W a state must be able to reach
+  double floor_ = -1e308;                      // and the W a state must be able to reach
 };
 
 }  // namespace
@@ -594,8 +599,8 @@ bool best_equilibrium(const Game& game, const Subgame& sub, double known, StopWa
   const double lowest = known - 1e-9 * std::max(1.0, std::abs(known));
   // Floors from just under the bound down to the known NE's: a pass that finds an NE has
   // found the best (every NE above its floor was kept), and one with a high floor is
-  // quick, so the slack the last pass carries is at most twice what was needed (the hub
-  // day's chain of 493 trucks: the known NE 16.6 under the bound, its best NE 2.4).
+  // quick, so the slack the last pass carries is at most kGapGrowth times what was needed
+  // (the hub day's chain of 493 trucks: the known NE 16.6 under the bound, its best 7.7).
   FrontierProgram program(game, sub, watch, &relaxation);
   for (double gap = kFirstGap * std::max(1.0, std::abs(bound));; gap *= kGapGrowth) {
     const double floor = std::max(lowest, bound - gap);
