@@ -339,12 +339,58 @@ double group_welfare(const Evaluation& ev, const std::vector<int>& group) {
 /// the count finish the long chains.
 constexpr double kBestShare = 0.75;
 
+/// Under a time limit, the most of the time left one sub-game may take in the first round
+/// of in_rounds.
+constexpr double kRoundShare = 0.25;
+
+/// How a search of one sub-game under a stop watch ended.
+enum class Searched { finished, stopped, fatal };
+
+/// Runs `search(g, w)` on the sub-games of `order` under the stop watch `w`, which may
+/// stop it (`stopped`); `fatal` ends every search at once. Without a time limit each runs
+/// under `watch` until the first is stopped. With one, a first round gives each at most
+/// kRoundShare of the time left under its own watch, so that a sub-game that cannot finish
+/// does not keep the ones after it from being searched (the hub day, seed 3: the count
+/// stopped in its first wide chain with a lower bound of 1); those it stopped are searched
+/// again, in the same order, with all the time left. When a limit other than a first
+/// round's own time stops a search, `stopped` is marked with it and the rest are not
+/// searched; a `fatal` search marks it itself.
+template <class Search>
+void in_rounds(const std::vector<std::size_t>& order, StopWatch& watch, const std::atomic<bool>* cancel,
+               Result& stopped, Search search) {
+  const auto stop = [&](const StopWatch& why) { mark_stopped(stopped, why); };
+  std::vector<std::size_t> again;
+  for (const std::size_t g : order) {
+    if (watch.limits().time_seconds <= 0) {
+      const Searched how = search(g, watch);
+      if (how == Searched::stopped) stop(watch);
+      if (how != Searched::finished) return;
+      continue;
+    }
+    const double left = std::max(watch.limits().time_seconds - watch.seconds(), 1e-3);
+    const std::int64_t nodes_left =
+        watch.limits().nodes > 0 ? std::max<std::int64_t>(1, watch.limits().nodes - watch.nodes()) : 0;
+    StopWatch own(Limits{kRoundShare * left, nodes_left, watch.limits().memory_bytes}, cancel);
+    const Searched how = search(g, own);
+    watch.add_nodes(own.nodes());
+    if (how == Searched::fatal) return;
+    if (how == Searched::finished) continue;
+    if (watch.should_stop()) return stop(watch);
+    if (own.reason() != StopReason::time_limit) return stop(own);
+    again.push_back(g);
+  }
+  for (const std::size_t g : again) {
+    const Searched how = search(g, watch);
+    if (how == Searched::stopped) stop(watch);
+    if (how != Searched::finished) return;
+  }
+}
+
 /// The best NE of every sub-game whose frontier the count takes, narrow first, by branch
 /// and bound from the best of the `known` NE's restrictions (best_equilibrium), into
-/// sets[g] with best_proven, within kBestShare of the time left. Every sub-game, not only
-/// the long chains: the count stops at the first it cannot finish and never reaches those
-/// after it (the hub day, seeds 1-3: the phase takes 6.1 / 1.1 / 3.1 s with every
-/// sub-game, the same as with the 40 vehicles or more alone).
+/// sets[g] with best_proven, within kBestShare of the time left. Not in rounds
+/// (in_rounds): on the hub day, seed 1, the 493-truck chain needs 5.7 s of the 7.5 s, and
+/// a first round's quarter of it only spends what it then lacks.
 void prove_best_equilibria(const Game& game, const std::vector<std::vector<int>>& groups,
                            const std::vector<std::vector<SlotRange>>& group_windows,
                            const std::vector<FrontierWidth>& widths, const std::vector<std::size_t>& order,
@@ -366,10 +412,11 @@ void prove_best_equilibria(const Game& game, const std::vector<std::vector<int>>
   watch.add_nodes(share.nodes());
 }
 
-/// Every sub-game searched as far as the limits allow; `stopped` tells whether one was cut.
-/// A listed sub-game with more than max_listed NE is counted over the frontier instead
-/// when its frontier is narrow (kHandOverWidth). Vehicle i searches windows[i] only. With
-/// `known` NE every sub-game's best NE is proven first (prove_best_equilibria).
+/// Every sub-game searched as far as the limits allow (in rounds under a time limit,
+/// in_rounds); `result` says whether one was cut. A listed sub-game with more than
+/// max_listed NE is counted over the frontier instead when its frontier is narrow
+/// (kHandOverWidth). Vehicle i searches windows[i] only. With `known` NE every sub-game's
+/// best NE is proven first (prove_best_equilibria).
 std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::vector<int>>& groups,
                                       const std::vector<SlotRange>& windows, StopWatch& watch, std::size_t max_listed,
                                       std::int64_t count_from, const std::vector<Evaluation>& known,
@@ -389,43 +436,46 @@ std::vector<LocalSet> search_subgames(const Game& game, const std::vector<std::v
     return std::pair(widths[a].width, groups[a].size()) < std::pair(widths[b].width, groups[b].size());
   });
   if (!known.empty()) prove_best_equilibria(game, groups, group_windows, widths, order, known, watch, cancel, sets);
-  for (std::size_t at = 0; at < order.size() && result.stop == StopReason::none; ++at) {
-    const std::size_t g = order[at];
-    // A stopped search's best is only what it saw: the proven one stays.
-    const LocalEquilibrium proven = sets[g].best;
-    const auto keep_proven = [&] {
-      if (sets[g].best_proven && proven.welfare > sets[g].best.welfare) sets[g].best = proven;
-    };
+  // A stopped search's best is only what it saw: the proven one stays. A search that
+  // starts again (the second round) starts from what was proven.
+  const std::vector<LocalSet> proven = sets;
+  const auto keep_proven = [&](std::size_t g) {
+    if (sets[g].best_proven && proven[g].best.welfare > sets[g].best.welfare) sets[g].best = proven[g].best;
+  };
+  const auto search = [&](std::size_t g, StopWatch& w) {
+    LocalSet set = proven[g];
+    bool done = false;
     if (static_cast<std::int64_t>(groups[g].size()) >= count_from ||
         static_cast<int>(groups[g].size()) > kMaxSubgameVehicles) {
       if (widths[g].width > kMaxFrontier) {
         result.stop = StopReason::size_cap;
         result.message = frontier_message(game, groups[g].size(), widths[g]);
-        break;
+        return Searched::fatal;
       }
-      if (!count_over_frontier(game, groups[g], group_windows[g], watch, max_listed, sets[g])) {
-        mark_stopped(result, watch);
-        keep_proven();
-        break;
-      }
-      continue;
+      done = count_over_frontier(game, groups[g], group_windows[g], w, max_listed, set);
+    } else {
+      const Subgame sub = make_subgame(game, groups[g], false, group_windows[g]);
+      // Past the list a narrow frontier counts far faster than the listing, leaf by leaf
+      // (the hub day's 400 trucks: 1.2 s against 64 s); a wide one can be far slower
+      // (N = 20 in alpha 1500, seed 6, width 17: 20 s against 1 s).
+      const bool hand_over = widths[g].width <= kHandOverWidth;
+      SubgameSearch listing(game, sub, w, max_listed, /*count_past_list=*/!hand_over);
+      done = listing.run(set) ||
+             (listing.overflowed() && count_over_frontier(game, groups[g], group_windows[g], w, max_listed, set));
     }
-    const Subgame sub = make_subgame(game, groups[g], false, group_windows[g]);
-    // Past the list a narrow frontier counts far faster than the listing, leaf by leaf
-    // (the hub day's 400 trucks: 1.2 s against 64 s); a wide one can be far slower
-    // (N = 20 in alpha 1500, seed 6, width 17: 20 s against 1 s).
-    const bool hand_over = widths[g].width <= kHandOverWidth;
-    SubgameSearch search(game, sub, watch, max_listed, /*count_past_list=*/!hand_over);
-    if (search.run(sets[g])) continue;
-    if (!search.overflowed()) {
-      mark_stopped(result, watch);
-      keep_proven();
-    } else if (!count_over_frontier(game, groups[g], group_windows[g], watch, max_listed, sets[g])) {
-      mark_stopped(result, watch);
-      keep_proven();
-      break;
+    // A stopped search saw part of the sub-game: of two tries the one that saw more stays
+    // (the second round may have less time than the first had), with the best and the
+    // worst NE either saw.
+    if (!done && set.count < sets[g].count) {
+      if (set.best.welfare > sets[g].best.welfare) sets[g].best = std::move(set.best);
+      if (set.worst.welfare < sets[g].worst.welfare) sets[g].worst = std::move(set.worst);
+    } else {
+      sets[g] = std::move(set);
     }
-  }
+    keep_proven(g);
+    return done ? Searched::finished : Searched::stopped;
+  };
+  in_rounds(order, watch, cancel, result, search);
   return sets;
 }
 

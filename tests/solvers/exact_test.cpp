@@ -314,6 +314,11 @@ TEST(Exact, EnumerateProvesTheOptimumAndTheBestEquilibriumBeforeCountingUnderATi
   EXPECT_LE(sum.worst_welfare,
             evaluate(game, sweep_dynamics(game, Objective::utility, unlimited, &latest).profile).welfare + 1e-9);
   EXPECT_GT(*sum.price_of_anarchy_at_least, 1.1);
+  // The count in rounds: a chain it cannot finish takes at most a quarter of the time left
+  // at first, so the sub-games after it are counted too (Release: 1.6e12 at 3 s; stopping
+  // at the first chain it could not finish gave 3.1e6 at 25 s).
+  EXPECT_FALSE(sum.complete);
+  EXPECT_GT(sum.count, 1e9);
   // A study's row has PoS and no bound on it.
   const std::vector<std::string> columns = EquilibriumSummary::csv_columns();
   const std::vector<std::string> cells = sum.csv_cells(game);
