@@ -1425,6 +1425,34 @@ TEST(FrontierBest, BranchAndBoundAgreesWithTheCountOnADayOfFourHundredTrucks) {
   EXPECT_GE(compared, 3);
 }
 
+TEST(FrontierBest, BranchAndBoundKeepsTheStatesDominanceMustNotDrop) {
+  // Days where dropping dominated states decides the answer: a state is dropped only for
+  // one that asks no more of every member still to come (a decided member's number at
+  // least its, a waiting one's at most). Found among 360 paper games of 16-60 trucks by
+  // turning one direction: with the waiting members' reversed, branch and bound misses
+  // the best NE of three of these days (by 0.8-0.9 $), with the decided members' the
+  // fourth (by 0.017 $). Each sub-game's best against the count's.
+  int compared = 0;
+  for (const auto& [n, alpha, seed] : std::vector<std::tuple<int, double, std::uint64_t>>{
+           {24, 5000, 12}, {30, 2400, 7}, {30, 5000, 4}, {24, 2400, 7}}) {
+    const Game game = testing::paper_game(n, alpha, seed);
+    const std::vector<SlotRange> windows = admissible_windows(game, Objective::utility);
+    for (const std::vector<int>& group : independent_subgames(game, windows)) {
+      if (group.size() < 5) continue;
+      const Subgame sub = make_subgame(game, group, true, windows_of(windows, group));
+      StopWatch watch(Limits{0, 0, 0}, nullptr);
+      FrontierEquilibria counted;
+      ASSERT_TRUE(count_equilibria(game, sub, watch, counted));
+      std::optional<LocalEquilibrium> found;
+      ASSERT_TRUE(best_equilibrium(game, sub, counted.worst.welfare, watch, found));
+      ASSERT_TRUE(found) << "N = " << n << ", seed " << seed;
+      EXPECT_NEAR(found->welfare, counted.best.welfare, 1e-9) << "N = " << n << ", seed " << seed;
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 4);
+}
+
 /// A chain of `blocks` pairs, one sub-game: pair j (to v3 for even j, v4 for odd j) wants
 /// slots j T and j T + 60; the first truck's window is its slot and its partner's, the
 /// second's reaches the next pair's first slot, which chains the pairs. Pairs to different
