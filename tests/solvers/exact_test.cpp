@@ -1404,14 +1404,12 @@ TEST(FrontierBest, BranchAndBoundAgreesWithTheListingWhereManyMembersAreFreeAtOn
   }
 }
 
-TEST(FrontierBest, BranchAndBoundAgreesWithTheCountOnADayOfFourHundredTrucks) {
-  // Chains of up to a hundred trucks, which brute force cannot reach and the count
-  // finishes: from the worst NE's W, the best must be the count's.
-  const Game game = testing::paper_game(400, 86400, 1);
+/// Branch and bound from the count's worst NE against the count's best on every sub-game
+/// of at least `smallest` members, adding to `compared`.
+void expect_best_as_counted(const Game& game, std::size_t smallest, int& compared) {
   const std::vector<SlotRange> windows = admissible_windows(game, Objective::utility);
-  int compared = 0;
   for (const std::vector<int>& group : independent_subgames(game, windows)) {
-    if (group.size() < 20) continue;
+    if (group.size() < smallest) continue;
     const Subgame sub = make_subgame(game, group, true, windows_of(windows, group));
     StopWatch watch(Limits{0, 0, 0}, nullptr);
     FrontierEquilibria counted;
@@ -1422,6 +1420,13 @@ TEST(FrontierBest, BranchAndBoundAgreesWithTheCountOnADayOfFourHundredTrucks) {
     EXPECT_NEAR(found->welfare, counted.best.welfare, 1e-9) << group.size() << " trucks";
     ++compared;
   }
+}
+
+TEST(FrontierBest, BranchAndBoundAgreesWithTheCountOnADayOfFourHundredTrucks) {
+  // Chains of up to a hundred trucks, which brute force cannot reach and the count
+  // finishes: from the worst NE's W, the best must be the count's.
+  int compared = 0;
+  expect_best_as_counted(testing::paper_game(400, 86400, 1), 20, compared);
   EXPECT_GE(compared, 3);
 }
 
@@ -1435,20 +1440,8 @@ TEST(FrontierBest, BranchAndBoundKeepsTheStatesDominanceMustNotDrop) {
   int compared = 0;
   for (const auto& [n, alpha, seed] : std::vector<std::tuple<int, double, std::uint64_t>>{
            {24, 5000, 12}, {30, 2400, 7}, {30, 5000, 4}, {24, 2400, 7}}) {
-    const Game game = testing::paper_game(n, alpha, seed);
-    const std::vector<SlotRange> windows = admissible_windows(game, Objective::utility);
-    for (const std::vector<int>& group : independent_subgames(game, windows)) {
-      if (group.size() < 5) continue;
-      const Subgame sub = make_subgame(game, group, true, windows_of(windows, group));
-      StopWatch watch(Limits{0, 0, 0}, nullptr);
-      FrontierEquilibria counted;
-      ASSERT_TRUE(count_equilibria(game, sub, watch, counted));
-      std::optional<LocalEquilibrium> found;
-      ASSERT_TRUE(best_equilibrium(game, sub, counted.worst.welfare, watch, found));
-      ASSERT_TRUE(found) << "N = " << n << ", seed " << seed;
-      EXPECT_NEAR(found->welfare, counted.best.welfare, 1e-9) << "N = " << n << ", seed " << seed;
-      ++compared;
-    }
+    SCOPED_TRACE("N = " + std::to_string(n) + ", seed " + std::to_string(seed));
+    expect_best_as_counted(testing::paper_game(n, alpha, seed), 5, compared);
   }
   EXPECT_GE(compared, 4);
 }
