@@ -359,14 +359,11 @@ template <class Search>
 void in_rounds(const std::vector<std::size_t>& order, StopWatch& watch, const std::atomic<bool>* cancel,
                Result& stopped, Search search) {
   const auto stop = [&](const StopWatch& why) { mark_stopped(stopped, why); };
-  std::vector<std::size_t> again;
-  for (const std::size_t g : order) {
-    if (watch.limits().time_seconds <= 0) {
-      const Searched how = search(g, watch);
-      if (how == Searched::stopped) stop(watch);
-      if (how != Searched::finished) return;
-      continue;
-    }
+  // Without a time limit there is no first round: every sub-game goes to the last loop.
+  const bool timed = watch.limits().time_seconds > 0;
+  std::vector<std::size_t> again = timed ? std::vector<std::size_t>{} : order;
+  for (std::size_t at = 0; timed && at < order.size(); ++at) {
+    const std::size_t g = order[at];
     const double left = std::max(watch.limits().time_seconds - watch.seconds(), 1e-3);
     const std::int64_t nodes_left =
         watch.limits().nodes > 0 ? std::max<std::int64_t>(1, watch.limits().nodes - watch.nodes()) : 0;
