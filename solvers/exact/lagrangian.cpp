@@ -45,25 +45,26 @@ SlotRelaxation<Mask>::SlotRelaxation(const BasicSubgame<Mask>& sub, const std::v
 
 template <class Mask>
 void SlotRelaxation<Mask>::gather(int t, Mask allowed) {
-  for (std::vector<int>& own : own_order_) own.clear();
+  for (auto& own : own_order_) own.clear();
   // After the steps the prices are fixed, so each slot's members are sorted once.
-  const bool sorted = !by_cost_.empty();
-  for (int m : sorted ? std::span<const int>(by_cost_[static_cast<std::size_t>(t)]) : sub_.present(t)) {
-    if (has_lane(allowed, sub_.lane[static_cast<std::size_t>(m)]))
-      own_order_[static_cast<std::size_t>(end_edge_[static_cast<std::size_t>(m)])].push_back(m);
+  sorted_ = !by_cost_.empty();
+  for (int m : sorted_ ? std::span<const int>(by_cost_[static_cast<std::size_t>(t)]) : sub_.present(t)) {
+    const std::size_t k = static_cast<std::size_t>(m);
+    if (has_lane(allowed, sub_.lane[k]))
+      own_order_[static_cast<std::size_t>(end_edge_[k])].emplace_back(sub_.deviation(m, t) + prices_[k], m);
   }
 }
 
 template <class Mask>
-void SlotRelaxation<Mask>::solve_edge(int e, int t, bool record) {
+void SlotRelaxation<Mask>::solve_edge(int e, bool record) {
   const std::size_t at = static_cast<std::size_t>(e);
-  std::vector<int>& own = own_order_[at];
-  const auto cost = [&](int m) { return sub_.deviation(m, t) + prices_[static_cast<std::size_t>(m)]; };
-  if (by_cost_.empty()) std::sort(own.begin(), own.end(), [&](int a, int b) { return cost(a) < cost(b); });
+  std::vector<std::pair<double, int>>& own = own_order_[at];
+  // By cost, ties by member: the costs were taken once by gather.
+  if (!sorted_) std::sort(own.begin(), own.end());
   // The buffers are kept between calls: this runs millions of times inside the choices.
   std::vector<double>& current = current_;
   current.assign(own.size() + 1, 0.0);
-  for (std::size_t j = 0; j < own.size(); ++j) current[j + 1] = current[j] - cost(own[j]);
+  for (std::size_t j = 0; j < own.size(); ++j) current[j + 1] = current[j] - own[j].first;
   if (record) split_[at].resize(children_[at].size());
   for (std::size_t c = 0; c < children_[at].size(); ++c) {
     const std::vector<double>& child = best_[static_cast<std::size_t>(children_[at][c])];
@@ -107,7 +108,7 @@ void SlotRelaxation<Mask>::take(int e, int count, Mask& chosen) const {
       n -= from_child;
     }
     for (int j = 0; j < n; ++j)
-      chosen |= lane_bit<Mask>(sub_.lane[static_cast<std::size_t>(own_order_[at][static_cast<std::size_t>(j)])]);
+      chosen |= lane_bit<Mask>(sub_.lane[static_cast<std::size_t>(own_order_[at][static_cast<std::size_t>(j)].second)]);
   }
 }
 
@@ -115,8 +116,8 @@ template <class Mask>
 double SlotRelaxation<Mask>::solve_slot(int t, Mask& chosen) {
   // A parent's id is below its children's (ids follow the paths from the origin).
   gather(t, sub_.in_window[static_cast<std::size_t>(t)]);
-  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, t, true);
-  solve_edge(sub_.edge_count, t, true);
+  for (int e = sub_.edge_count - 1; e >= 0; --e) solve_edge(e, true);
+  solve_edge(sub_.edge_count, true);
   const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
   const auto best = std::max_element(top.begin(), top.end());
   chosen = Mask{};
@@ -173,7 +174,9 @@ void SlotRelaxation<Mask>::optimise(double target, int iterations,
     const auto cost = [&](int m) { return sub_.deviation(m, k) + prices_[static_cast<std::size_t>(m)]; };
     const auto present = sub_.present(k);
     by_cost_[t].assign(present.begin(), present.end());
-    std::sort(by_cost_[t].begin(), by_cost_[t].end(), [&](int a, int b) { return cost(a) < cost(b); });
+    // Ties by member, as solve_edge sorts during the steps.
+    std::sort(by_cost_[t].begin(), by_cost_[t].end(),
+              [&](int a, int b) { return cost(a) < cost(b) || (cost(a) == cost(b) && a < b); });
   }
   // The members not yet on a lane at slot t are by_start's tail: their prices, summed.
   double later = 0;
@@ -191,12 +194,12 @@ double SlotRelaxation<Mask>::forced_increment(int t, Mask optional, const std::v
   gather(t, optional);
   for (int e = sub_.edge_count - 1; e >= 0; --e) {
     if (any(sub_.users_at(t, e) & optional)) {
-      solve_edge(e, t, false);
+      solve_edge(e, false);
     } else {
       best_[static_cast<std::size_t>(e)].assign(1, 0.0);
     }
   }
-  solve_edge(sub_.edge_count, t, false);
+  solve_edge(sub_.edge_count, false);
   offsets_ = nullptr;
   const std::vector<double>& top = best_[static_cast<std::size_t>(sub_.edge_count)];
   return *std::max_element(top.begin(), top.end());

@@ -9,6 +9,7 @@
 /// lambda that makes the bound tight.
 
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "model/subgames.hpp"
@@ -54,7 +55,7 @@ class SlotRelaxation {
   void gather(int t, Mask allowed);
   /// Best value of each number of gathered members taken in the subtree of local edge e;
   /// `record`: also how many each child gives (for take).
-  void solve_edge(int e, int t, bool record);
+  void solve_edge(int e, bool record);
   void take(int e, int count, Mask& chosen) const;
 
   const BasicSubgame<Mask>& sub_;
@@ -75,7 +76,10 @@ class SlotRelaxation {
 
   // Per edge: best value by count; per edge and child: how many that child gives, by count.
   std::vector<std::vector<double>> best_;
-  std::vector<std::vector<int>> own_order_;  // per edge, the gathered members ending there, cheapest first
+  // Per edge, the gathered members ending there with their costs (deviation and price),
+  // cheapest first once solve_edge has sorted them.
+  std::vector<std::vector<std::pair<double, int>>> own_order_;
+  bool sorted_ = false;  // gather took the members in by_cost_'s order
   std::vector<std::vector<std::vector<int>>> split_;
   std::vector<double> current_, merged_;   // solve_edge's buffers
   std::vector<std::vector<int>> by_cost_;  // per slot index once the prices are final: its members, cheapest first
