@@ -539,9 +539,10 @@ class SubgameProgram {
     if (next == free_.size()) {
       if (watch_.count_node() || (node_budget_ > 0 && watch_.nodes() > node_budget_)) return false;
       const double value = base_ + group;
-      // Growing briefly holds the old table and the new one: ask before it grows.
-      // and a growth of millions of states takes long: not after the deadline.
-      if (layer_->full() && (watch_.would_exceed_memory(layer_->bytes_after_growth()) || watch_.should_stop()))
+      // Growing briefly holds the old table and the new one: ask before it grows. A growth
+      // of millions of states takes seconds: not after the deadline, nor across it.
+      if (layer_->full() && (watch_.would_exceed_memory(layer_->bytes_after_growth()) || watch_.should_stop() ||
+                             watch_.would_exceed_time(layer_->seconds_to_grow())))
         return false;
       auto [reached, fresh] = layer_->try_emplace(waiting, Reached{value, origin_, chosen});
       // Ties keep the first transition found, so the result does not depend on the table.

@@ -25,6 +25,7 @@
 #include "solvers/exact/exact.hpp"
 #include "solvers/exact/lagrangian.hpp"
 #include "solvers/exact/local_moves.hpp"
+#include "solvers/exact/state_table.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/report_format.hpp"
 #include "tests/support.hpp"
@@ -1057,6 +1058,29 @@ TEST(Exact, TinyLimitsReportLimitReachedWithAValidProfile) {
   Options memory;
   memory.limits.memory_bytes = 1000;
   EXPECT_EQ(solve(game, "optimum", memory).status, Status::limit_reached);
+}
+
+TEST(Exact, StateTableKeepsEveryStateThroughItsGrowthsAndTimesThem) {
+  StateTable<std::uint64_t, double> table;
+  // Nothing measured yet: the first growths are not held back.
+  EXPECT_EQ(table.seconds_to_grow(), 0.0);
+  constexpr std::uint64_t kStates = 300000;
+  for (std::uint64_t k = 0; k < kStates; ++k) {
+    const auto [value, fresh] = table.try_emplace(k * 0x9E3779B97F4A7C15ULL, static_cast<double>(k));
+    EXPECT_TRUE(fresh);
+    EXPECT_EQ(*value, static_cast<double>(k));
+  }
+  EXPECT_EQ(table.size(), kStates);
+  for (std::uint64_t k = 0; k < kStates; k += 997) {
+    const double* value = table.find(k * 0x9E3779B97F4A7C15ULL);
+    ASSERT_NE(value, nullptr);
+    EXPECT_EQ(*value, static_cast<double>(k));
+  }
+  EXPECT_FALSE(table.try_emplace(0, -1.0).second);
+  EXPECT_EQ(table.find(1), nullptr);
+  // A table of hundreds of thousands of states took measurable time to grow, so the next
+  // growth, twice as large, is predicted to take some.
+  EXPECT_GT(table.seconds_to_grow(), 0.0);
 }
 
 TEST(Exact, CancelStopsEveryExactEngineWithItsBestSoFar) {
