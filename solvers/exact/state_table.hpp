@@ -30,8 +30,9 @@ class StateTable {
   /// Bytes the table holds after its next growth.
   std::size_t bytes_after_growth() const { return std::max<std::size_t>(16, 2 * entries_.size()) * sizeof(Entry); }
   /// Seconds the next growth should take: the last one's time per entry, at the next size
-  /// (0 before the first). A growth of millions of states takes seconds (8 million wide
-  /// states: 4.3 s, measured), so a search under a time limit asks before it starts one.
+  /// (0 before the first). A growth of millions of states takes seconds (from 8.4 million
+  /// wide entries, 6.3 million states: 4.3 s, measured), so a search under a time limit
+  /// asks before it starts one.
   double seconds_to_grow() const { return seconds_per_entry_ * static_cast<double>(2 * entries_.size()); }
 
   /// The value of `key`, inserted as `value` when new; `second` tells whether it was new.
