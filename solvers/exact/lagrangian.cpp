@@ -169,14 +169,14 @@ void SlotRelaxation<Mask>::optimise(double target, int iterations,
   // What is solved from now on (forced_increment) is solved at the best prices.
   prices_ = best_prices_;
   by_cost_.assign(span, {});
+  std::vector<std::pair<double, int>> ranked;
   for (std::size_t t = 0; t < span; ++t) {
     const int k = static_cast<int>(t);
-    const auto cost = [&](int m) { return sub_.deviation(m, k) + prices_[static_cast<std::size_t>(m)]; };
-    const auto present = sub_.present(k);
-    by_cost_[t].assign(present.begin(), present.end());
-    // Ties by member, as solve_edge sorts during the steps.
-    std::sort(by_cost_[t].begin(), by_cost_[t].end(),
-              [&](int a, int b) { return cost(a) < cost(b) || (cost(a) == cost(b) && a < b); });
+    ranked.clear();
+    for (int m : sub_.present(k)) ranked.emplace_back(sub_.deviation(m, k) + prices_[static_cast<std::size_t>(m)], m);
+    // The order solve_edge sorts in during the steps: by cost, ties by member.
+    std::sort(ranked.begin(), ranked.end());
+    for (const auto& [cost, m] : ranked) by_cost_[t].push_back(m);
   }
   // The members not yet on a lane at slot t are by_start's tail: their prices, summed.
   double later = 0;
