@@ -5,6 +5,8 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# The libraries are linked into the Python module (a shared object) as well as the command.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -190,6 +192,18 @@ target_link_libraries(platoon PRIVATE platoon_cli_lib)
 include(GNUInstallDirs)
 install(TARGETS platoon RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES study/plot_study.py study/plot_dynamics.py study/plot_search.py DESTINATION ${CMAKE_INSTALL_DATADIR}/platoon)
+
+# The Python module `import platoon` (python/): on when pybind11 and Python's headers are
+# found for the interpreter PLATOON_PYTHON (scripts/install-deps.sh installs them).
+set(PYBIND11_FINDPYTHON ON)
+set(Python_EXECUTABLE ${PLATOON_PYTHON})
+find_package(pybind11 2.6 CONFIG QUIET)
+option(PLATOON_WITH_PYTHON "Build the Python module (pybind11, NumPy)" ${pybind11_FOUND})
+if(PLATOON_WITH_PYTHON)
+  add_subdirectory(python)
+else()
+  message(STATUS "platoon: the Python module left out (PLATOON_WITH_PYTHON is OFF)")
+endif()
 
 if(PLATOON_FUZZ)
   add_executable(platoon_fuzz fuzz/fuzz_inputs.cpp)

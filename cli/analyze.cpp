@@ -72,21 +72,29 @@ std::string logit_text(const LogitDynamics& d) {
 
 }  // namespace
 
-int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostream& err,
-                         const std::atomic<bool>* cancel) {
-  const Game game(load_instance(args.file));
-  const Profile start = start_profile(game, args.start);
-  Limits limits;
-  limits.time_seconds = args.time_seconds;
-  limits.memory_bytes = static_cast<std::size_t>(args.memory_mib * 1024 * 1024);
+DynamicsAnalysis analyze_dynamics(const Game& game, const Profile& start, const AnalyzeArgs& args,
+                                  const std::atomic<bool>* cancel) {
+  if (args.rule != "best" && args.rule != "better" && args.rule != "logit") {
+    throw InvalidInput("rule", "expected best, better or logit, got \"" + args.rule + "\"");
+  }
+  if (args.method != "auto" && args.method != "lu" && args.method != "reversible") {
+    throw InvalidInput("method", "expected auto, lu or reversible, got \"" + args.method + "\"");
+  }
+  for (double beta : args.betas) {
+    if (!(beta >= 0) || beta > 1e6) throw InvalidInput("beta", "each beta must be in [0, 1e6], got " + format_number(beta));
+  }
+  if (args.max_states < 1 || args.max_states > 1'000'000'000) throw InvalidInput("max-states", "must be in [1, 1e9]");
+  if (args.max_profiles < 1 || args.max_profiles > 1'000'000'000) {
+    throw InvalidInput("max-profiles", "must be in [1, 1e9]");
+  }
+  const Limits limits = checked_limits(args.time_seconds, 0, args.memory_mib);
   StopWatch watch(limits, cancel);
 
-  nlohmann::ordered_json report;
+  DynamicsAnalysis analysis;
+  nlohmann::ordered_json& report = analysis.report;
   report["format"] = "platoon-dynamics/1";
   report["instance"] = game.instance().name;
   report["start"] = departures_json(game, start);
-  std::string text, csv_name, csv;
-  bool stopped = false;
   if (args.rule == "logit") {
     LogitSettings settings;
     settings.max_profiles = args.max_profiles;
@@ -95,10 +103,10 @@ int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostrea
                                                     : LogitMethod::automatic;
     const LogitDynamics d = logit_dynamics(game, start, args.betas, settings, watch);
     write_logit_dynamics(game, d, report);
-    text = logit_text(d);
-    csv_name = "logit.csv";
-    csv = logit_csv(d);
-    stopped = d.stop != StopReason::none;
+    analysis.text = logit_text(d);
+    analysis.csv_name = "logit.csv";
+    analysis.csv = logit_csv(d);
+    analysis.stopped = d.stop != StopReason::none;
   } else {
     const RevisionRule rule = args.rule == "better" ? RevisionRule::better : RevisionRule::best;
     std::string note;
@@ -108,23 +116,43 @@ int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostrea
     if (!note.empty()) report["potential_max_note"] = note;
     std::ostringstream t;
     EndDistributionReport(d).write_text(game, t);
-    text = t.str();
-    csv_name = "end_points.csv";
-    csv = end_points_csv(game, d);
-    stopped = !d.complete;
+    analysis.text = t.str();
+    analysis.csv_name = "end_points.csv";
+    analysis.csv = end_points_csv(game, d);
+    analysis.stopped = !d.complete;
   }
   report["seconds"] = watch.seconds();
-  const std::string json = report.dump(2) + "\n";
-  if (!args.output.empty()) {
-    make_output_directory(args.output);
-    write_atomically((fs::path(args.output) / "dynamics.json").string(), json);
-    write_atomically((fs::path(args.output) / csv_name).string(), csv);
-    if (args.plots) draw_plots(args.output, err, "plot_dynamics.py", "platoon analyze");
+  return analysis;
+}
+
+void write_dynamics_files(const DynamicsAnalysis& analysis, const std::string& dir, bool plots, std::ostream& err) {
+  make_output_directory(dir);
+  write_atomically((fs::path(dir) / "dynamics.json").string(), analysis.report.dump(2) + "\n");
+  write_atomically((fs::path(dir) / analysis.csv_name).string(), analysis.csv);
+  if (plots) draw_plots(dir, err, "plot_dynamics.py", "platoon analyze");
+}
+
+int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostream& err,
+                         const std::atomic<bool>* cancel) {
+  const Game game(load_instance(args.file));
+  const Profile start = start_profile(game, args.start);
+  DynamicsAnalysis analysis;
+  try {
+    analysis = analyze_dynamics(game, start, args, cancel);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput("--" + e.path(), e.reason());
   }
-  out << (args.format == "text" ? text : json);
-  return stopped ? 3 : 0;
+  if (!args.output.empty()) write_dynamics_files(analysis, args.output, args.plots, err);
+  out << (args.format == "text" ? analysis.text : analysis.report.dump(2) + "\n");
+  return analysis.stopped ? 3 : 0;
 }
 #else
+DynamicsAnalysis analyze_dynamics(const Game&, const Profile&, const AnalyzeArgs&, const std::atomic<bool>*) {
+  throw InvalidInput("analyze", "this build has no Markov chain analyses (PLATOON_WITH_SUITESPARSE is OFF)");
+}
+void write_dynamics_files(const DynamicsAnalysis&, const std::string&, bool, std::ostream&) {
+  throw InvalidInput("analyze", "this build has no Markov chain analyses (PLATOON_WITH_SUITESPARSE is OFF)");
+}
 int run_analyze_dynamics(const AnalyzeArgs&, std::ostream&, std::ostream&, const std::atomic<bool>*) {
   throw InvalidInput("analyze", "this build has no Markov chain analyses (PLATOON_WITH_SUITESPARSE is OFF)");
 }

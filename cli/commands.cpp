@@ -85,6 +85,7 @@ int run_generate(const GenerateArgs& args, std::ostream& out) {
   if (args.nodes_given && args.options.network == "paper") {
     throw InvalidInput("--nodes", "applies to --network random only (the paper's network has 13 nodes)");
   }
+  if (args.split_given && args.options.fleets == 0) throw InvalidInput("--fleet-split", "applies with --fleets K only");
   out << instance_to_json(generate_instance(args.options));
   return 0;
 }
@@ -114,23 +115,8 @@ int run_evaluate(const EvaluateArgs& args, std::ostream& out) {
   } catch (const InvalidInput& e) {
     throw InvalidInput(args.solution + ": " + e.path(), e.reason());
   }
-  const Evaluation ev = evaluate(game, profile);
-  nlohmann::ordered_json report;
-  report["format"] = "platoon-evaluation/1";
-  report["instance"] = game.instance().name;
-  const nlohmann::ordered_json figures = profile_to_json(game, profile, ev);
-  for (const auto& [key, value] : figures.items()) report[key] = value;
-  const std::vector<Improvement> better = improvements(game, profile);
-  report["equilibrium"] = better.empty();
-  nlohmann::ordered_json list = nlohmann::ordered_json::array();
-  for (const Improvement& imp : better) {
-    list.push_back({{"vehicle", game.vehicle(imp.vehicle).id},
-                    {"from", game.slot_time(profile[static_cast<std::size_t>(imp.vehicle)])},
-                    {"to", game.slot_time(imp.slot)},
-                    {"gain", imp.gain}});
-  }
-  report["improvements"] = std::move(list);
   if (args.format == "text") {
+    const std::vector<Improvement> better = improvements(game, profile);
     std::ostringstream text_out;
     text_out << std::fixed << "instance " << game.instance().name << ": " << game.vehicle_count() << " vehicles\n"
              << (better.empty() ? "an equilibrium: no vehicle gains more than 1e-9 $ by moving\n"
@@ -142,11 +128,11 @@ int run_evaluate(const EvaluateArgs& args, std::ostream& out) {
                << " s\n";
     }
     text_out << "\n";
-    profile_text(game, profile, ev, text_out);
+    profile_text(game, profile, evaluate(game, profile), text_out);
     out << text_out.str();
     return 0;
   }
-  out << report.dump(2) << "\n";
+  out << evaluation_to_json(game, profile).dump(2) << "\n";
   return 0;
 }
 

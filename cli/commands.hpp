@@ -3,6 +3,7 @@
 /// 3 limit reached) and writes its output only once it is complete.
 
 #include <atomic>
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@ namespace platoon::cli {
 struct GenerateArgs {
   GeneratorOptions options;
   bool nodes_given = false;  ///< --nodes was on the command line
+  bool split_given = false;  ///< --fleet-split was on the command line
 };
 int run_generate(const GenerateArgs& args, std::ostream& out);
 
@@ -93,6 +95,23 @@ struct AnalyzeArgs {
   bool plots = true;
   std::string format = "json";
 };
+/// What an analysis of the dynamics found: the `platoon-dynamics/1` report, its text, its
+/// CSV (end_points.csv or logit.csv) and whether a limit stopped it.
+struct DynamicsAnalysis {
+  nlohmann::ordered_json report;
+  std::string text;
+  std::string csv_name;
+  std::string csv;
+  bool stopped = false;
+};
+/// The analysis itself (args.file, start, output and format are not read): the command's
+/// and the Python module's. InvalidInput at `rule`, `method`, `beta`, `max-states`,
+/// `max-profiles`, `time-limit` or `memory-limit` for a bad setting.
+DynamicsAnalysis analyze_dynamics(const Game& game, const Profile& start, const AnalyzeArgs& args,
+                                  const std::atomic<bool>* cancel);
+/// dynamics.json, the CSV and (with `plots`) its plot, into `dir`.
+void write_dynamics_files(const DynamicsAnalysis& analysis, const std::string& dir, bool plots, std::ostream& err);
+
 /// `platoon analyze dynamics`: the dynamics as an exact Markov chain. Exit 3 when a limit
 /// (state count, memory, time) stopped it, with what was solved so far.
 int run_analyze_dynamics(const AnalyzeArgs& args, std::ostream& out, std::ostream& err,

@@ -20,7 +20,7 @@ using namespace platoon::cli;
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
 
-CLI::Validator seconds();
+CLI::Validator limit(const std::string& name);
 
 /// Every subcommand's arguments, filled by parsing.
 struct Arguments {
@@ -54,7 +54,19 @@ CLI::App* add_generate(CLI::App& app, GenerateArgs& gen) {
       ->check(CLI::Range(0.0, 1e9))
       ->capture_default_str();
   generate->add_option("--seed", gen.options.seed, "random seed")->capture_default_str();
-  generate->callback([generate, &gen] { gen.nodes_given = generate->count("--nodes") > 0; });
+  generate->add_option("--fleets", gen.options.fleets, "give the trucks to K fleet owners F1..FK (0: none)")
+      ->check(CLI::Range(0, 5'000'000))
+      ->capture_default_str();
+  generate
+      ->add_option("--fleet-split", gen.options.fleet_split,
+                   "with --fleets: uniform (each truck to an owner at random) or destination (each destination "
+                   "to an owner, its trucks with it), as a study's fleets.split")
+      ->check(CLI::IsMember({"uniform", "destination"}))
+      ->capture_default_str();
+  generate->callback([generate, &gen] {
+    gen.nodes_given = generate->count("--nodes") > 0;
+    gen.split_given = generate->count("--fleet-split") > 0;
+  });
   return generate;
 }
 
@@ -63,11 +75,11 @@ CLI::App* add_solve(CLI::App& app, SolveArgs& sol) {
   solve->add_option("file", sol.file, "instance file")->required();
   solve->add_option("--solver", sol.solver, "solver name (see `platoon solvers`)")->capture_default_str();
   solve->add_option("--time-limit", sol.options.limits.time_seconds, "wall-clock seconds; 0 for none")
-      ->check(seconds());
+      ->check(limit("time-limit"));
   solve->add_option("--node-limit", sol.options.limits.nodes, "search nodes (sweeps for the dynamics); 0 for none")
-      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 62));
+      ->check(limit("node-limit"));
   solve->add_option("--memory-limit", sol.memory_mib, "MiB of resident memory before a solver stops")
-      ->check(CLI::Range(1.0, 1e7))
+      ->check(limit("memory-limit"))
       ->capture_default_str();
   solve->add_flag("--trace", sol.options.trace, "record every move of the dynamics");
   solve->add_option("--format", sol.format, "json or text")
@@ -155,9 +167,9 @@ CLI::App* add_analyze(CLI::App& app, AnalyzeArgs& an) {
                    "large chains), auto (reversible, lu where detailed balance fails)")
       ->check(CLI::IsMember({"auto", "lu", "reversible"}))
       ->capture_default_str();
-  dynamics->add_option("--time-limit", an.time_seconds, "wall-clock seconds; 0 for none")->check(seconds());
+  dynamics->add_option("--time-limit", an.time_seconds, "wall-clock seconds; 0 for none")->check(limit("time-limit"));
   dynamics->add_option("--memory-limit", an.memory_mib, "MiB of resident memory, factorisations included")
-      ->check(CLI::Range(1.0, 1e7))
+      ->check(limit("memory-limit"))
       ->capture_default_str();
   dynamics->add_option("--output", an.output, "also write dynamics.json, the CSV and its plot into this directory");
   dynamics->add_flag("!--no-plots", an.plots, "with --output: skip the matplotlib plot");
@@ -188,18 +200,10 @@ std::optional<int> unknown_command(const CLI::App& app, int argc, char** argv) {
   return 2;
 }
 
-/// A non-negative number of seconds, with a message that says so.
-CLI::Validator seconds() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        char* end = nullptr;
-        const double x = std::strtod(text.c_str(), &end);
-        if (text.empty() || *end != '\0' || !(x >= 0) || x > 1e9) {
-          return "expected a number of seconds in [0, 1e9], got \"" + text + "\"";
-        }
-        return {};
-      },
-      "SECONDS");
+/// A shared limit (platoon::limit_problem), refused with the words the Python module uses.
+CLI::Validator limit(const std::string& name) {
+  return CLI::Validator([name](std::string& text) { return platoon::limit_problem(name, text); },
+                        name == "time-limit" ? "SECONDS" : name == "node-limit" ? "NODES" : "MiB");
 }
 
 /// Help, version and parse errors; nullopt when parsing succeeded and a command should run.

@@ -1,6 +1,7 @@
 #include "model/generator.hpp"
 
 #include <cmath>
+#include <map>
 #include <sstream>
 
 #include "model/errors.hpp"
@@ -35,9 +36,16 @@ std::string number_label(double x) {
 }  // namespace
 
 Instance generate_instance(const GeneratorOptions& o) {
-  if (o.vehicles < 1) throw InvalidInput("--vehicles", "must be at least 1");
-  if (!(o.alpha >= 0) || !std::isfinite(o.alpha)) throw InvalidInput("--alpha", "must be finite and >= 0");
-  if (!(o.window >= 0) || !std::isfinite(o.window)) throw InvalidInput("--window", "must be finite and >= 0");
+  if (o.vehicles < 1 || static_cast<std::size_t>(o.vehicles) > kMaxVehicles) {
+    throw InvalidInput("--vehicles", "must be in [1, " + std::to_string(kMaxVehicles) + "], got " +
+                                         std::to_string(o.vehicles));
+  }
+  if (!(o.alpha >= 0) || !(o.alpha <= 1e9)) throw InvalidInput("--alpha", "must be in [0, 1e9]");
+  if (!(o.window >= 0) || !(o.window <= 1e9)) throw InvalidInput("--window", "must be in [0, 1e9]");
+  if (o.network == "random" && o.nodes > 10'000'000) throw InvalidInput("--nodes", "must be at most 10000000");
+  if (o.fleets < 0 || static_cast<std::size_t>(o.fleets) > kMaxVehicles) {
+    throw InvalidInput("--fleets", "must be in [0, " + std::to_string(kMaxVehicles) + "]");
+  }
   Rng rng(o.seed);
   std::vector<RoadSegment> segments;
   if (o.network == "paper") {
@@ -75,7 +83,41 @@ Instance generate_instance(const GeneratorOptions& o) {
     v.latest = v.preferred + o.window;
     instance.vehicles.push_back(std::move(v));
   }
+  if (o.fleets > 0) assign_fleets(instance, o.fleets, o.fleet_split, o.fleet_shares, o.seed);
   return instance;
+}
+
+void assign_fleets(Instance& instance, int k, const std::string& split, const std::vector<double>& shares,
+                   std::uint64_t seed) {
+  if (k < 1) throw InvalidInput("--fleets", "must be at least 1");
+  if (split != "uniform" && split != "destination" && split != "shares") {
+    throw InvalidInput("--fleet-split", "expected uniform, destination or shares, got \"" + split + "\"");
+  }
+  if (split == "shares" && shares.size() != static_cast<std::size_t>(k)) {
+    throw InvalidInput("--fleet-split", "shares needs one share per owner");
+  }
+  Rng rng(seed * 1000003ULL + static_cast<std::uint64_t>(k) * 7919ULL + 17);
+  const auto name = [](std::uint64_t j) { return "F" + std::to_string(j + 1); };
+  if (split == "destination") {
+    std::map<int, std::string> owner;
+    for (Vehicle& v : instance.vehicles) {
+      auto [it, fresh] = owner.try_emplace(v.destination);
+      if (fresh) it->second = name(rng.below(static_cast<std::uint64_t>(k)));
+      v.fleet = it->second;
+    }
+  } else if (split == "shares") {
+    double total = 0;
+    for (double share : shares) total += share;
+    for (Vehicle& v : instance.vehicles) {
+      double u = rng.uniform() * total;
+      std::size_t j = 0;
+      while (j + 1 < shares.size() && u >= shares[j]) u -= shares[j++];
+      v.fleet = name(j);
+    }
+  } else {
+    for (Vehicle& v : instance.vehicles) v.fleet = name(rng.below(static_cast<std::uint64_t>(k)));
+  }
+  instance.name += "-f" + std::to_string(k);
 }
 
 }  // namespace platoon

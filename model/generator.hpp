@@ -38,6 +38,11 @@ struct GeneratorOptions {
   double kt = 1.5e-2;
   double min_length = 5000;  ///< random trees: edge lengths U(min, max) metres
   double max_length = 50000;
+  /// Fleet owners "F1".."Fk" for the drawn trucks (0: none, every truck its own player),
+  /// given by assign_fleets with `fleet_split` and `fleet_shares`, as a study's `fleets`.
+  int fleets = 0;
+  std::string fleet_split = "uniform";  ///< "uniform", "destination" or "shares"
+  std::vector<double> fleet_shares;     ///< "shares": owner j's weight
 };
 
 /// The paper's road network (its figure of the network used for numerical results).
@@ -45,6 +50,15 @@ std::vector<RoadSegment> paper_road_segments();
 
 /// A random instance: destinations uniform on the non-origin nodes, preferred times
 /// U(0, alpha), windows of +-window. Random trees attach node k to a uniform earlier node.
+/// With options.fleets > 0 the trucks are then given to owners (assign_fleets).
 Instance generate_instance(const GeneratorOptions& options);
+
+/// Gives the trucks of a generated draw to k owners "F1".."Fk": "uniform" (each truck to
+/// an owner at random), "destination" (each destination node to an owner at random, its
+/// trucks with it) or "shares" (truck to owner j with probability shares[j] / their sum).
+/// Its own random stream (the draw's seed and k), so the trucks are those of the draw
+/// without owners whatever k; the name gains "-fk". InvalidInput at `fleets`/`fleet-split`.
+void assign_fleets(Instance& instance, int k, const std::string& split, const std::vector<double>& shares,
+                   std::uint64_t seed);
 
 }  // namespace platoon

@@ -4,6 +4,7 @@
 #include <unordered_map>
 
 #include "model/errors.hpp"
+#include "model/game_state.hpp"
 #include "model/json_reader.hpp"
 #include "solvers/report_format.hpp"
 
@@ -82,6 +83,26 @@ Json solution_to_json(const Game& game, const std::string& solver, const Result&
     out["trace"] = std::move(trace);
   }
   return out;
+}
+
+Json evaluation_to_json(const Game& game, const Profile& profile) {
+  const Evaluation ev = evaluate(game, profile);
+  Json report;
+  report["format"] = "platoon-evaluation/1";
+  report["instance"] = game.instance().name;
+  const Json figures = profile_to_json(game, profile, ev);
+  for (const auto& [key, value] : figures.items()) report[key] = value;
+  const std::vector<Improvement> better = improvements(game, profile);
+  report["equilibrium"] = better.empty();
+  Json list = Json::array();
+  for (const Improvement& imp : better) {
+    list.push_back({{"vehicle", game.vehicle(imp.vehicle).id},
+                    {"from", game.slot_time(profile[static_cast<std::size_t>(imp.vehicle)])},
+                    {"to", game.slot_time(imp.slot)},
+                    {"gain", imp.gain}});
+  }
+  report["improvements"] = std::move(list);
+  return report;
 }
 
 Profile parse_solution_profile(const Game& game, const std::string& text) {

@@ -18,6 +18,10 @@ nlohmann::ordered_json profile_to_json(const Game& game, const Profile& profile,
 nlohmann::ordered_json solution_to_json(const Game& game, const std::string& solver, const Result& result,
                                         bool with_trace = false);
 
+/// `platoon evaluate`'s report (`platoon-evaluation/1`): every figure of `profile`, whether
+/// it is an NE and each vehicle's improving moves.
+nlohmann::ordered_json evaluation_to_json(const Game& game, const Profile& profile);
+
 /// The profile in a solution's `departures` (every vehicle, each at one of its slots).
 /// Throws InvalidInput naming the JSON path otherwise.
 Profile parse_solution_profile(const Game& game, const std::string& text);

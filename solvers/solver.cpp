@@ -1,10 +1,13 @@
 #include "solvers/solver.hpp"
 
+#include "model/errors.hpp"
 #include "model/number_text.hpp"
 
 #include <malloc.h>
 
 #include <charconv>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <stdexcept>
 
@@ -73,6 +76,39 @@ const OptionValue& OptionValues::at(const std::string& name) const {
   // The registry fills every default before a solve: a missing name is a bug.
   if (it == values_.end()) throw std::logic_error("solver option \"" + name + "\" was not resolved");
   return it->second;
+}
+
+std::string limit_problem(const std::string& name, const std::string& text) {
+  char* end = nullptr;
+  const double x = std::strtod(text.c_str(), &end);
+  const bool number = !text.empty() && *end == '\0';
+  if (name == "time-limit") {
+    if (!number || !(x >= 0) || x > 1e9) return "expected a number of seconds in [0, 1e9], got \"" + text + "\"";
+  } else if (name == "node-limit") {
+    if (!number || !(x >= 0) || x > 0x1p62 || x != std::floor(x)) {
+      return "expected a whole number of nodes in [0, 4611686018427387904], got \"" + text + "\"";
+    }
+  } else if (name == "memory-limit") {
+    if (!number || !(x >= 1) || x > 1e7) return "expected MiB of resident memory in [1, 1e7], got \"" + text + "\"";
+  } else {
+    throw std::logic_error("limit_problem: no limit called " + name);
+  }
+  return {};
+}
+
+Limits checked_limits(double time_seconds, double nodes, double memory_mib) {
+  const auto check = [](const char* name, double value) {
+    const std::string problem = limit_problem(name, shortest_text(value));
+    if (!problem.empty()) throw InvalidInput(name, problem);
+  };
+  check("time-limit", time_seconds);
+  check("node-limit", nodes);
+  check("memory-limit", memory_mib);
+  Limits limits;
+  limits.time_seconds = time_seconds;
+  limits.nodes = static_cast<std::int64_t>(nodes);
+  limits.memory_bytes = static_cast<std::size_t>(memory_mib * 1024 * 1024);
+  return limits;
 }
 
 std::size_t resident_bytes() {

@@ -40,6 +40,15 @@ struct Limits {
   std::size_t memory_bytes = std::size_t{4} << 30;  ///< the process's resident size, bytes
 };
 
+/// What is wrong with a limit as a user gives it ("" when nothing): `time-limit` in
+/// seconds in [0, 1e9], `node-limit` a whole count in [0, 2^62], `memory-limit` in MiB in
+/// [1, 1e7]. The command's flags and the Python module's arguments both ask this, so they
+/// refuse the same values with the same words.
+std::string limit_problem(const std::string& name, const std::string& text);
+/// The three limits as given (memory in MiB), checked by limit_problem: InvalidInput at
+/// `time-limit`, `node-limit` or `memory-limit` otherwise.
+Limits checked_limits(double time_seconds, double nodes, double memory_mib);
+
 /// The process's resident set size now, in bytes (0 where /proc is unreadable).
 std::size_t resident_bytes();
 

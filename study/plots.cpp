@@ -14,9 +14,8 @@ namespace {
 
 /// Where this program's binary is, or empty when the system does not say.
 fs::path program_directory() {
-  std::error_code error;
-  const fs::path self = fs::read_symlink("/proc/self/exe", error);
-  return error ? fs::path() : self.parent_path();
+  const std::string self = program_file();
+  return self.empty() ? fs::path() : fs::path(self).parent_path();
 }
 
 /// The plot script beside the program: installed (<bin>/../share/platoon) or in the build

@@ -97,34 +97,6 @@ struct InstanceSpec {
   double window = 500;  ///< the generated trucks' half-width, s
 };
 
-/// Gives the trucks of a generated draw to k owners "F1".."Fk" by the config's split. Its
-/// own random stream (the draw's seed and k), so the trucks are those of the draw without
-/// owners, whatever k.
-void assign_fleets(const StudyConfig& c, int k, std::uint64_t seed, Instance& instance) {
-  Rng rng(seed * 1000003ULL + static_cast<std::uint64_t>(k) * 7919ULL + 17);
-  const auto name = [](std::uint64_t j) { return "F" + std::to_string(j + 1); };
-  if (c.fleet_split == "destination") {
-    std::map<int, std::string> owner;
-    for (Vehicle& v : instance.vehicles) {
-      auto [it, fresh] = owner.try_emplace(v.destination);
-      if (fresh) it->second = name(rng.below(static_cast<std::uint64_t>(k)));
-      v.fleet = it->second;
-    }
-  } else if (c.fleet_split == "shares") {
-    double total = 0;
-    for (double share : c.fleet_shares) total += share;
-    for (Vehicle& v : instance.vehicles) {
-      double u = rng.uniform() * total;
-      std::size_t j = 0;
-      while (j + 1 < c.fleet_shares.size() && u >= c.fleet_shares[j]) u -= c.fleet_shares[j++];
-      v.fleet = name(j);
-    }
-  } else {
-    for (Vehicle& v : instance.vehicles) v.fleet = name(rng.below(static_cast<std::uint64_t>(k)));
-  }
-  instance.name += "-f" + std::to_string(k);
-}
-
 Instance make_instance(const StudyConfig& c, const InstanceSpec& spec) {
   if (!spec.file.empty()) return load_instance(spec.file);
   GeneratorOptions o;
@@ -138,7 +110,7 @@ Instance make_instance(const StudyConfig& c, const InstanceSpec& spec) {
   if (c.windows.size() > 1) instance.name += "-w" + number(spec.window);
   instance.saving = c.saving;
   instance.deviation = c.deviation;
-  if (spec.fleets > 0) assign_fleets(c, spec.fleets, spec.seed, instance);
+  if (spec.fleets > 0) assign_fleets(instance, spec.fleets, c.fleet_split, c.fleet_shares, spec.seed);
   check_magnitudes(instance);
   return instance;
 }
@@ -911,9 +883,25 @@ std::vector<std::string> csv_cells(const std::string& line) {
   return out;
 }
 
+namespace {
+std::string& program_file_override() {
+  static std::string path;
+  return path;
+}
+}  // namespace
+
+void set_program_file(const std::string& path) { program_file_override() = path; }
+
+std::string program_file() {
+  if (!program_file_override().empty()) return program_file_override();
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  return error ? std::string() : self.string();
+}
+
 const std::string& program_version() {
   static const std::string version = [] {
-    std::ifstream in("/proc/self/exe", std::ios::binary);
+    std::ifstream in(program_file(), std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     return bytes.empty() ? std::string("unknown") : hash_hex(bytes);
   }();

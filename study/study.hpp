@@ -157,6 +157,12 @@ bool draw_plots(const std::string& dir, std::ostream& err, const std::string& sc
 /// fewer than the machine has).
 int usable_cores();
 
+/// The file that is the running program, whose directory holds the plot scripts and whose
+/// bytes are its version: /proc/self/exe for the command. A library loaded into another
+/// program (the Python module) names its own file before any study runs.
+void set_program_file(const std::string& path);
+std::string program_file();
+
 /// What identifies the running program's build in runs.csv (`program`): a hash of its
 /// executable, so that any change of code gives rows a new provenance.
 const std::string& program_version();

@@ -16,3 +16,21 @@ target_compile_definitions(platoon_tests PRIVATE
   PLATOON_MPIEXEC="$<$<BOOL:${PLATOON_WITH_MPI}>:${MPIEXEC_EXECUTABLE}>")
 add_dependencies(platoon_tests platoon)
 gtest_discover_tests(platoon_tests DISCOVERY_TIMEOUT 60)
+
+# The Python module's tests (pytest, Debian's interpreter) against the command, and the
+# tutorials executed from a clean state: a notebook that breaks fails the build.
+if(TARGET _platoon)
+  add_dependencies(platoon_tests _platoon)  # `make test` builds what the tests import
+  set(python_test_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "PLATOON_BINARY=$<TARGET_FILE:platoon>"
+                      "PLATOON_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "MPLBACKEND=Agg")
+  add_test(NAME python.module
+           COMMAND ${PLATOON_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.module PROPERTIES ENVIRONMENT "${python_test_env}" TIMEOUT 900)
+  add_test(NAME python.tutorials
+           COMMAND ${CMAKE_COMMAND} -E env ${python_test_env}
+                   ${PLATOON_PYTHON} -m nbconvert --to notebook --execute --ExecutePreprocessor.timeout=600
+                   --output-dir ${CMAKE_BINARY_DIR}/tutorials ${PROJECT_SOURCE_DIR}/docs/tutorials/01-first-steps.ipynb
+                   ${PROJECT_SOURCE_DIR}/docs/tutorials/02-a-study-of-your-own.ipynb
+                   ${PROJECT_SOURCE_DIR}/docs/tutorials/03-fleets-dynamics-logit.ipynb)
+  set_tests_properties(python.tutorials PROPERTIES TIMEOUT 900)
+endif()
