@@ -4,7 +4,7 @@
 BUILD ?= build
 JOBS ?= 2
 
-.PHONY: deps configure build run example test bench limits distributed clean
+.PHONY: deps configure build run example test bench bench-python limits distributed clean
 
 deps:
 	bash scripts/install-deps.sh
@@ -36,6 +36,11 @@ bench: configure
 	cmake --build $(BUILD) -j$(JOBS) --target platoon_bench
 	$(BUILD)/bench/platoon_bench --benchmark_filter='BM_Solver' --benchmark_out=$(BUILD)/bench.json --benchmark_out_format=json
 	/usr/bin/python3 bench/plot_bench.py $(BUILD)/bench.json $(BUILD)/bench-runtime
+
+# The Python module's goals: calls against the command, fixed cost, enumerate and a study loop.
+bench-python: configure
+	cmake --build $(BUILD) -j$(JOBS) --target _platoon platoon platoon_bench
+	PYTHONPATH=$(BUILD)/python /usr/bin/python3 bench/python_bench.py --build $(BUILD)
 
 # Requested against actual stop time and peak memory per solver (README's limits table).
 limits: build

@@ -104,9 +104,8 @@ BENCHMARK(BM_IncrementalSpeedup)
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
-/// The exact work of the paper's study: all pure NE (with W*) and max Phi for N = 10,
-/// alpha 0..1500 step 100, 100 seeds each: 1,600 instances per iteration.
-void BM_PaperStudyExact(benchmark::State& state) {
+/// The paper's 1,600 draws at N = 10 (alpha 0..1500 step 100, seeds 1..100).
+std::vector<Game> paper_study_games() {
   std::vector<Game> games;
   for (int alpha = 0; alpha <= 1500; alpha += 100) {
     for (int seed = 1; seed <= 100; ++seed) {
@@ -117,6 +116,29 @@ void BM_PaperStudyExact(benchmark::State& state) {
       games.emplace_back(generate_instance(o));
     }
   }
+  return games;
+}
+
+/// `enumerate` alone on the paper's 1,600 draws: the same solves bench/python_bench.py makes
+/// from Python, so that the module's overhead is the difference.
+void BM_EnumeratePaperStudy(benchmark::State& state) {
+  const std::vector<Game> games = paper_study_games();
+  const SolverEntry* enumerate = find_solver("enumerate");
+  for (auto _ : state) {
+    for (const Game& game : games) {
+      const Result result = enumerate->solve(game, Options{}, Hooks{});
+      if (result.status != Status::optimal) state.SkipWithError("not solved");
+      benchmark::DoNotOptimize(result.profile.data());
+    }
+  }
+  state.counters["instances"] = static_cast<double>(games.size());
+}
+BENCHMARK(BM_EnumeratePaperStudy)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
+
+/// The exact work of the paper's study: all pure NE (with W*) and max Phi for N = 10,
+/// alpha 0..1500 step 100, 100 seeds each: 1,600 instances per iteration.
+void BM_PaperStudyExact(benchmark::State& state) {
+  const std::vector<Game> games = paper_study_games();
   const SolverEntry* enumerate = find_solver("enumerate");
   const SolverEntry* potential = find_solver("potential-max");
   double equilibria = 0;

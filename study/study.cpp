@@ -710,6 +710,7 @@ void solve_here(const Plan& plan, const StudyRun& run, RowTable& table, ItemQueu
   }
   const std::exception_ptr failure = threads.join();
   table.drain(outcome);
+  bar.update(table.written());  // the bar ends at what was done, not at the last wait's count
   bar.finish();
   if (failure) std::rethrow_exception(failure);
 }
@@ -773,6 +774,7 @@ void coordinate_ranks(const Plan& plan, const StudyRun& run, RowTable& table, It
   }
   const std::exception_ptr failure = threads.join();
   table.drain(outcome);
+  bar.update(table.written());  // the bar ends at what was done, not at the last wait's count
   bar.finish();
   if (failure) std::rethrow_exception(failure);
   if (!remote_failure.empty()) throw std::runtime_error(remote_failure);

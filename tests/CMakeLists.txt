@@ -22,7 +22,8 @@ gtest_discover_tests(platoon_tests DISCOVERY_TIMEOUT 60)
 if(TARGET _platoon)
   add_dependencies(platoon_tests _platoon)  # `make test` builds what the tests import
   set(python_test_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "PLATOON_BINARY=$<TARGET_FILE:platoon>"
-                      "PLATOON_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "MPLBACKEND=Agg")
+                      "PLATOON_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PLATOON_BUILD_DIR=${CMAKE_BINARY_DIR}"
+                      "MPLBACKEND=Agg")
   add_test(NAME python.module
            COMMAND ${PLATOON_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python.module PROPERTIES ENVIRONMENT "${python_test_env}" TIMEOUT 900)

@@ -459,3 +459,81 @@ def test_a_time_limit_stops_the_crowded_solve():
     result = platoon.solve(platoon.generate(**CROWDED), "enumerate", max_listed=0, time_limit=0.5)
     assert result.status == "limit-reached" and result.stop_reason == "time-limit"
     assert result.equilibrium_count_exact is False
+
+
+# ---------------------------------------------------------------------------------------
+# The worst-case search, progress, the stubs, the install
+
+
+def test_search_worst_is_the_commands(command, tmp_path):
+    config = {"format": "platoon-search/1", "name": "tiny", "vehicles": [2, 3], "seed": 1,
+              "objectives": ["stability-loss"], "algorithms": ["random"], "evaluations": 50}
+    got = platoon.search_worst(config, output=tmp_path / "py")
+    assert len(got["runs"]) == 2 and {r["N"] for r in got["runs"]} == {2, 3}
+    (tmp_path / "c.json").write_text(json.dumps(config))
+    status, _, err = command("search-worst", tmp_path / "c.json", "--output", tmp_path / "cli", "--no-plots")
+    assert status == 0, err
+    varying = {"seconds", "best_seconds"}
+    strip = lambda rows: [{k: v for k, v in r.items() if k not in varying} for r in rows]
+    assert strip(got["runs"]) == strip(platoon._read_rows(str(tmp_path / "cli" / "runs.csv")))
+    assert strip(platoon._read_rows(str(tmp_path / "py" / "worst.csv"))) == \
+        strip(platoon._read_rows(str(tmp_path / "cli" / "worst.csv")))
+    with pytest.raises(platoon.InvalidInput) as error:
+        platoon.search_worst({"format": "platoon-search/1", "evaluations": -3}, output=tmp_path / "bad")
+    assert error.value.path == "evaluations"
+
+
+def test_a_study_shows_its_progress_on_sys_stderr(tmp_path, capsys):
+    platoon.study({"format": "platoon-study/1", "vehicles": [4], "alphas": [300], "seeds": 4,
+                   "solvers": [{"solver": "best-response"}]}, output=tmp_path / "s", progress=True)
+    err = capsys.readouterr().err
+    assert "4/4" in err and "rows/s" in err
+    platoon.study({"format": "platoon-study/1", "vehicles": [4], "alphas": [300], "seeds": 4,
+                   "solvers": [{"solver": "best-response"}]}, output=tmp_path / "quiet", progress=False)
+    assert "rows/s" not in capsys.readouterr().err
+
+
+def _stub_names(path):
+    import ast
+    tree = ast.parse(Path(path).read_text())
+    top = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    members = {n.name: {m.name for m in n.body if isinstance(m, ast.FunctionDef)}
+               for n in tree.body if isinstance(n, ast.ClassDef)}
+    return top, members
+
+
+def test_the_type_stubs_name_what_the_module_has():
+    package = Path(platoon.__file__).parent
+    top, _ = _stub_names(package / "__init__.pyi")
+    assert set(platoon.__all__) - {"InvalidInput", "Instance", "Result"} <= top
+    native_top, native_members = _stub_names(package / "_platoon.pyi")
+    for name in native_top:
+        assert hasattr(platoon._platoon, name), name
+    for cls in ("Instance", "Result"):
+        public = {n for n in dir(getattr(platoon, cls)) if not n.startswith("__")}
+        assert public <= native_members[cls] | {"__repr__"}, public - native_members[cls]
+        for name in native_members[cls]:
+            assert hasattr(getattr(platoon, cls), name), (cls, name)
+
+
+def test_cmake_install_puts_the_module_where_python_finds_it(tmp_path):
+    build = os.environ.get("PLATOON_BUILD_DIR")
+    if not build:
+        pytest.skip("PLATOON_BUILD_DIR is set by ctest")
+    subprocess.run(["cmake", "--install", build, "--prefix", str(tmp_path)], check=True, capture_output=True)
+    site = tmp_path / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}" / "dist-packages"
+    assert (tmp_path / "bin" / "platoon").exists()
+    env = dict(os.environ, PYTHONPATH=str(site))
+    check = textwrap.dedent("""
+        import platoon, sys
+        assert platoon.__file__.startswith(sys.argv[1]), platoon.__file__
+        study = platoon.study({"format": "platoon-study/1", "vehicles": [4], "alphas": [300], "seeds": 2,
+                               "solvers": [{"solver": "enumerate"}]}, output=sys.argv[2], plots=True,
+                              progress=False)
+        assert study.info["plotted"], "the plot scripts were not found beside the installed module"
+        print(len(study.rows))
+    """)
+    done = subprocess.run([sys.executable, "-c", check, str(site), str(tmp_path / "study")], env=env,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "2"
