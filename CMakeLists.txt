@@ -21,7 +21,10 @@ if(PLATOON_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(PLATOON_FUZZ)
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  # Undefined behaviour stops the fuzzer (as in the sanitizer build) instead of printing a
+  # line and going on, so a finding fails CI's fuzz stage.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)

@@ -9,8 +9,9 @@ JOBS ?= 2
 deps:
 	bash scripts/install-deps.sh
 
+# Every engine forced on: a machine that lacks one fails here, not by leaving it out.
 configure: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DPLATOON_WITH_MPI=ON -DPLATOON_WITH_PYTHON=ON
 
 build: configure
 	cmake --build $(BUILD) -j$(JOBS) --target platoon
@@ -27,9 +28,11 @@ run: build
 example: build
 	$(BUILD)/platoon solve instances/paper-5-vehicles.json --trace --format text
 
+# A run with no tests fails, and so does a skipped test not listed in tests/intended-skips.txt.
 test: configure
 	cmake --build $(BUILD) -j$(JOBS) --target platoon platoon_tests
-	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
+	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS) --no-tests=error --output-junit $(abspath $(BUILD))/ctest.xml
+	/usr/bin/python3 scripts/check_skips.py $(BUILD)/ctest.xml tests/intended-skips.txt
 
 # Google Benchmark: every registered solver over N, plus the dynamics at scale; then the plot.
 bench: configure

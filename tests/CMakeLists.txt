@@ -22,8 +22,19 @@ gtest_discover_tests(platoon_tests DISCOVERY_TIMEOUT 60)
 if(TARGET _platoon)
   add_dependencies(platoon_tests _platoon)  # `make test` builds what the tests import
   set(python_test_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "PLATOON_BINARY=$<TARGET_FILE:platoon>"
-                      "PLATOON_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PLATOON_BUILD_DIR=${CMAKE_BINARY_DIR}"
+                      "PLATOON_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "PLATOON_BUILD_DIR=${CMAKE_BINARY_DIR}" "PLATOON_FAIL_ON_SKIP=1"
                       "MPLBACKEND=Agg")
+  if(PLATOON_SANITIZE)
+    # The interpreter is not instrumented: the sanitizers' runtimes must be loaded before it
+    # loads the module. Its own allocations live until exit, so leaks are not checked here
+    # (the C++ tests check them).
+    foreach(runtime asan ubsan)
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${runtime}.so
+                      OUTPUT_VARIABLE lib${runtime} OUTPUT_STRIP_TRAILING_WHITESPACE)
+    endforeach()
+    list(APPEND python_test_env "LD_PRELOAD=${libasan}:${libubsan}"
+         "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1" "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+  endif()
   add_test(NAME python.module
            COMMAND ${PLATOON_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python.module PROPERTIES ENVIRONMENT "${python_test_env}" TIMEOUT 900)

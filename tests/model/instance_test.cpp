@@ -4,6 +4,7 @@
 #include "model/errors.hpp"
 #include "model/generator.hpp"
 #include "model/instance.hpp"
+#include "tests/support.hpp"
 
 namespace platoon {
 namespace {
@@ -68,6 +69,12 @@ TEST(Instance, GeneratorIsReproducibleFromItsSeed) {
   }
   o.seed = 43;
   EXPECT_NE(instance_to_json(generate_instance(o)), instance_to_json(inst));
+  // The draw pinned against a shipped file, byte for byte: instances/paper-n10-a600-s3.json
+  // is `platoon generate --vehicles 10 --alpha 600 --seed 3` as first written.
+  o.alpha = 600;
+  o.seed = 3;
+  EXPECT_EQ(instance_to_json(generate_instance(o)),
+            testing::slurp(std::string(PLATOON_SOURCE_DIR) + "/instances/paper-n10-a600-s3.json"));
 }
 
 struct BadCase {

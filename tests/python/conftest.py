@@ -48,3 +48,14 @@ def without_seconds(value):
     if isinstance(value, list):
         return [without_seconds(v) for v in value]
     return value
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Under ctest (PLATOON_FAIL_ON_SKIP=1) a skipped test is a failure: the default build
+    has every engine, so nothing here has a reason to skip."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.skipped and os.environ.get("PLATOON_FAIL_ON_SKIP") == "1":
+        report.outcome = "failed"
+        report.longrepr = f"skipped under ctest, which forbids skips: {report.longrepr}"

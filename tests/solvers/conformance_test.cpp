@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 
 #include "model/errors.hpp"
 #include "model/evaluation.hpp"
@@ -98,14 +99,22 @@ TEST(Conformance, EverySolverOnEveryShippedInstance) {
 
 TEST(Conformance, EverySolverOnRandomSmallGamesAgainstBruteForce) {
   Rng rng(777);
+  int games = 0;                            // games small enough for the brute force
+  std::map<std::string, int> compared;      // per maximiser: optima checked against it
   for (int g = 0; g < 60; ++g) {
     const Game game(testing::random_small_instance(rng, 6, 7));
     if (testing::profile_count(game) > 20000) continue;
+    ++games;
     const Truth truth = brute_force(game);
     for (const SolverEntry& solver : registered_solvers()) {
       const Result r = solver.solve(game, Options{});
       check_result(solver, game, r, "random game " + std::to_string(g));
-      if (r.status != Status::optimal || solver.maximises == Maximises::nothing) continue;
+      // Without limits an exact solver finishes, so it must prove its answer: one that
+      // stopped early (or said less than optimal) would otherwise skip the comparison.
+      if (solver.exact) {
+        EXPECT_EQ(r.status, Status::optimal) << solver.name << " game " << g << ": " << r.message;
+      }
+      if (solver.maximises == Maximises::nothing) continue;
       const Evaluation ev = evaluate(game, r.profile);
       if (solver.maximises == Maximises::welfare) {
         EXPECT_NEAR(ev.welfare, truth.optimum, 1e-9) << solver.name << " game " << g;
@@ -113,8 +122,19 @@ TEST(Conformance, EverySolverOnRandomSmallGamesAgainstBruteForce) {
       if (solver.maximises == Maximises::potential) {
         EXPECT_NEAR(ev.potential, truth.max_potential, 1e-9) << solver.name << " game " << g;
       }
+      ++compared[solver.name];
     }
   }
+  // The seed draws 60 games, of which these many are small enough; a change of the draw
+  // that left fewer would check less than it says.
+  EXPECT_GE(games, 40);
+  int maximisers = 0;
+  for (const SolverEntry& solver : registered_solvers()) {
+    if (solver.maximises == Maximises::nothing) continue;
+    ++maximisers;
+    EXPECT_EQ(compared[solver.name], games) << solver.name;
+  }
+  EXPECT_GE(maximisers, 2) << "optimum and potential-max are registered";
 }
 
 TEST(Conformance, NodeLimitsHold) {

@@ -137,9 +137,11 @@ TEST(FleetGame, OneTruckPerFleetIsTheVehicleGame) {
 
 TEST(FleetGame, OneFleetOwningEveryTruckPlaysTheSocialOptimum) {
   Rng rng(23);
+  int games = 0;
   for (int g = 0; g < 30; ++g) {
     const Game game = fleet_game(rng, 5, 1);
     if (testing::profile_count(game) > 3000) continue;
+    ++games;
     double optimum = -1e308;
     for (long long code = 0; code < testing::profile_count(game); ++code)
       optimum = std::max(optimum, evaluate(game, testing::decode_profile(game, code)).welfare);
@@ -155,6 +157,7 @@ TEST(FleetGame, OneFleetOwningEveryTruckPlaysTheSocialOptimum) {
     EXPECT_NEAR(evaluate(game, fbr.profile).welfare, optimum, 1e-9);
     EXPECT_LE(fbr.stats.rounds, 2);
   }
+  EXPECT_EQ(games, 30);  // every draw of five trucks is small enough: all were checked
 }
 
 TEST(FleetGame, EnumerationFindsExactlyTheBruteForceFleetEquilibria) {
@@ -214,7 +217,20 @@ Plain plain_fleet_dynamics(const Game& game) {
 
 TEST(FleetGame, DynamicsAndCyclesMatchBruteForce) {
   Rng rng(7);
-  int cycles = 0;
+  int games = 0, cycles = 0;
+  auto check = [&](const Game& game, const std::string& what) {
+    const Plain truth = plain_fleet_dynamics(game);
+    const Result r = solver("fleet-best-response").solve(game, Options{});
+    SCOPED_TRACE(what);
+    ASSERT_EQ(r.status, truth.status);
+    EXPECT_EQ(r.profile, truth.profile);
+    if (r.status == Status::cycle) {
+      ++cycles;
+      EXPECT_EQ(r.report_as<FleetDynamicsReport>()->cycle.size(), truth.cycle);
+    } else {
+      EXPECT_TRUE(testing::fleet_equilibrium(game, r.profile));
+    }
+  };
   for (int g = 0; g < 400; ++g) {
     const Game game = fleet_game(rng, 6, 2);
     bool small = true;
@@ -225,18 +241,14 @@ TEST(FleetGame, DynamicsAndCyclesMatchBruteForce) {
       small = small && joint <= 3000;
     }
     if (!small) continue;
-    const Plain truth = plain_fleet_dynamics(game);
-    const Result r = solver("fleet-best-response").solve(game, Options{});
-    SCOPED_TRACE("game " + std::to_string(g));
-    ASSERT_EQ(r.status, truth.status);
-    EXPECT_EQ(r.profile, truth.profile);
-    if (r.status == Status::cycle) {
-      ++cycles;
-      EXPECT_EQ(r.report_as<FleetDynamicsReport>()->cycle.size(), truth.cycle);
-    } else {
-      EXPECT_TRUE(testing::fleet_equilibrium(game, r.profile));
-    }
+    ++games;
+    check(game, "game " + std::to_string(g));
   }
+  // The shipped game whose fleet dynamics cycle (instances/fleet-cycle.json), so that the
+  // cycle's length is checked whatever the random draws meet.
+  check(Game(load_instance(std::string(PLATOON_SOURCE_DIR) + "/instances/fleet-cycle.json")), "fleet-cycle.json");
+  EXPECT_GE(games, 300);
+  EXPECT_GE(cycles, 2) << "one random game and fleet-cycle.json cycle";
   RecordProperty("cycles", cycles);
 }
 

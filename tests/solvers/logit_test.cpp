@@ -650,7 +650,9 @@ TEST(LogitIpopt, AgreesWithThePathWhereTheBranchDoesNotTurn) {
 TEST(LogitIpopt, JumpsWhereThePathFollowsAFold) {
   if (!has_ipopt()) GTEST_SKIP() << "built without PLATOON_WITH_IPOPT";
   // The paper's 5-vehicle example: the branch turns back at lambda 0.327537 and forward
-  // again at 0.327404. The path meets lambda = 0.32753 three times (lower, middle and upper
+  // again at 0.327404. These fold values are regression pins, not derived: they are where
+  // the path follower found its two turning points (its `points` around them, 2026-12-18),
+  // and the requested lambdas below are chosen between them. The path meets lambda = 0.32753 three times (lower, middle and upper
   // sheet); Ipopt, warm-started from the lower sheet, matches it there, and at 0.32756,
   // past the fold, lands on the upper sheet: E[W] jumps by more than 0.5 $ over a lambda
   // step of 3e-5, where the path passed six requested points in between.
@@ -702,7 +704,7 @@ TEST(LogitIpopt, StopsAtTheNodeLimit) {
   const Result r = logit_solver().solve(game, o);
   EXPECT_EQ(r.status, Status::limit_reached);
   EXPECT_EQ(r.stop, StopReason::node_limit);
-  EXPECT_LE(r.stats.nodes, 6);
+  EXPECT_LE(r.stats.nodes, 5);  // Conformance's rule for every solver: none over the limit
 }
 
 }  // namespace

@@ -386,6 +386,7 @@ TEST_F(Study, SavedConfigRerunsTheSameStudy) {
   StudyRun again;
   again.output_dir = (base_ / "a").string();
   const StudyOutcome o = run_study(saved, again);  // same study: every row is resumed
+  EXPECT_EQ(o.rows, 2 * 3 * 5u);                   // 2 alphas x 3 seeds x the paper's 5 solvers
   EXPECT_EQ(o.resumed, o.rows);
 }
 

@@ -85,9 +85,27 @@ TEST(WorstCase, InstancesWithoutALossAreSkippedWithTheReason) {
   EXPECT_EQ(d.skipped, "the best NE's W is not positive");
 }
 
+/// SPEC §2's sweeps from s = t on plain values: each vehicle in file order takes its plain
+/// best response for `objective` until a whole round moves nobody (Algorithm 1 for the
+/// utility, the cooperative local search for W).
+Profile plain_sweeps(const Game& game, Objective objective) {
+  Profile s = game.preferred_profile();
+  for (bool moved = true; moved;) {
+    moved = false;
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      const Improvement step = plain_best_response(game, s, i, objective);
+      if (step.gain > kTolerance) {
+        s[static_cast<std::size_t>(i)] = step.slot;
+        moved = true;
+      }
+    }
+  }
+  return s;
+}
+
 TEST(WorstCase, LossesEqualBruteForceOnSmallGames) {
   Rng rng(20261214);
-  int checked = 0;
+  int checked = 0, dynamics_checked = 0, lossy_cooperative = 0, lossy_dynamics = 0;
   for (int trial = 0; trial < 300; ++trial) {
     const Game game(testing::random_small_instance(rng, 5, 6));
     const long long profiles = testing::profile_count(game);
@@ -127,15 +145,24 @@ TEST(WorstCase, LossesEqualBruteForceOnSmallGames) {
     if (maximisers == 1) {
       EXPECT_NEAR(*measure_loss(game, LossMeasure::potential_max).value, (w_star - w_at_phi_max) / w_star, 1e-9);
     }
-    const LossValue coop = measure_loss(game, LossMeasure::cooperative);
-    EXPECT_GE(*coop.value, -1e-12);
-    EXPECT_LE(*coop.value, 1 + 1e-12);
+    const double w_cooperative = evaluate(game, plain_sweeps(game, Objective::welfare)).welfare;
+    EXPECT_NEAR(*measure_loss(game, LossMeasure::cooperative).value, (w_star - w_cooperative) / w_star, 1e-9);
     if (best_ne > 1e-6) {
+      const double w_dynamics = evaluate(game, plain_sweeps(game, Objective::utility)).welfare;
       const LossValue d = measure_loss(game, LossMeasure::dynamics);
+      EXPECT_NEAR(*d.value, (best_ne - w_dynamics) / best_ne, 1e-9);
       EXPECT_GE(*d.value, -1e-12);  // Algorithm 1 ends at an NE, never above the best
+      ++dynamics_checked;
+      lossy_dynamics += *d.value > 1e-6 ? 1 : 0;
     }
+    lossy_cooperative += (w_star - w_cooperative) / w_star > 1e-6 ? 1 : 0;
   }
   EXPECT_GT(checked, 100);
+  EXPECT_GT(dynamics_checked, 100);
+  // Both losses must be non-zero somewhere, or a measure stuck at 0 would pass.
+  EXPECT_GT(lossy_cooperative, 0);
+  EXPECT_GT(lossy_dynamics, 0);
+
 }
 
 SearchConfig two_truck_search(const std::string& destination, std::vector<std::string> algorithms) {
@@ -218,10 +245,40 @@ fs::path temp_dir(const std::string& name) {
 }
 
 /// Every worst.csv row of `dir`: its instance file, re-solved, gives exactly its value.
+/// A two-truck instance's loss by hand (see two_trucks): a = f(2) L is each truck's saving
+/// on the shared length L, c the mover's deviation cost to join the other; apart W = Phi =
+/// 0, together W = 2a - c and Phi = a - c (relative to apart), together is an NE when
+/// c - a <= tol and apart is one when a - c <= tol; Algorithm 1 and the cooperative search
+/// both move the first truck to the second when that gains.
+double two_truck_loss(const Game& game, LossMeasure measure) {
+  double shared = 0;
+  const auto p0 = game.path(0), p1 = game.path(1);
+  for (std::size_t k = 0; k < std::min(p0.size(), p1.size()) && p0[k] == p1[k]; ++k) shared += game.edge_length(p0[k]);
+  const double a = game.saving(2) * shared;
+  const int s0 = game.preferred_slot(0), s1 = game.preferred_slot(1);
+  const double c = game.allows(0, s1) ? game.deviation(0, s1) : game.deviation(1, s0);  // the first truck moves
+  const double together = 2 * a - c;
+  const double w_star = std::max(0.0, together);
+  const double best_ne = c - a <= kTolerance ? together : 0.0;
+  switch (measure) {
+    case LossMeasure::stability:
+      return (w_star - best_ne) / w_star;
+    case LossMeasure::potential_max:
+      return (w_star - (a - c > 0 ? together : 0.0)) / w_star;
+    case LossMeasure::cooperative:
+      return (w_star - (together > kTolerance ? together : 0.0)) / w_star;
+    case LossMeasure::dynamics:
+      return (best_ne - (a - c > kTolerance ? together : 0.0)) / best_ne;
+    case LossMeasure::anarchy:
+      break;
+  }
+  return (w_star - std::min(best_ne, a - c <= kTolerance ? 0.0 : together)) / w_star;
+}
+
 int check_worst_files(const fs::path& dir) {
   const auto rows = testing::csv_rows(testing::slurp((dir / "worst.csv").string()));
   EXPECT_GE(rows.size(), 2u) << dir;
-  int checked = 0;
+  int checked = 0, two_truck_rows = 0;
   for (std::size_t k = 1; k < rows.size(); ++k) {
     const auto& r = rows[k];
     SCOPED_TRACE(r[7]);
@@ -236,7 +293,14 @@ int check_worst_files(const fs::path& dir) {
     if (v.value) {
       EXPECT_EQ(*v.value, std::stod(r[2]));
     }
+    if (game.vehicle_count() == 2) {
+      EXPECT_NEAR(std::stod(r[2]), two_truck_loss(game, measure), 1e-12) << "the hand formula";
+      ++two_truck_rows;
+    }
     ++checked;
+  }
+  if (std::find(dir.begin(), dir.end(), fs::path("worst")) != dir.end()) {
+    EXPECT_EQ(two_truck_rows, 4) << dir << ": every shipped search has N = 2 rows of its four objectives";
   }
   return checked;
 }
@@ -321,7 +385,7 @@ TEST(WorstCase, BadConfigsNameTheKey) {
       {R"({"format": "platoon-study/1"})", "format"},
       {R"({"network": "grid"})", "network: unknown network \"grid\""},
       {R"({"network": {"origin": "o", "edges": [{"from": "o", "to": "a", "length": -5}]}})", "network.edges[0]"},
-      {R"([1, 2])", ""},
+      {R"([1, 2])", "(top): must be an object"},
   };
   for (const auto& [text, expected] : cases) {
     try {
