@@ -4,7 +4,7 @@
 BUILD ?= build
 JOBS ?= 2
 
-.PHONY: deps configure build run example test bench bench-python limits distributed clean
+.PHONY: deps configure build python install run example test bench bench-python limits distributed clean
 
 deps:
 	bash scripts/install-deps.sh
@@ -15,6 +15,15 @@ configure: deps
 
 build: configure
 	cmake --build $(BUILD) -j$(JOBS) --target platoon
+
+# The Python module in $(BUILD)/python (PYTHONPATH=$(BUILD)/python /usr/bin/python3).
+python: configure
+	cmake --build $(BUILD) -j$(JOBS) --target platoon _platoon
+
+# The command, its plot scripts and the Python module under PREFIX (default /usr/local).
+PREFIX ?= /usr/local
+install: python
+	cmake --install $(BUILD) --prefix $(PREFIX)
 
 STUDY_OUT ?= study-out
 

@@ -81,7 +81,8 @@ DynamicsAnalysis analyze_dynamics(const Game& game, const Profile& start, const 
     throw InvalidInput("method", "expected auto, lu or reversible, got \"" + args.method + "\"");
   }
   for (double beta : args.betas) {
-    if (!(beta >= 0) || beta > 1e6) throw InvalidInput("beta", "each beta must be in [0, 1e6], got " + format_number(beta));
+    if (!(beta >= 0) || beta > 1e6)
+      throw InvalidInput("beta", "each beta must be in [0, 1e6], got " + format_number(beta));
   }
   if (args.max_states < 1 || args.max_states > 1'000'000'000) throw InvalidInput("max-states", "must be in [1, 1e9]");
   if (args.max_profiles < 1 || args.max_profiles > 1'000'000'000) {

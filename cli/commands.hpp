@@ -97,7 +97,9 @@ struct AnalyzeArgs {
 };
 /// What an analysis of the dynamics found: the `platoon-dynamics/1` report, its text, its
 /// CSV (end_points.csv or logit.csv) and whether a limit stopped it.
-struct DynamicsAnalysis {
+// Its implicit members only move a json and strings, which do not throw; clang-tidy 14
+// follows json's constructor into a throw for value types it is never given.
+struct DynamicsAnalysis {  // NOLINT(bugprone-exception-escape)
   nlohmann::ordered_json report;
   std::string text;
   std::string csv_name;

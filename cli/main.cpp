@@ -203,7 +203,9 @@ std::optional<int> unknown_command(const CLI::App& app, int argc, char** argv) {
 /// A shared limit (platoon::limit_problem), refused with the words the Python module uses.
 CLI::Validator limit(const std::string& name) {
   return CLI::Validator([name](std::string& text) { return platoon::limit_problem(name, text); },
-                        name == "time-limit" ? "SECONDS" : name == "node-limit" ? "NODES" : "MiB");
+                        name == "time-limit"   ? "SECONDS"
+                        : name == "node-limit" ? "NODES"
+                                               : "MiB");
 }
 
 /// Help, version and parse errors; nullopt when parsing succeeded and a command should run.

@@ -37,8 +37,8 @@ std::string number_label(double x) {
 
 Instance generate_instance(const GeneratorOptions& o) {
   if (o.vehicles < 1 || static_cast<std::size_t>(o.vehicles) > kMaxVehicles) {
-    throw InvalidInput("--vehicles", "must be in [1, " + std::to_string(kMaxVehicles) + "], got " +
-                                         std::to_string(o.vehicles));
+    throw InvalidInput("--vehicles",
+                       "must be in [1, " + std::to_string(kMaxVehicles) + "], got " + std::to_string(o.vehicles));
   }
   if (!(o.alpha >= 0) || !(o.alpha <= 1e9)) throw InvalidInput("--alpha", "must be in [0, 1e9]");
   if (!(o.window >= 0) || !(o.window <= 1e9)) throw InvalidInput("--window", "must be in [0, 1e9]");

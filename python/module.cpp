@@ -187,8 +187,8 @@ std::string keyword(std::string name) {
   return name;
 }
 
-Options solve_options(const SolverEntry& solver, double time_limit, double node_limit, double memory_limit,
-                      bool trace, const py::dict& given) {
+Options solve_options(const SolverEntry& solver, double time_limit, double node_limit, double memory_limit, bool trace,
+                      const py::dict& given) {
   Options options;
   try {
     options.limits = checked_limits(time_limit, node_limit, memory_limit);
@@ -297,7 +297,8 @@ PYBIND11_MODULE(_platoon, m) {
 
   static py::exception<InvalidInput> invalid_input(m, "InvalidInput", PyExc_ValueError);
   invalid_input_type = invalid_input;
-  py::register_exception_translator([](std::exception_ptr p) {
+  // pybind11 takes translators of this exact signature (by value).
+  py::register_exception_translator([](std::exception_ptr p) {  // NOLINT(performance-unnecessary-value-param)
     try {
       if (p) std::rethrow_exception(p);
     } catch (const InvalidInput& e) {
@@ -315,7 +316,8 @@ PYBIND11_MODULE(_platoon, m) {
           py::arg("text"), py::arg("name") = "instance")
       .def("to_json", [](const PyInstance& self) { return instance_to_json(self.game->instance()); })
       .def(
-          "save", [](const PyInstance& self, const std::filesystem::path& path) {
+          "save",
+          [](const PyInstance& self, const std::filesystem::path& path) {
             write_atomically(path.string(), instance_to_json(self.game->instance()));
           },
           py::arg("path"))
@@ -362,9 +364,9 @@ PYBIND11_MODULE(_platoon, m) {
                              })
       .def_property_readonly("path_lengths",
                              [](const PyInstance& self) {
-                               std::vector<double> out;
+                               std::vector<double> out(static_cast<std::size_t>(self.game->vehicle_count()));
                                for (int i = 0; i < self.game->vehicle_count(); ++i) {
-                                 out.push_back(self.game->path_length(i));
+                                 out[static_cast<std::size_t>(i)] = self.game->path_length(i);
                                }
                                return array_of(out);
                              })
@@ -387,9 +389,8 @@ PYBIND11_MODULE(_platoon, m) {
              for (const std::vector<int>& group : independent_subgames(*self.game)) out.append(array_of(group));
              return out;
            })
-      .def("_document", [](const PyInstance& self) {
-        return json_to_python(Json::parse(instance_to_json(self.game->instance())));
-      });
+      .def("_document",
+           [](const PyInstance& self) { return json_to_python(Json::parse(instance_to_json(self.game->instance()))); });
 
   py::class_<PyResult>(m, "Result")
       .def_property_readonly("solver", [](const PyResult& r) { return r.solver->name; })
@@ -559,8 +560,8 @@ PYBIND11_MODULE(_platoon, m) {
   m.def(
       "_analyze_dynamics",
       [](const PyInstance& instance, const std::string& start_solution, const std::string& rule,
-         const std::vector<double>& betas, std::int64_t max_states, std::int64_t max_profiles, const std::string& method,
-         double time_limit, double memory_limit, const std::string& output, bool plots) {
+         const std::vector<double>& betas, std::int64_t max_states, std::int64_t max_profiles,
+         const std::string& method, double time_limit, double memory_limit, const std::string& output, bool plots) {
         cli::AnalyzeArgs args;
         args.rule = rule;
         args.betas = betas;

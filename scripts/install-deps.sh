@@ -18,6 +18,9 @@ packages=(
   clang libclang-rt-14-dev clang-tidy  # fuzzing (libFuzzer) and static analysis in CI
   liblapack-dev libopenblas0-serial  # dense LU of the logit path's slot blocks; OpenBLAS (one thread) as the BLAS of UMFPACK and LAPACK
   python3 python3-matplotlib  # plots of the study
+  pybind11-dev python3-dev python3-numpy  # the Python module (python/)
+  python3-pytest python3-pandas  # its tests, and StudyResult.dataframe()
+  jupyter-nbconvert python3-ipykernel python3-nbformat python3-nbclient  # the tutorials, executed by the tests
 )
 
 missing=()

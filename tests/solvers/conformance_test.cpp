@@ -99,8 +99,8 @@ TEST(Conformance, EverySolverOnEveryShippedInstance) {
 
 TEST(Conformance, EverySolverOnRandomSmallGamesAgainstBruteForce) {
   Rng rng(777);
-  int games = 0;                            // games small enough for the brute force
-  std::map<std::string, int> compared;      // per maximiser: optima checked against it
+  int games = 0;                        // games small enough for the brute force
+  std::map<std::string, int> compared;  // per maximiser: optima checked against it
   for (int g = 0; g < 60; ++g) {
     const Game game(testing::random_small_instance(rng, 6, 7));
     if (testing::profile_count(game) > 20000) continue;

@@ -652,10 +652,10 @@ TEST(LogitIpopt, JumpsWhereThePathFollowsAFold) {
   // The paper's 5-vehicle example: the branch turns back at lambda 0.327537 and forward
   // again at 0.327404. These fold values are regression pins, not derived: they are where
   // the path follower found its two turning points (its `points` around them, 2026-12-18),
-  // and the requested lambdas below are chosen between them. The path meets lambda = 0.32753 three times (lower, middle and upper
-  // sheet); Ipopt, warm-started from the lower sheet, matches it there, and at 0.32756,
-  // past the fold, lands on the upper sheet: E[W] jumps by more than 0.5 $ over a lambda
-  // step of 3e-5, where the path passed six requested points in between.
+  // and the requested lambdas below are chosen between them. The path meets lambda = 0.32753 three times (lower, middle
+  // and upper sheet); Ipopt, warm-started from the lower sheet, matches it there, and at 0.32756, past the fold, lands
+  // on the upper sheet: E[W] jumps by more than 0.5 $ over a lambda step of 3e-5, where the path passed six requested
+  // points in between.
   const Game game(load_instance(std::string(PLATOON_SOURCE_DIR) + "/instances/paper-5-vehicles.json"));
   const std::string lambdas = "0.3274,0.32745,0.3275,0.32753,0.32756";
   const auto path = logit_json(game, "path", lambdas);

@@ -162,7 +162,6 @@ TEST(WorstCase, LossesEqualBruteForceOnSmallGames) {
   // Both losses must be non-zero somewhere, or a measure stuck at 0 would pass.
   EXPECT_GT(lossy_cooperative, 0);
   EXPECT_GT(lossy_dynamics, 0);
-
 }
 
 SearchConfig two_truck_search(const std::string& destination, std::vector<std::string> algorithms) {
