@@ -4,7 +4,7 @@
 BUILD ?= build
 JOBS ?= 2
 
-.PHONY: deps configure build python install run example test bench bench-python limits distributed clean
+.PHONY: deps configure build python install docs run example test bench bench-python limits distributed clean
 
 deps:
 	bash scripts/install-deps.sh
@@ -24,6 +24,10 @@ python: configure
 PREFIX ?= /usr/local
 install: python
 	cmake --install $(BUILD) --prefix $(PREFIX)
+
+# The manual: generated pages from the built program, then mkdocs --strict into $(BUILD)/site.
+docs: python
+	/usr/bin/python3 scripts/build_docs.py $(BUILD)
 
 STUDY_OUT ?= study-out
 
@@ -54,11 +58,11 @@ bench-python: configure
 	cmake --build $(BUILD) -j$(JOBS) --target _platoon platoon platoon_bench
 	PYTHONPATH=$(BUILD)/python /usr/bin/python3 bench/python_bench.py --build $(BUILD)
 
-# Requested against actual stop time and peak memory per solver (README's limits table).
+# Requested against actual stop time and peak memory per solver (docs/benchmarks.md's limits table).
 limits: build
 	bash bench/limits.sh $(BUILD)
 
-# MPI ranks and shards against one process (README's "Studies past one machine" tables).
+# MPI ranks and shards against one process (the tables of docs/guide/clusters.md).
 distributed: build
 	/usr/bin/python3 bench/distributed.py $(BUILD)
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Studies past one process: speed-up over MPI ranks, load balance, and a cluster estimate.
 
-A benchmark (README's "Studies past one machine" tables), not a test: wall times on a
+A benchmark (the tables of docs/guide/clusters.md), not a test: wall times on a
 shared machine vary, so every variant runs REPEATS times, interleaved, and medians are
 quoted.
 

@@ -226,7 +226,7 @@ void register_solver_families() {
       variants.push_back(
           {entry.name + (choice == to_string(engine->default_value) ? "" : "[" + choice + "]"), &entry, values});
     }
-    // The MILP's first formulation too, for the root-gap comparison in README.
+    // The MILP's first formulation too, for the root-gap comparison in docs/benchmarks.md.
     if (const OptionSpec* formulation = entry.option("formulation")) {
       for (const std::string& choice : formulation->choices) {
         if (choice == to_string(formulation->default_value)) continue;

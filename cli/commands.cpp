@@ -136,7 +136,19 @@ int run_evaluate(const EvaluateArgs& args, std::ostream& out) {
   return 0;
 }
 
-int run_list_solvers(std::ostream& out) {
+int run_list_solvers(std::ostream& out, const std::string& format) {
+  if (format == "markdown") {
+    out << "# Solver options\n\nGenerated from the registry by `platoon solvers --format markdown`: the options each\n"
+           "solver takes, as `--NAME VALUE` or `--option NAME=VALUE` of `platoon solve`, under `\"options\"` of a\n"
+           "study config's solver entry, or as keywords of `platoon.solve` (`-` written as `_`). The limits\n"
+           "`--time-limit`, `--node-limit` and `--memory-limit` are shared by every solver.\n";
+    for (const SolverEntry& e : registered_solvers()) {
+      out << "\n## " << e.name << "\n\n" << e.description << ".";
+      if (e.exact) out << " Exact: its answer is proven (`optimal`) unless a limit stops it.";
+      out << "\n\n" << options_markdown(e);
+    }
+    return 0;
+  }
   for (const SolverEntry& e : registered_solvers()) {
     out << e.name << ": " << e.description << "\n" << describe_options(e) << "\n";
   }

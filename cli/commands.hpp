@@ -38,8 +38,8 @@ struct EvaluateArgs {
 };
 int run_evaluate(const EvaluateArgs& args, std::ostream& out);
 
-/// Every registered solver with its description and option table.
-int run_list_solvers(std::ostream& out);
+/// Every registered solver with its description and option table: "text" or "markdown".
+int run_list_solvers(std::ostream& out, const std::string& format = "text");
 /// One solver's options, for `platoon solve --solver NAME --help`.
 void print_solver_options(const std::string& name, std::ostream& out);
 

@@ -34,6 +34,7 @@ struct Arguments {
   std::string nfg_file;
   std::string nfg_output;
   bool nfg_rational = false;
+  std::string solvers_format = "text";
 };
 
 CLI::App* add_generate(CLI::App& app, GenerateArgs& gen) {
@@ -253,7 +254,10 @@ int run_command(int argc, char** argv) {
   export_nfg->add_flag(
       "--rational", args.nfg_rational,
       "payoffs as exact rationals a/b of the file's decimals (default: shortest decimals of the doubles)");
-  const CLI::App* solvers = app.add_subcommand("solvers", "list the registered solvers and their options");
+  auto* solvers = app.add_subcommand("solvers", "list the registered solvers and their options");
+  solvers->add_option("--format", args.solvers_format, "text, or markdown (the manual's solver reference)")
+      ->check(CLI::IsMember({"text", "markdown"}))
+      ->capture_default_str();
   if (const std::optional<int> status = unknown_command(app, argc, argv)) return *status;
   if (const std::optional<int> status = parse(app, *solve, args, argc, argv)) return *status;
 
@@ -275,7 +279,7 @@ int run_command(int argc, char** argv) {
     if (*generate) return run_generate(args.generate, std::cout);
     if (*solve) return run_solve(args.solve, std::cout, &g_interrupted);
     if (*evaluate) return run_evaluate(args.evaluate, std::cout);
-    if (*solvers) return run_list_solvers(std::cout);
+    if (*solvers) return run_list_solvers(std::cout, args.solvers_format);
     if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, args.nfg_rational, std::cout);
     if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);
     if (*merge) return run_merge(args.merge, std::cerr);

@@ -21,6 +21,7 @@ packages=(
   pybind11-dev python3-dev python3-numpy  # the Python module (python/)
   python3-pytest python3-pandas  # its tests, and StudyResult.dataframe()
   jupyter-nbconvert python3-ipykernel python3-nbformat python3-nbclient  # the tutorials, executed by the tests
+  mkdocs                   # the manual (make docs)
 )
 
 missing=()

@@ -210,4 +210,30 @@ std::string describe_options(const SolverEntry& solver) {
   return out.str();
 }
 
+std::string options_markdown(const SolverEntry& solver) {
+  std::ostringstream out;
+  if (solver.options.empty()) {
+    out << "No options of its own.\n";
+    return out.str();
+  }
+  // A `|` inside a cell would end it.
+  const auto cell = [](std::string text) {
+    for (std::size_t at = text.find('|'); at != std::string::npos; at = text.find('|', at + 2)) text.replace(at, 1, "\\|");
+    return text;
+  };
+  out << "| option | type | default | accepted | what it does |\n| --- | --- | --- | --- | --- |\n";
+  for (const OptionSpec& o : solver.options) {
+    const std::string value = to_string(o.default_value);
+    std::string accepted = "any text";
+    if (o.type == OptionSpec::Type::boolean) accepted = "true, false";
+    if (o.type == OptionSpec::Type::integer || o.type == OptionSpec::Type::real) {
+      accepted = "[" + to_string(OptionValue(o.min)) + ", " + to_string(OptionValue(o.max)) + "]";
+    }
+    if (o.type == OptionSpec::Type::choice) accepted = join(o.choices);
+    out << "| `--" << o.name << "` | " << type_name(o.type) << " | " << (value.empty() ? "(none)" : "`" + value + "`")
+        << " | " << cell(accepted) << " | " << cell(o.description) << " |\n";
+  }
+  return out.str();
+}
+
 }  // namespace platoon

@@ -55,5 +55,7 @@ std::string solver_names();
 
 /// The option table as readable lines (name, type, default, range, description).
 std::string describe_options(const SolverEntry& solver);
+/// The same table in Markdown (the manual's generated solver reference).
+std::string options_markdown(const SolverEntry& solver);
 
 }  // namespace platoon

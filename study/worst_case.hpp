@@ -25,7 +25,7 @@ enum class LossMeasure {
   cooperative,    ///< (W* - W(cooperative local search)) / W*
   dynamics,       ///< (W(best NE) - W(Algorithm 1's end)) / W(best NE)
   potential_max,  ///< (W* - W(the potential-max solver's profile)) / W*
-  anarchy,        ///< (W* - W(worst NE)) / W*: trivially 1 (README), offered for checking
+  anarchy,        ///< (W* - W(worst NE)) / W*: trivially 1 (docs/guide/worst-case.md), offered for checking
 };
 /// "stability-loss", "cooperative-loss", "dynamics-loss", "potential-max-loss", "anarchy-loss".
 std::string to_string(LossMeasure measure);

@@ -45,4 +45,8 @@ if(TARGET _platoon)
                    ${PROJECT_SOURCE_DIR}/docs/tutorials/02-a-study-of-your-own.ipynb
                    ${PROJECT_SOURCE_DIR}/docs/tutorials/03-fleets-dynamics-logit.ipynb)
   set_tests_properties(python.tutorials PROPERTIES TIMEOUT 900)
+  # Every shell and Python example of the manual, run against this build.
+  add_test(NAME docs.examples COMMAND ${CMAKE_COMMAND} -E env ${python_test_env}
+                                      ${PLATOON_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/run_doc_examples.py ${CMAKE_BINARY_DIR})
+  set_tests_properties(docs.examples PROPERTIES TIMEOUT 900)
 endif()

@@ -191,7 +191,8 @@ SolverEntry sweep_solver(std::string name, std::string description, Objective ob
                     0,
                     {}},
                    {"arithmetic",
-                    "tolerance: SPEC's rule (a move must gain more than 1e-9); exact: a move must gain anything, "
+                    "tolerance: the tolerance rule of docs/formats.md §2 (a move must gain more than 1e-9); exact: a "
+                    "move must gain anything, "
                     "ties to the earliest slot of exactly the best value, decided in rationals of the file's "
                     "decimals where the doubles are within 1e-9",
                     OptionSpec::Type::choice,

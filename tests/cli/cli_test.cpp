@@ -248,7 +248,7 @@ TEST_F(Cli, EnumerateReportsEquilibriaAndPrices) {
 TEST_F(Cli, FleetSolversReportACycleAndAGameWithoutFleetEquilibria) {
   if (platoon::find_solver("fleet-enumerate") == nullptr) GTEST_SKIP() << "built without the fleet family";
   const fs::path instances = fs::path(PLATOON_SOURCE_DIR) / "instances";
-  // The README's worked cycle: A, B, A, B move and play is back at s = t.
+  // The worked cycle of docs/guide/fleets.md: A, B, A, B move and play is back at s = t.
   CommandRun r = run("solve " + (instances / "fleet-cycle.json").string() + " --solver fleet-best-response");
   ASSERT_EQ(r.status, 0) << r.err;
   auto s = nlohmann::json::parse(r.out);
