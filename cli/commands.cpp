@@ -23,14 +23,19 @@ namespace fs = std::filesystem;
 namespace {
 
 /// The vehicles, their departures and utilities, the platoons and the figures (units: s, $).
-void profile_text(const Game& game, const Profile& profile, const Evaluation& ev, std::ostream& out) {
-  out << "vehicle  destination  preferred (s)  departure (s)  utility ($)\n";
+/// With fleet owners as players, each truck's owner is listed and Φ is named for what it is:
+/// the vehicles' potential, since the fleet game has none.
+void profile_text(const Game& game, const Profile& profile, const Evaluation& ev, std::ostream& out,
+                  bool fleet_players = false) {
+  out << "vehicle  " << (fleet_players ? "owner     " : "")
+      << "destination  preferred (s)  departure (s)  utility ($)\n";
   for (int i = 0; i < game.vehicle_count(); ++i) {
     const Vehicle& v = game.vehicle(i);
-    out << std::left << std::setw(9) << v.id << std::setw(13) << game.network().node_name(v.destination) << std::right
-        << std::setprecision(1) << std::setw(13) << v.preferred << std::setw(15)
-        << game.slot_time(profile[static_cast<std::size_t>(i)]) << std::setprecision(4) << std::setw(13)
-        << ev.utilities[static_cast<std::size_t>(i)] << "\n";
+    out << std::left << std::setw(9) << v.id;
+    if (fleet_players) out << std::setw(10) << (v.fleet.empty() ? "(itself)" : v.fleet);
+    out << std::setw(13) << game.network().node_name(v.destination) << std::right << std::setprecision(1)
+        << std::setw(13) << v.preferred << std::setw(15) << game.slot_time(profile[static_cast<std::size_t>(i)])
+        << std::setprecision(4) << std::setw(13) << ev.utilities[static_cast<std::size_t>(i)] << "\n";
   }
   out << "\nplatoons\n";
   if (ev.platoons.empty()) out << "  (none: every vehicle leaves alone)\n";
@@ -40,7 +45,9 @@ void profile_text(const Game& game, const Profile& profile, const Evaluation& ev
     out << "\n";
   }
   out << std::setprecision(4) << "\nwelfare " << ev.welfare << " $ = fuel saving " << ev.fuel_saving
-      << " $ - deviation cost " << ev.deviation_cost << " $\npotential " << ev.potential << " $\nnon-platooning share "
+      << " $ - deviation cost " << ev.deviation_cost << " $\n"
+      << (fleet_players ? "potential of the vehicles' game " : "potential ") << ev.potential << " $"
+      << (fleet_players ? " (the fleets' game is not a potential game)" : "") << "\nnon-platooning share "
       << ev.non_platooning_share << "\n";
 }
 
@@ -67,7 +74,7 @@ std::string text_report(const Game& game, const SolverEntry& solver, const Resul
   }
   if (result.report) result.report->write_text(game, out);
   out << "\n";
-  profile_text(game, result.profile, ev, out);
+  profile_text(game, result.profile, ev, out, solver.fleet_players);
   if (!result.trace.empty()) {
     out << "\nmoves (round: vehicle from -> to, potential after)\n";
     for (const Move& m : result.trace) {
@@ -262,6 +269,14 @@ int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomi
     if (args.config.empty()) config.name = fs::path(args.instances).filename().string();
   }
   if (args.skip_bad_files) config.skip_bad_files = true;
+  if (ranks.rank() == 0 && args.fresh) {
+    const std::size_t removed = clear_study_directory(args.output);
+    if (removed > 0)
+      err << "platoon study: --fresh: removed " << removed << " files of an earlier run from " << args.output << "\n";
+  } else if (ranks.rank() == 0 && holds_study_rows(args.output)) {
+    err << "platoon study: resuming the study in " << args.output
+        << " (its rows whose instance, options and program match are kept; --fresh starts afresh)\n";
+  }
   config.warnings = &err;
   run.output_dir = args.output;
   run.threads = args.threads;

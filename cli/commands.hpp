@@ -50,7 +50,8 @@ struct StudyArgs {
   int threads = 0;
   bool plots = true;
   bool skip_bad_files = false;
-  std::string shard;  ///< "I/K", or empty for the whole study
+  bool fresh = false;  ///< remove an earlier run's files from the output first
+  std::string shard;   ///< "I/K", or empty for the whole study
 };
 /// Exit 0 when finished, 130 when interrupted (the rows so far are kept).
 int run_study_command(const StudyArgs& args, std::ostream& err, const std::atomic<bool>* cancel);

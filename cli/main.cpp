@@ -111,6 +111,8 @@ CLI::App* add_study(CLI::App& app, StudyArgs& st) {
       ->check(CLI::Range(0, 256))
       ->capture_default_str();
   study->add_flag("!--no-plots", st.plots, "skip the matplotlib plots");
+  study->add_flag("--fresh", st.fresh,
+                  "remove an earlier run's files from the output directory first (default: resume from them)");
   study->add_flag("--skip-bad-files", st.skip_bad_files,
                   "with --instances: leave out files that are not valid instances (default: refuse them all, named)");
   study->add_option("--shard", st.shard,

@@ -196,6 +196,7 @@ const nlohmann::json& ObjectReader::required(const std::string& key) {
 }
 
 const nlohmann::json* ObjectReader::optional(const std::string& key) {
+  asked_.insert(key);
   auto it = value_.find(key);
   if (it == value_.end()) return nullptr;
   read_.insert(key);
@@ -242,7 +243,21 @@ bool ObjectReader::optional_bool(const std::string& key, bool fallback) {
 
 void ObjectReader::finish() const {
   for (auto it = value_.begin(); it != value_.end(); ++it) {
-    if (!read_.count(it.key())) throw InvalidInput(path_of(it.key()), "unknown key");
+    if (read_.count(it.key())) continue;
+    // A misspelt key is the likeliest unknown one: name the known key it is nearest to
+    // (an optional key the reader asked for and the object lacks), when it is near enough.
+    std::string nearest;
+    std::size_t best = 3;
+    for (const std::string& known : asked_) {
+      if (value_.contains(known)) continue;
+      const std::size_t d = edit_distance(it.key(), known);
+      if (d < best && d < std::max<std::size_t>(known.size(), 2) / 2 + 1) {
+        best = d;
+        nearest = known;
+      }
+    }
+    throw InvalidInput(path_of(it.key()),
+                       nearest.empty() ? "unknown key" : "unknown key (did you mean \"" + nearest + "\"?)");
   }
 }
 

@@ -55,6 +55,7 @@ class ObjectReader {
   const nlohmann::json& value_;
   std::string path_;
   std::set<std::string> read_;
+  std::set<std::string> asked_;  // optional keys asked for, present or not: finish()'s suggestions
 };
 
 /// The checked number at `path`.

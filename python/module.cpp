@@ -599,7 +599,7 @@ PYBIND11_MODULE(_platoon, m) {
   m.def(
       "_study",
       [](const std::string& config_text, const std::string& config_label, const std::string& instances,
-         const std::string& output, int threads, bool plots, bool progress, bool skip_bad_files) {
+         const std::string& output, int threads, bool plots, bool progress, bool skip_bad_files, bool fresh) {
         StudyConfig config;
         if (!config_text.empty()) {
           try {
@@ -614,6 +614,7 @@ PYBIND11_MODULE(_platoon, m) {
         }
         if (skip_bad_files) config.skip_bad_files = true;
         if (threads < 0 || threads > 256) throw InvalidInput("threads", "must be in [0, 256]");
+        if (fresh) (void)clear_study_directory(output);
         PythonStderr buffer;
         std::ostream err(&buffer);
         config.warnings = &err;
@@ -638,7 +639,7 @@ PYBIND11_MODULE(_platoon, m) {
         return out;
       },
       py::arg("config"), py::arg("config_label"), py::arg("instances"), py::arg("output"), py::arg("threads"),
-      py::arg("plots"), py::arg("progress"), py::arg("skip_bad_files"));
+      py::arg("plots"), py::arg("progress"), py::arg("skip_bad_files"), py::arg("fresh"));
 
   m.def(
       "_search_worst",

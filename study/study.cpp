@@ -947,6 +947,35 @@ void make_output_directory(const std::string& dir) {
   }
 }
 
+bool holds_study_rows(const std::string& dir) {
+  return fs::exists(fs::path(dir) / "runs.csv") || fs::exists(fs::path(dir) / "landed.csv");
+}
+
+std::size_t clear_study_directory(const std::string& dir) {
+  std::vector<fs::path> files;
+  for (const char* name : {"runs.csv", "landed.csv", "INCOMPLETE", "summary.csv", "summary.md", "evolution.csv",
+                           "fleets.csv", "config.json", "shard.json", "plots.json"}) {
+    files.push_back(fs::path(dir) / name);
+  }
+  // The plots are the ones plots.json names, as PNG and SVG: nothing else of the directory.
+  try {
+    const nlohmann::json plots = nlohmann::json::parse(file_bytes((fs::path(dir) / "plots.json").string()));
+    for (auto it = plots.begin(); plots.is_object() && it != plots.end(); ++it) {
+      if (it.key().find('/') != std::string::npos || it.key().find("..") != std::string::npos) continue;
+      files.push_back(fs::path(dir) / (it.key() + ".png"));
+      files.push_back(fs::path(dir) / (it.key() + ".svg"));
+    }
+  } catch (const nlohmann::json::exception&) {
+    // No plots.json, or not one of ours: no plots to remove.
+  }
+  std::size_t removed = 0;
+  for (const fs::path& f : files) {
+    std::error_code error;
+    if (fs::is_regular_file(f, error) && fs::remove(f, error)) ++removed;
+  }
+  return removed;
+}
+
 StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
   const auto start = std::chrono::steady_clock::now();
   Ranks* ranks = run.ranks != nullptr && run.ranks->distributed() ? run.ranks : nullptr;

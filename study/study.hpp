@@ -176,6 +176,14 @@ std::string file_bytes(const std::string& path);
 /// Writes `text` to `path` through a temporary file, so a reader never sees half of it.
 void write_atomically(const std::string& path, const std::string& text);
 
+/// True when `dir` holds rows of an earlier run (runs.csv or landed.csv), which a run
+/// into it resumes from.
+bool holds_study_rows(const std::string& dir);
+/// Removes the files a study writes into `dir` (its CSVs, summaries, markers, config and the
+/// plots its plots.json names), nothing else, so that the next run starts afresh; returns
+/// how many were removed.
+std::size_t clear_study_directory(const std::string& dir);
+
 /// Creates `dir` and its parents; InvalidInput at `dir` (with the system's reason) when it
 /// cannot be made or a file is in the way.
 void make_output_directory(const std::string& dir);

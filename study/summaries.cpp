@@ -126,12 +126,28 @@ std::string duration_cell(std::pair<double, double> s) {
   return buffer;
 }
 
-std::string figure_cell(std::pair<double, double> s, int digits) {
+/// "0.42 ± 0.05"; where mean ± half-width would leave the quantity's range [lo, hi] (a
+/// share below 0, a price of anarchy below 1), the interval clipped to it: "0.013 [0.000, 0.039]".
+std::string figure_cell(std::pair<double, double> s, int digits, double lo = -HUGE_VAL, double hi = HUGE_VAL) {
   if (std::isnan(s.first)) return "–";
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f ± %.*f", digits, s.first, digits, s.second);
+  char buffer[96];
+  if (s.first - s.second < lo || s.first + s.second > hi) {
+    std::snprintf(buffer, sizeof buffer, "%.*f [%.*f, %.*f]", digits, s.first, digits, std::max(lo, s.first - s.second),
+                  digits, std::min(hi, s.first + s.second));
+  } else {
+    std::snprintf(buffer, sizeof buffer, "%.*f ± %.*f", digits, s.first, digits, s.second);
+  }
   return buffer;
 }
+
+/// What summary.md's columns mean, at its head.
+const char* const kSummaryLegend =
+    "Per group (N × alpha, or the instance files' group, × solver): `rows` the instances solved, `limit` those "
+    "whose solve a limit stopped (time, nodes or memory: their figures are the best found, PoA and PoS only where "
+    "exact); fuel saving and welfare in $ per instance (summed over its trucks), non-platooning the share of trucks "
+    "that travel alone, PoA and PoS as ratios, time per solve in the unit shown. Each cell is the mean ± the 95% "
+    "confidence half-width (Student t); where that interval would leave the quantity's range (a share below 0 or "
+    "above 1, PoA or PoS below 1) it is shown clipped, as the mean and [low, high].";
 
 /// The group of `solver` on the same instances as `key` (same N, alpha and group); null
 /// when the study did not run it.
@@ -290,7 +306,7 @@ void write_summaries(const std::string& directory) {
   for (const char* f : kFigures) csv << "," << f << "_mean," << f << "_ci95";
   csv << "\n";
   const bool files = !groups.order.empty() && std::get<1>(groups.order.front()) < 0;
-  md << "| N | " << (files ? "files" : "alpha")
+  md << "| N | " << (files ? "group" : "alpha")
      << " | solver | rows | limit | fuel saving | non-platooning | welfare | PoA | PoS | time per solve |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const GroupKey& key : groups.order) {
@@ -312,14 +328,18 @@ void write_summaries(const std::string& directory) {
     const std::string solver =
         files || std::get<2>(key).empty() ? std::get<3>(key) : std::get<3>(key) + " (" + std::get<2>(key) + ")";
     md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << solver << " | " << g.rows
-       << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3) << " | "
-       << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3) << " | " << figure_cell(stats[7], 3) << " | "
-       << duration_cell(stats[kSeconds]) << " |\n";
+       << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3, 0, 1) << " | "
+       << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3, 1) << " | " << figure_cell(stats[7], 3, 1)
+       << " | " << duration_cell(stats[kSeconds]) << " |\n";
   }
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",
-                   "# Study summary\n\nMean ± 95% confidence half-width (Student t) per group.\n\n" + md.str() +
-                       random_order_table(groups, files) + logit_table(groups, files) + fleet_table(groups, dir));
+                   std::string("# Study summary\n\n") + kSummaryLegend +
+                       (files ? " Instance files are grouped by their name without a trailing seed (`-s7` or `-7`), "
+                                "so the files of one set-up drawn with different seeds pool together."
+                              : "") +
+                       "\n\n" + md.str() + random_order_table(groups, files) + logit_table(groups, files) +
+                       fleet_table(groups, dir));
 }
 
 }  // namespace platoon

@@ -353,19 +353,20 @@ class StudyResult:
 
 def study(config: Mapping[str, Any] | str | _os.PathLike | None = None, *, instances: str | None = None,
           output: str | _os.PathLike | None = None, threads: int = 0, plots: bool = False,
-          progress: bool = True, skip_bad_files: bool = False) -> StudyResult:
+          progress: bool = True, skip_bad_files: bool = False, fresh: bool = False) -> StudyResult:
     """Runs a study, as ``platoon study``: a config (``platoon-study/1``) as a dict or a file
     path, None for the paper's study; or every instance file of ``instances``.
 
     output: the study's directory (default: a new temporary one; rerunning into the same
-    directory resumes); threads: 0 for every core; plots: draw the matplotlib plots;
+    directory resumes, fresh=True removes the earlier run's files first); threads: 0 for
+    every core; plots: draw the matplotlib plots;
     progress: a progress bar on sys.stderr. Ctrl-C raises KeyboardInterrupt with the rows
     so far kept in output (run again to resume).
     """
     text, label = _config_text(config)
     out = _os.fspath(output) if output is not None else _tempfile.mkdtemp(prefix="platoon-study-")
     info = _platoon._study(text, label, "" if instances is None else _os.fspath(instances), out, int(threads),
-                           bool(plots), bool(progress), bool(skip_bad_files))
+                           bool(plots), bool(progress), bool(skip_bad_files), bool(fresh))
     return StudyResult(info)
 
 

@@ -262,6 +262,16 @@ TEST_F(Cli, FleetSolversReportACycleAndAGameWithoutFleetEquilibria) {
   EXPECT_NEAR(s["cycle"][0]["gain"].get<double>(), 8.0 - 7.5, 1e-9);
   EXPECT_NEAR(s["cycle"][1]["gain"].get<double>(), 160000 * 5e-5 * 2 / 3 - 4.5, 1e-9);
   EXPECT_EQ(s["departures"], nlohmann::json::parse(R"({"1": 300.0, "2": 0.0, "3": 800.0})"));
+  // The text view lists each truck's owner and does not call the vehicles' Φ the game's.
+  CommandRun text =
+      run("solve " + (instances / "fleet-cycle.json").string() + " --solver fleet-best-response --format text");
+  EXPECT_NE(text.out.find("vehicle  owner     destination"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("potential of the vehicles' game"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("(the fleets' game is not a potential game)"), std::string::npos);
+  EXPECT_EQ(text.out.find("\npotential 0"), std::string::npos) << text.out;
+  CommandRun plain = run("solve " + (instances / "fleet-cycle.json").string() + " --format text");
+  EXPECT_EQ(plain.out.find("owner"), std::string::npos) << "vehicles as players: no owner column";
+  EXPECT_NE(plain.out.find("\npotential 0"), std::string::npos) << plain.out;
   r = run("solve " + (instances / "fleet-cycle.json").string() + " --solver fleet-enumerate");
   s = nlohmann::json::parse(r.out);
   EXPECT_EQ(s["equilibrium_count"], 1);
@@ -478,6 +488,30 @@ TEST_F(CliRoughEdges, StandardInputTextReportsAndWholeOutputFiles) {
   CommandRun small = run("export-nfg " + inst.string() + " --output " + (dir_ / "small.nfg").string());
   EXPECT_EQ(small.status, 0) << small.err;
   EXPECT_EQ(slurp(dir_ / "small.nfg").rfind("NFG 1 R", 0), 0u);
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(Cli, ARerunSaysItResumesAndFreshStartsAfresh) {
+  const fs::path config = write("c.json", R"({"format": "platoon-study/1", "vehicles": [4], "alphas": [300],
+    "seeds": 2, "solvers": ["best-response"]})");
+  const std::string out = (dir_ / "out").string();
+  CommandRun first = run("study " + config.string() + " --output " + out + " --no-plots");
+  ASSERT_EQ(first.status, 0) << first.err;
+  EXPECT_EQ(first.err.find("resuming"), std::string::npos) << first.err;
+  std::ofstream(dir_ / "out" / "notes.txt") << "mine";
+  CommandRun again = run("study " + config.string() + " --output " + out + " --no-plots");
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_EQ(again.err.rfind("platoon study: resuming the study in " + out, 0), 0u) << again.err;  // the first line
+  EXPECT_NE(again.err.find("--fresh starts afresh"), std::string::npos);
+  EXPECT_NE(again.err.find("(2 resumed"), std::string::npos) << again.err;
+  CommandRun fresh = run("study " + config.string() + " --output " + out + " --no-plots --fresh");
+  ASSERT_EQ(fresh.status, 0) << fresh.err;
+  EXPECT_NE(fresh.err.find("--fresh: removed"), std::string::npos) << fresh.err;
+  EXPECT_NE(fresh.err.find("(0 resumed"), std::string::npos) << fresh.err;
+  EXPECT_EQ(slurp(dir_ / "out" / "notes.txt"), "mine");  // only the study's own files go
 }
 
 }  // namespace

@@ -388,6 +388,8 @@ def test_a_study_from_a_dict_gives_the_commands_rows(command, tmp_path):
     assert "best-response" in result.summary
     again = platoon.study(config, output=tmp_path / "py", progress=False)
     assert again.info["resumed"] == len(result.rows)
+    afresh = platoon.study(config, output=tmp_path / "py", progress=False, fresh=True)
+    assert afresh.info["resumed"] == 0 and len(afresh.rows) == len(result.rows)
     frame = result.dataframe()
     assert len(frame) == len(result.rows) and "welfare" in frame.columns
 

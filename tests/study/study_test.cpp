@@ -1,6 +1,9 @@
 // The study harness: CSV shape, equilibrium rows, resume after interruption, determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -480,6 +483,71 @@ TEST_F(Study, TheSummaryComparesTheLogitSelectionWithTheOtherConcepts) {
   const auto table = md.find("## The logit selection against the other concepts");
   ASSERT_NE(table, std::string::npos);
   EXPECT_NE(md.find("| 5 | 600 | 4 | ", table), std::string::npos);
+}
+
+}  // namespace
+}  // namespace platoon
+
+namespace platoon {
+namespace {
+
+TEST(StudyConfig, AnUnknownKeyNamesTheKnownKeyItIsNearest) {
+  auto message = [](const std::string& text) {
+    try {
+      (void)parse_study_config(text);
+    } catch (const InvalidInput& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message(R"({"format": "platoon-study/1", "vehicle": [5]})"),
+            "vehicle: unknown key (did you mean \"vehicles\"?)");
+  EXPECT_EQ(message(R"({"format": "platoon-study/1", "alpha": [100]})"),
+            "alpha: unknown key (did you mean \"alphas\"?)");
+  // Nothing near: no guess.
+  EXPECT_EQ(message(R"({"format": "platoon-study/1", "colour": 1})"), "colour: unknown key");
+  // A key that is present is not offered for another.
+  EXPECT_EQ(message(R"({"format": "platoon-study/1", "seeds": 2, "seedz": 3})"), "seedz: unknown key");
+}
+
+}  // namespace
+}  // namespace platoon
+
+namespace platoon {
+namespace {
+
+TEST(Summary, SaysWhatItsColumnsMeanAndClipsIntervalsToTheirRange) {
+  const fs::path dir = fs::temp_directory_path() / ("platoon-summary-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  StudyRun run;
+  run.output_dir = dir.string();
+  // Five draws of four trucks at alpha 1500: shares of 0, 0, 0, 0 and 0.5 travelling alone
+  // (mean 0.1, half-width 0.17): the interval would reach below 0.
+  (void)run_study(parse_study_config(R"({"format": "platoon-study/1", "vehicles": [4], "alphas": [1500],
+    "seeds": 5, "solvers": ["best-response", "enumerate"], "example": {"vehicles": 0}})"),
+                  run);
+  const std::string md = testing::slurp(dir / "summary.md");
+  EXPECT_NE(md.find("`limit` those whose solve a limit stopped"), std::string::npos) << md;
+  EXPECT_NE(md.find("welfare in $ per instance"), std::string::npos);
+  const auto rows = testing::csv_rows(testing::slurp(dir / "runs.csv"));
+  const auto col =
+      static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), "non_platooning_share") - rows[0].begin());
+  std::vector<double> shares;
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    if (rows[k][5] == "best-response") shares.push_back(std::stod(rows[k][col]));
+  }
+  ASSERT_EQ(shares.size(), 5u);
+  double mean = 0, var = 0;
+  for (double x : shares) mean += x / 5;
+  for (double x : shares) var += (x - mean) * (x - mean) / 4;
+  const double half = 2.776445105 * std::sqrt(var / 5);  // Student t, 4 degrees of freedom
+  ASSERT_LT(mean - half, 0) << "the draw no longer crosses 0: pick seeds that do";
+  char cell[64];
+  std::snprintf(cell, sizeof cell, "| %.3f [0.000, %.3f] |", mean, mean + half);
+  EXPECT_NE(md.find(cell), std::string::npos) << cell << "\n" << md;
+  // PoA and PoS are never drawn below 1.
+  EXPECT_EQ(md.find("[0.9"), std::string::npos) << md;
+  fs::remove_all(dir);
 }
 
 }  // namespace
