@@ -183,6 +183,8 @@ target_compile_definitions(platoon_study PRIVATE PLATOON_PYTHON="${PLATOON_PYTHO
 configure_file(study/plot_study.py ${CMAKE_BINARY_DIR}/share/platoon/plot_study.py COPYONLY)
 configure_file(study/plot_dynamics.py ${CMAKE_BINARY_DIR}/share/platoon/plot_dynamics.py COPYONLY)
 configure_file(study/plot_search.py ${CMAKE_BINARY_DIR}/share/platoon/plot_search.py COPYONLY)
+configure_file(study/plot_hub.py ${CMAKE_BINARY_DIR}/share/platoon/plot_hub.py COPYONLY)
+configure_file(study/plot_logit.py ${CMAKE_BINARY_DIR}/share/platoon/plot_logit.py COPYONLY)
 
 add_library(platoon_cli_lib cli/commands.cpp cli/analyze.cpp cli/solver_flags.cpp)
 target_link_libraries(platoon_cli_lib PUBLIC platoon_study CLI11::CLI11)
@@ -194,7 +196,8 @@ add_executable(platoon cli/main.cpp)
 target_link_libraries(platoon PRIVATE platoon_cli_lib)
 include(GNUInstallDirs)
 install(TARGETS platoon RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES study/plot_study.py study/plot_dynamics.py study/plot_search.py DESTINATION ${CMAKE_INSTALL_DATADIR}/platoon)
+install(FILES study/plot_study.py study/plot_dynamics.py study/plot_search.py study/plot_hub.py study/plot_logit.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/platoon)
 
 # The Python module `import platoon` (python/): on when pybind11 and Python's headers are
 # found for the interpreter PLATOON_PYTHON (scripts/install-deps.sh installs them).

@@ -67,6 +67,18 @@ std::string logit_text(const LogitDynamics& d) {
     }
   }
   if (d.stop != StopReason::none) out << "stopped: " << d.message << "\n";
+  out << "\nReading the table: E[W] and E[Phi] are the stationary expectations of play with noise beta; "
+         "P(maximiser) the stationary probability of a potential maximiser; \"steps to a maximiser\" the expected "
+         "revisions from the start until play first reaches one; |pi - closed form| the largest difference between "
+         "the computed stationary distribution and its closed form exp(beta Phi) / Z (near 1e-16: the two agree).\n"
+         "How each beta was solved: \"reversible, balance B\": detailed balance held to B, so pi is the closed "
+         "form, and the hitting times were solved by state-reduction or by conjugate gradients (\"k steps, error "
+         "e\": e is the solve's relative residual; above about 1e-6 the steps column is not to be trusted: rerun "
+         "with --method lu); \"lu, rcond r1, r2\": UMFPACK's factorisations of the two systems with their "
+         "reciprocal condition numbers (below about 1e-12 the digits shown exceed what the solve resolves).\n"
+         "\"(beyond double precision)\": at this beta the stationary probabilities span more than doubles resolve "
+         "(some underflow to 0), so no figure is printed rather than a wrong one: use smaller betas; the figures at "
+         "the betas that resolve still hold.\n";
   return out.str();
 }
 

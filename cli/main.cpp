@@ -12,6 +12,7 @@
 #include "model/errors.hpp"
 #include "model/json_reader.hpp"
 #include "study/ranks.hpp"
+#include "study/study.hpp"
 
 namespace {
 
@@ -35,6 +36,7 @@ struct Arguments {
   std::string nfg_output;
   bool nfg_rational = false;
   std::string solvers_format = "text";
+  std::string plot_kind;
 };
 
 CLI::App* add_generate(CLI::App& app, GenerateArgs& gen) {
@@ -256,6 +258,14 @@ int run_command(int argc, char** argv) {
   export_nfg->add_flag(
       "--rational", args.nfg_rational,
       "payoffs as exact rationals a/b of the file's decimals (default: shortest decimals of the doubles)");
+  auto* plot = app.add_subcommand(
+      "plot", "draw a plot with the plot scripts installed beside the program, under Debian's python3 (matplotlib)");
+  plot->add_option("kind", args.plot_kind,
+                   "study, dynamics or search (a directory), hub (a study directory), logit (a solution)")
+      ->required()
+      ->check(CLI::IsMember({"study", "dynamics", "search", "hub", "logit"}));
+  // The script's own arguments pass through untouched (its --help lists them).
+  plot->allow_extras();
   auto* solvers = app.add_subcommand("solvers", "list the registered solvers and their options");
   solvers->add_option("--format", args.solvers_format, "text, or markdown (the manual's solver reference)")
       ->check(CLI::IsMember({"text", "markdown"}))
@@ -282,6 +292,7 @@ int run_command(int argc, char** argv) {
     if (*solve) return run_solve(args.solve, std::cout, &g_interrupted);
     if (*evaluate) return run_evaluate(args.evaluate, std::cout);
     if (*solvers) return run_list_solvers(std::cout, args.solvers_format);
+    if (*plot) return platoon::run_plot_script("plot_" + args.plot_kind + ".py", plot->remaining(), std::cerr);
     if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, args.nfg_rational, std::cout);
     if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);
     if (*merge) return run_merge(args.merge, std::cerr);

@@ -14,7 +14,7 @@ foreach(file IN LISTS package_files)
   configure_file(platoon/${file} ${PLATOON_PACKAGE_DIR}/${file} COPYONLY)
 endforeach()
 # The plot scripts beside the module, where the study library looks beside "the program".
-set(plot_scripts plot_study.py plot_dynamics.py plot_search.py)
+set(plot_scripts plot_study.py plot_dynamics.py plot_search.py plot_hub.py plot_logit.py)
 foreach(script IN LISTS plot_scripts)
   configure_file(${PROJECT_SOURCE_DIR}/study/${script} ${PLATOON_PACKAGE_DIR}/share/platoon/${script} COPYONLY)
 endforeach()

@@ -4,8 +4,10 @@
 #include <filesystem>
 #include <system_error>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include "model/errors.hpp"
 #include "study/study.hpp"
 
 namespace platoon {
@@ -37,6 +39,21 @@ std::string quoted(const std::string& text) {
 }
 
 }  // namespace
+
+int run_plot_script(const std::string& script_name, const std::vector<std::string>& args, std::ostream& err) {
+  const fs::path script = plot_script(script_name);
+  if (script.empty()) {
+    throw InvalidInput("plot", script_name + " is not installed beside the program (" + program_directory().string() +
+                                   "/../share/platoon/)");
+  }
+  std::string command = std::string(PLATOON_PYTHON) + " " + quoted(script.string());
+  for (const std::string& a : args) command += " " + quoted(a);
+  const int raw = std::system(command.c_str());
+  const int status = raw == -1 ? 1 : WIFEXITED(raw) ? WEXITSTATUS(raw) : 1;
+  if (status != 0)
+    err << "platoon plot: " << PLATOON_PYTHON << " " << script.string() << " failed (exit " << status << ")\n";
+  return status;
+}
 
 bool draw_plots(const std::string& dir, std::ostream& err, const std::string& script_name,
                 const std::string& command_name) {

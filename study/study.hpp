@@ -153,6 +153,12 @@ void write_summaries(const std::string& dir);
 bool draw_plots(const std::string& dir, std::ostream& err, const std::string& script_name = "plot_study.py",
                 const std::string& command_name = "platoon study");
 
+/// Runs a plot script found as draw_plots finds it (plot_study.py, plot_dynamics.py,
+/// plot_search.py, plot_hub.py, plot_logit.py) with `args`, under the one interpreter
+/// every plot uses (PLATOON_PYTHON: Debian's /usr/bin/python3, which has matplotlib).
+/// Returns the script's exit status; InvalidInput when the script is not installed.
+int run_plot_script(const std::string& script_name, const std::vector<std::string>& args, std::ostream& err);
+
 /// The cores this process may run on (an MPI launcher or a batch system may bind it to
 /// fewer than the machine has).
 int usable_cores();

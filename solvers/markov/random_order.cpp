@@ -3,6 +3,7 @@
 #include "solvers/markov/dynamics_report.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "model/evaluation.hpp"
 #include "solvers/best_response/best_response.hpp"
@@ -75,7 +76,7 @@ std::vector<std::string> EndDistributionReport::csv_cells(const Game&) const {
           format_number(d.expected_revisions)};
 }
 
-void EndDistributionReport::write_text(const Game&, std::ostream& out) const {
+void EndDistributionReport::write_text(const Game& game, std::ostream& out) const {
   const EndDistribution& d = distribution;
   out << "random-order " << to_string(d.rule) << " response: " << d.reachable << " reachable profiles\n";
   if (!d.complete) {
@@ -94,9 +95,17 @@ void EndDistributionReport::write_text(const Game&, std::ostream& out) const {
   for (const EndPoint& e : d.ends) order.push_back(&e);
   std::stable_sort(order.begin(), order.end(),
                    [](const EndPoint* a, const EndPoint* b) { return a->probability > b->probability; });
+  // Ends of equal W and Phi are different profiles (trucks of one destination swapped, say):
+  // each is shown with its departures so that none reads as a repeat.
   for (std::size_t k = 0; k < order.size() && k < kEndsInText; ++k) {
     out << "  p = " << format_number(order[k]->probability) << "  W = " << format_number(order[k]->welfare)
-        << " $  Phi = " << format_number(order[k]->potential) << " $\n";
+        << " $  Phi = " << format_number(order[k]->potential) << " $  departures (s):";
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      char time[32];
+      std::snprintf(time, sizeof time, "%.1f", game.slot_time(order[k]->profile[static_cast<std::size_t>(i)]));
+      out << " " << game.vehicle(i).id << "@" << time;
+    }
+    out << "\n";
   }
   if (order.size() > kEndsInText) out << "  ... and " << order.size() - kEndsInText << " less likely ends\n";
 }

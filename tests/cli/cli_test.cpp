@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "solvers/registry.hpp"
@@ -216,6 +217,25 @@ TEST_F(Cli, AnalyzeDynamicsLogitAndItsRefusals) {
     EXPECT_LE(p["closed_form_gap"].get<double>(), 1e-10);
     EXPECT_GT(p["hitting_time"].get<double>(), 1);
   }
+  // The text says what its columns and its solve notes mean.
+  CommandRun text = run("analyze dynamics " + inst + " --rule logit --beta 0.5,1 --format text");
+  EXPECT_NE(text.out.find("Reading the table:"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("(beyond double precision)\": at this beta"), std::string::npos);
+  EXPECT_NE(text.out.find("rerun with --method lu"), std::string::npos);
+  // Ends of equal W and Phi come with their departures, so none reads as a repeat.
+  CommandRun ends =
+      run("analyze dynamics " + (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-n10-a600-s3.json").string() +
+          " --format text");
+  std::istringstream lines(ends.out);
+  std::set<std::string> shown;
+  int listed = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("  p = ", 0) != 0) continue;
+    ++listed;
+    EXPECT_NE(line.find("departures (s): 1@"), std::string::npos) << line;
+    EXPECT_TRUE(shown.insert(line.substr(line.find("departures"))).second) << "two ends with the same departures";
+  }
+  EXPECT_GE(listed, 2);
   // The chain's size is a limit (exit 3, the reason said), not bad input.
   CommandRun capped = run("analyze dynamics " + inst + " --rule logit --max-profiles 10");
   EXPECT_EQ(capped.status, 3) << capped.err;
@@ -512,6 +532,25 @@ TEST_F(Cli, ARerunSaysItResumesAndFreshStartsAfresh) {
   EXPECT_NE(fresh.err.find("--fresh: removed"), std::string::npos) << fresh.err;
   EXPECT_NE(fresh.err.find("(0 resumed"), std::string::npos) << fresh.err;
   EXPECT_EQ(slurp(dir_ / "out" / "notes.txt"), "mine");  // only the study's own files go
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(Cli, PlotDrawsWithTheInstalledScriptAndRefusesAnUnknownKind) {
+  const std::string inst = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string();
+  CommandRun solved = run("solve " + inst + " --solver logit");
+  ASSERT_EQ(solved.status, 0) << solved.err;
+  const fs::path solution = write("logit.json", solved.out);
+  CommandRun drawn = run("plot logit " + solution.string() + " --csv " + (dir_ / "branch.csv").string() + " --png " +
+                         (dir_ / "branch.png").string());
+  ASSERT_EQ(drawn.status, 0) << drawn.err;
+  EXPECT_GT(fs::file_size(dir_ / "branch.png"), 1000u);
+  EXPECT_EQ(slurp(dir_ / "branch.csv").rfind("subgame,point,lambda", 0), 0u);
+  CommandRun unknown = run("plot histogram x");
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_NE(unknown.err.find("kind: histogram not in"), std::string::npos) << unknown.err;
 }
 
 }  // namespace
