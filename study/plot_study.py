@@ -268,8 +268,10 @@ def evolution(rows, out):
                                              "y": [p[1] for p in pts]})
     ax.set_xticks(steps)
     ax.set_xlabel("move of Algorithm 1 (0 = preferred times)")
-    ax.set_ylabel("departure time (s; lines nudged apart where they coincide)")
-    ax.set_title("evolution of the strategy profile", fontsize=9)
+    ax.set_ylabel("departure time (s)")
+    name = rows[0].get("instance") or "the study's example"
+    ax.set_title(f"evolution of the strategy profile: {name}\n(lines nudged apart where they coincide)", fontsize=9)
+    info["panels"][0]["title"] = f"evolution of the strategy profile: {name}"
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     save(fig, out, "evolution", info)

@@ -251,12 +251,12 @@ void write_evolution(const StudyConfig& c, const std::string& dir) {
   options.trace = true;
   const Result r = require_solver("best-response", "example").solve(game, options, Hooks{});
   std::ostringstream out;
-  out << "step,round,vehicle,departure\n";
+  out << "step,round,vehicle,departure,instance\n";
   Profile s = game.preferred_profile();
   auto dump = [&](std::size_t step, int round) {
     for (int i = 0; i < game.vehicle_count(); ++i) {
       out << step << "," << round << "," << game.vehicle(i).id << ","
-          << number(game.slot_time(s[static_cast<std::size_t>(i)])) << "\n";
+          << number(game.slot_time(s[static_cast<std::size_t>(i)])) << "," << game.instance().name << "\n";
     }
   };
   dump(0, 0);

@@ -204,6 +204,13 @@ StudyConfig parse_study_config(const std::string& text) {
     c.example_alpha = ex.optional_number("alpha", c.example_alpha, 0);
     c.example_seed = static_cast<std::uint64_t>(ex.optional_integer("seed", 1854, 0, std::int64_t{1} << 53));
     ex.finish();
+  } else {
+    // The evolution figure of a study of one's own shows one of its own draws (the paper's
+    // 5-truck example is the paper's study's, where no config is given): its smallest N
+    // (at most 12 trucks, so the figure stays readable), its largest alpha, its first seed.
+    c.example_vehicles = std::min(12, *std::min_element(c.vehicles.begin(), c.vehicles.end()));
+    c.example_alpha = *std::max_element(c.alphas.begin(), c.alphas.end());
+    c.example_seed = c.first_seed;
   }
   c.instances_dir = top.optional_string("instances", "");
   if (!c.instances_dir.empty() && !c.fleets.empty()) {

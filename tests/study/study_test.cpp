@@ -552,3 +552,28 @@ TEST(Summary, SaysWhatItsColumnsMeanAndClipsIntervalsToTheirRange) {
 
 }  // namespace
 }  // namespace platoon
+
+namespace platoon {
+namespace {
+
+TEST(StudyConfig, WithoutAnExampleTheEvolutionIsOneOfTheStudysOwnDraws) {
+  const StudyConfig c = parse_study_config(R"({"format": "platoon-study/1", "vehicles": [15, 6], "alphas": [300, 900],
+    "first_seed": 4, "seeds": 2})");
+  EXPECT_EQ(c.example_vehicles, 6);
+  EXPECT_EQ(c.example_alpha, 900);
+  EXPECT_EQ(c.example_seed, 4u);
+  const fs::path dir = fs::temp_directory_path() / ("platoon-evolution-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  write_evolution(c, dir.string());
+  const auto rows = testing::csv_rows(testing::slurp(dir / "evolution.csv"));
+  ASSERT_GT(rows.size(), 6u);
+  EXPECT_EQ(rows[0].back(), "instance");
+  EXPECT_EQ(rows[1].back(), "paper-n6-a900-s4");  // a draw the study itself solves
+  // The paper's study keeps the paper's example.
+  EXPECT_EQ(StudyConfig().example_vehicles, 5);
+  EXPECT_EQ(StudyConfig().example_seed, 1854u);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace platoon
