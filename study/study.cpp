@@ -193,7 +193,9 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
   const Result r = solver.solver->solve(game, options, hooks);
   const Evaluation ev = evaluate(game, r.profile);
   std::map<std::string, std::string> cells;
-  cells["instance"] = game.instance().name;
+  // An instance file's rows are named by the file, which is what its user knows it by (the
+  // `name` inside may be a generator's); the group still pools by that name.
+  cells["instance"] = spec.file.empty() ? game.instance().name : fs::path(spec.file).filename().string();
   cells["N"] = std::to_string(game.vehicle_count());
   cells["alpha"] = spec.file.empty() ? number(spec.alpha) : "";
   cells["seed"] = spec.file.empty() ? std::to_string(spec.seed) : "";

@@ -335,8 +335,9 @@ void write_summaries(const std::string& directory) {
   write_atomically(dir / "summary.csv", csv.str());
   write_atomically(dir / "summary.md",
                    std::string("# Study summary\n\n") + kSummaryLegend +
-                       (files ? " Instance files are grouped by their name without a trailing seed (`-s7` or `-7`), "
-                                "so the files of one set-up drawn with different seeds pool together."
+                       (files ? " Rows are named by their instance files; `group` pools them by each instance's own "
+                                "`name` without a trailing seed (`-s7` or `-7`), so the files of one set-up drawn "
+                                "with different seeds are summarised together."
                               : "") +
                        "\n\n" + md.str() + random_order_table(groups, files) + logit_table(groups, files) +
                        fleet_table(groups, dir));

@@ -577,3 +577,37 @@ TEST(StudyConfig, WithoutAnExampleTheEvolutionIsOneOfTheStudysOwnDraws) {
 
 }  // namespace
 }  // namespace platoon
+
+namespace platoon {
+namespace {
+
+TEST(InstanceFileStudy, RowsAreNamedByTheirFilesAndGroupedByTheInstancesNames) {
+  const fs::path dir = fs::temp_directory_path() / ("platoon-files-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "in");
+  GeneratorOptions o;
+  o.vehicles = 5;
+  o.alpha = 300;
+  for (std::uint64_t seed : {1, 2}) {
+    o.seed = seed;
+    std::ofstream(dir / "in" / ("day" + std::to_string(seed) + ".json")) << instance_to_json(generate_instance(o));
+  }
+  StudyConfig c = parse_study_config(R"({"format": "platoon-study/1", "solvers": ["best-response"]})");
+  c.instances_dir = (dir / "in").string();
+  StudyRun run;
+  run.output_dir = (dir / "out").string();
+  (void)run_study(c, run);
+  const auto rows = testing::csv_rows(testing::slurp(dir / "out" / "runs.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][0], "day1.json");
+  EXPECT_EQ(rows[2][0], "day2.json");
+  EXPECT_EQ(rows[1][4], "paper-n5-a300");  // group: the instances' own names without their seeds
+  EXPECT_EQ(rows[2][4], "paper-n5-a300");
+  const std::string md = testing::slurp(dir / "out" / "summary.md");
+  EXPECT_NE(md.find("Rows are named by their instance files; `group` pools them"), std::string::npos) << md;
+  EXPECT_NE(md.find("| N | group |"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace platoon
