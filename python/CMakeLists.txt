@@ -2,7 +2,9 @@
 # uses, and the package platoon/ around it, laid out in <build>/python so that
 # `PYTHONPATH=<build>/python /usr/bin/python3 -c "import platoon"` works after `make`.
 find_package(pybind11 2.6 CONFIG REQUIRED)
-pybind11_add_module(_platoon module.cpp)
+# NO_EXTRAS: no link-time optimisation of the one binding file (the libraries it links are
+# not LTO objects, so it gains nothing and only slows the link).
+pybind11_add_module(_platoon NO_EXTRAS module.cpp)
 target_link_libraries(_platoon PRIVATE platoon_cli_lib)
 if(TARGET platoon_family_markov)
   target_compile_definitions(_platoon PRIVATE PLATOON_HAS_MARKOV=1)

@@ -878,31 +878,6 @@ StudyShard parse_shard(const std::string& text, const std::string& where) {
   return shard;
 }
 
-std::vector<std::string> csv_cells(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-namespace {
-std::string& program_file_override() {
-  static std::string path;
-  return path;
-}
-}  // namespace
-
-void set_program_file(const std::string& path) { program_file_override() = path; }
-
-std::string program_file() {
-  if (!program_file_override().empty()) return program_file_override();
-  std::error_code error;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
-  return error ? std::string() : self.string();
-}
-
 const std::string& program_version() {
   static const std::string version = [] {
     std::ifstream in(program_file(), std::ios::binary);
@@ -921,61 +896,6 @@ std::vector<std::string> runs_columns(const StudyConfig& config) {
   }
   columns.insert(columns.end(), kBackColumns.begin(), kBackColumns.end());
   return columns;
-}
-
-std::string file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-void write_atomically(const std::string& path, const std::string& text) {
-  const std::string temp = path + ".tmp";
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    out << text;
-    if (!out) throw InvalidInput(path, "cannot write the file");
-  }
-  fs::rename(temp, path);
-}
-
-void make_output_directory(const std::string& dir) {
-  std::error_code error;
-  fs::create_directories(dir, error);
-  if (error || !fs::is_directory(dir)) {
-    throw InvalidInput(dir, "cannot create the output directory" +
-                                (error ? " (" + error.message() + ")" : std::string(" (a file is in the way)")));
-  }
-}
-
-bool holds_study_rows(const std::string& dir) {
-  return fs::exists(fs::path(dir) / "runs.csv") || fs::exists(fs::path(dir) / "landed.csv");
-}
-
-std::size_t clear_study_directory(const std::string& dir) {
-  std::vector<fs::path> files;
-  for (const char* name : {"runs.csv", "landed.csv", "INCOMPLETE", "summary.csv", "summary.md", "evolution.csv",
-                           "fleets.csv", "config.json", "shard.json", "plots.json"}) {
-    files.push_back(fs::path(dir) / name);
-  }
-  // The plots are the ones plots.json names, as PNG and SVG: nothing else of the directory.
-  try {
-    const nlohmann::json plots = nlohmann::json::parse(file_bytes((fs::path(dir) / "plots.json").string()));
-    for (auto it = plots.begin(); plots.is_object() && it != plots.end(); ++it) {
-      if (it.key().find('/') != std::string::npos || it.key().find("..") != std::string::npos) continue;
-      files.push_back(fs::path(dir) / (it.key() + ".png"));
-      files.push_back(fs::path(dir) / (it.key() + ".svg"));
-    }
-  } catch (const nlohmann::json::exception&) {
-    // No plots.json, or not one of ours: no plots to remove.
-  }
-  std::size_t removed = 0;
-  for (const fs::path& f : files) {
-    std::error_code error;
-    if (fs::is_regular_file(f, error) && fs::remove(f, error)) ++removed;
-  }
-  return removed;
 }
 
 StudyOutcome run_study(const StudyConfig& c, const StudyRun& run) {
