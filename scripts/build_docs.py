@@ -21,6 +21,23 @@ def run(*args, **kwargs):
     return subprocess.run(args, check=True, capture_output=True, text=True, **kwargs).stdout
 
 
+W_STAR = re.compile(r"\bW\*")
+
+
+def escape_w_star(text: str) -> str:
+    """W* (the social optimum) as Markdown that shows it: Python-Markdown pairs two W* of a
+    paragraph into emphasis. Code blocks and inline code are left as they are."""
+    out, fenced = [], False
+    for line in text.split("\n"):
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+        if not fenced:
+            parts = line.split("`")
+            line = "`".join(W_STAR.sub(r"W\\*", p) if k % 2 == 0 else p for k, p in enumerate(parts))
+        out.append(line)
+    return "\n".join(out)
+
+
 def command_flags(platoon: Path) -> str:
     out = []
     for sub in SUBCOMMANDS:
@@ -50,6 +67,8 @@ def main(build: Path) -> int:
         run("/usr/bin/python3", "-m", "nbconvert", "--to", "markdown", "--execute",
             "--ExecutePreprocessor.timeout=600", "--output-dir", str(docs / "tutorials"),
             str(ROOT / "docs" / "tutorials" / f"{name}.ipynb"), env=env)
+    for page in docs.rglob("*.md"):
+        page.write_text(escape_w_star(page.read_text()))
     site = build / "site"
     done = subprocess.run(["mkdocs", "build", "--strict", "--clean", "-f", str(stage / "mkdocs.yml"), "-d",
                            str(site.resolve())], capture_output=True, text=True)

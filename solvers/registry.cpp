@@ -218,7 +218,8 @@ std::string options_markdown(const SolverEntry& solver) {
   }
   // A `|` inside a cell would end it.
   const auto cell = [](std::string text) {
-    for (std::size_t at = text.find('|'); at != std::string::npos; at = text.find('|', at + 2)) text.replace(at, 1, "\\|");
+    for (std::size_t at = text.find('|'); at != std::string::npos; at = text.find('|', at + 2))
+      text.replace(at, 1, "\\|");
     return text;
   };
   out << "| option | type | default | accepted | what it does |\n| --- | --- | --- | --- | --- |\n";
