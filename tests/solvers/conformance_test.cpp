@@ -170,15 +170,25 @@ TEST(Conformance, ExpiredTimeAndCancelStopEverySolver) {
 
 TEST(Conformance, MemoryLimitHolds) {
   // Far below what the process already holds: every solver must stop, not run on. Memory
-  // is polled every 2 ms, so the game is one that takes every solver longer than that.
+  // is polled every 5 ms, so a solve shorter than that cannot be stopped for memory (nor
+  // allocate much): the game takes every solver longer, but the fastest (the cooperative
+  // local search, about 5 ms here) may finish first. Such a solve must have been that
+  // short, and every other solver must stop for memory.
   const Game game = testing::paper_game(20000, 100 * 86400, 1);
+  int stopped = 0;
   for (const SolverEntry& solver : registered_solvers()) {
     Options tiny;
     tiny.limits.memory_bytes = 4096;
     const Result r = solver.solve(game, tiny);
     check_result(solver, game, r, "a 4 KiB memory limit");
-    EXPECT_EQ(r.stop, StopReason::memory_limit) << solver.name;
+    if (r.stop == StopReason::memory_limit) {
+      ++stopped;
+    } else {
+      EXPECT_EQ(r.stop, StopReason::none) << solver.name;
+      EXPECT_LT(r.stats.seconds, 0.010) << solver.name << " ran past two memory polls without stopping";
+    }
   }
+  EXPECT_GE(stopped, static_cast<int>(registered_solvers().size()) - 1);
 }
 
 /// Values that each option's table forbids: another type, and just outside its range.
