@@ -170,6 +170,15 @@ struct PyResult {
   Json solution() const { return solution_to_json(*game, solver->name, result, trace); }
 };
 
+/// A property of an enumerating solver's summary (None for the other solvers).
+template <class T>
+auto summary_member(T EquilibriumSummary::*member) {
+  return [member](const PyResult& r) -> py::object {
+    const EquilibriumSummary* s = r.equilibria();
+    return s ? py::cast(s->*member) : py::none();
+  };
+}
+
 /// A Python value of a solver option as the command-line text the registry parses, so that
 /// the module accepts and refuses exactly what `platoon solve --NAME VALUE` does.
 std::string option_text(const py::handle& value) {
@@ -463,46 +472,18 @@ PYBIND11_MODULE(_platoon, m) {
                                for (const Equilibrium& e : s->equilibria) out.push_back(e.welfare);
                                return array_of(out);
                              })
-      .def_property_readonly("equilibria_listed",
-                             [](const PyResult& r) -> py::object {
-                               const EquilibriumSummary* s = r.equilibria();
-                               return s ? py::cast(s->listed_all) : py::none();
-                             })
+      .def_property_readonly("equilibria_listed", summary_member(&EquilibriumSummary::listed_all))
       .def_property_readonly("equilibrium_count",
                              [](const PyResult& r) -> py::object {
                                const EquilibriumSummary* s = r.equilibria();
                                return s ? exact_int(s->exact_count) : py::none();
                              })
-      .def_property_readonly("equilibrium_count_exact",
-                             [](const PyResult& r) -> py::object {
-                               const EquilibriumSummary* s = r.equilibria();
-                               return s ? py::cast(s->complete) : py::none();
-                             })
-      .def_property_readonly("social_optimum",
-                             [](const PyResult& r) -> py::object {
-                               const EquilibriumSummary* s = r.equilibria();
-                               return s ? py::cast(s->social_optimum) : py::none();
-                             })
-      .def_property_readonly("poa",
-                             [](const PyResult& r) -> std::optional<double> {
-                               const EquilibriumSummary* s = r.equilibria();
-                               return s ? s->price_of_anarchy : std::nullopt;
-                             })
-      .def_property_readonly("pos",
-                             [](const PyResult& r) -> std::optional<double> {
-                               const EquilibriumSummary* s = r.equilibria();
-                               return s ? s->price_of_stability : std::nullopt;
-                             })
-      .def_property_readonly("poa_at_least",
-                             [](const PyResult& r) -> std::optional<double> {
-                               const EquilibriumSummary* s = r.equilibria();
-                               return s ? s->price_of_anarchy_at_least : std::nullopt;
-                             })
-      .def_property_readonly("pos_at_most",
-                             [](const PyResult& r) -> std::optional<double> {
-                               const EquilibriumSummary* s = r.equilibria();
-                               return s ? s->price_of_stability_at_most : std::nullopt;
-                             })
+      .def_property_readonly("equilibrium_count_exact", summary_member(&EquilibriumSummary::complete))
+      .def_property_readonly("social_optimum", summary_member(&EquilibriumSummary::social_optimum))
+      .def_property_readonly("poa", summary_member(&EquilibriumSummary::price_of_anarchy))
+      .def_property_readonly("pos", summary_member(&EquilibriumSummary::price_of_stability))
+      .def_property_readonly("poa_at_least", summary_member(&EquilibriumSummary::price_of_anarchy_at_least))
+      .def_property_readonly("pos_at_most", summary_member(&EquilibriumSummary::price_of_stability_at_most))
       .def_property_readonly("report",
                              [](const PyResult& r) -> py::object {
                                Json own = Json::object();
