@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <stdexcept>
 
 #include <fcntl.h>
@@ -140,6 +141,12 @@ bool StopWatch::should_stop() {
     if (memory_above(0)) return stop(StopReason::memory_limit);
   }
   return false;
+}
+
+std::size_t StopWatch::memory_headroom() const {
+  if (limits_.memory_bytes == 0) return std::numeric_limits<std::size_t>::max();
+  const std::size_t resident = resident_bytes();
+  return resident < limits_.memory_bytes ? limits_.memory_bytes - resident : 0;
 }
 
 bool StopWatch::would_exceed_memory(std::size_t bytes) {

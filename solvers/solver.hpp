@@ -79,6 +79,9 @@ class StopWatch {
   /// True when allocating `bytes` more would take the process above its memory limit
   /// (then reason() is memory_limit): asked before large allocations such as a rehash.
   bool would_exceed_memory(std::size_t bytes);
+  /// The bytes the process may still allocate under its memory limit (the largest size_t
+  /// when there is none), read afresh: for lists that must stop growing before they pass it.
+  std::size_t memory_headroom() const;
   /// True when `more` seconds would take the solve past its time limit (then reason() is
   /// time_limit): asked by engines that take that long to stop once told to.
   bool would_exceed_time(double more) {

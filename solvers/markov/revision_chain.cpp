@@ -130,12 +130,14 @@ std::vector<double> closed_stationary(const RevisionChain& chain, const std::vec
 }  // namespace
 
 void StepList::add_move(std::span<const int> from, int i, int slot, double probability) {
+  if (!room()) return;
   slots_.insert(slots_.end(), from.begin(), from.end());
   slots_[slots_.size() - from.size() + static_cast<std::size_t>(i)] = slot;
   probabilities_.push_back(probability);
 }
 
 void StepList::add(std::span<const int> to, double probability) {
+  if (!room()) return;
   slots_.insert(slots_.end(), to.begin(), to.end());
   probabilities_.push_back(probability);
 }
@@ -156,10 +158,24 @@ RevisionChain explore(RevisionProcess& process, const Profile& start, std::int64
       chain.stop = watch.reason();
       break;
     }
+    // What one state's steps may hold: a third of the headroom, since a growing vector
+    // holds its old and its doubled buffer. Read afresh (a /proc read) every 1,024 states,
+    // and at every state whose steps are large enough to make the read negligible.
+    if ((s & 1023) == 0 || steps.wanted_bytes() > (std::size_t{1} << 20)) {
+      steps.cap_bytes(watch.memory_headroom() / 3);
+    }
     const std::span<const int> here = chain.profile(s);
     std::copy(here.begin(), here.end(), from.begin());  // the storage may move below
     steps.clear();
     process.steps(from, steps);
+    // A state of a wide game takes long to expand: the clock is looked at after each one
+    // whose steps were large, not only every 64 states.
+    const bool wide = steps.wanted_bytes() > (std::size_t{1} << 20);
+    if ((steps.over() && watch.would_exceed_memory(steps.wanted_bytes())) || (wide && watch.should_stop())) {
+      chain.complete = false;
+      chain.stop = watch.reason();
+      break;
+    }
     double leave = 0;
     for (std::size_t k = 0; k < steps.size(); ++k) {
       const std::span<const int> to = steps.profile(k);

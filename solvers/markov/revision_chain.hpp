@@ -24,7 +24,16 @@ class StepList {
   void clear() {
     slots_.clear();
     probabilities_.clear();
+    wanted_ = 0;
   }
+  /// Stores at most `bytes` of profiles: a state of many movers in a game of many vehicles
+  /// would otherwise copy the whole profile once per mover (60,000 trucks: 15 GB) before
+  /// any limit is looked at. Past it the list keeps counting what it was asked to hold.
+  void cap_bytes(std::size_t bytes) { cap_ = bytes; }
+  /// True when a step was refused for the cap (the list is then incomplete).
+  bool over() const { return wanted_ > cap_; }
+  /// The bytes the steps asked for, stored or not.
+  std::size_t wanted_bytes() const { return wanted_; }
   /// Adds the profile `from` with vehicle i moved to `slot`.
   void add_move(std::span<const int> from, int i, int slot, double probability);
   /// Adds any profile (fleet moves change several slots at once).
@@ -36,9 +45,17 @@ class StepList {
   double probability(std::size_t k) const { return probabilities_[k]; }
 
  private:
+  /// Whether one more profile fits under the cap (counting it either way).
+  bool room() {
+    wanted_ += static_cast<std::size_t>(width_) * sizeof(int);
+    return wanted_ <= cap_;
+  }
+
   int width_;
   std::vector<int> slots_;
   std::vector<double> probabilities_;
+  std::size_t cap_ = static_cast<std::size_t>(-1);
+  std::size_t wanted_ = 0;
 };
 
 /// A rule of revision: from a profile, the steps out of it. Must give every profile the same

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <random>
 
@@ -12,6 +13,7 @@
 #include "solvers/markov/random_order.hpp"
 #include "solvers/markov/revision_chain.hpp"
 #include "solvers/markov/vehicle_dynamics.hpp"
+#include "solvers/registry.hpp"
 #include "tests/support.hpp"
 
 namespace platoon {
@@ -295,6 +297,46 @@ TEST(SinkEquilibria, ACyclingSinkOfAGameIsReportedWithItsExpectedWelfare) {
   EXPECT_NEAR(c.welfare, w, 1e-12);
   EXPECT_NEAR(d.expected_welfare, w, 1e-12);
   EXPECT_NEAR(d.expected_revisions, 0, 1e-12);  // the start is inside the sink already
+}
+
+TEST(StepList, StoresNoMoreThanItsCapAndCountsWhatItWasAskedFor) {
+  StepList steps(10);  // 40 bytes a profile
+  steps.cap_bytes(100);
+  const std::vector<int> from(10, 0);
+  for (int i = 0; i < 3; ++i) steps.add_move(from, i, 1, 1.0 / 3);
+  EXPECT_EQ(steps.size(), 2u);
+  EXPECT_TRUE(steps.over());
+  EXPECT_EQ(steps.wanted_bytes(), 120u);
+  EXPECT_EQ(steps.profile(1)[1], 1);
+  steps.clear();
+  steps.add_move(from, 0, 1, 1.0);
+  EXPECT_FALSE(steps.over());
+  EXPECT_EQ(steps.size(), 1u);
+}
+
+TEST(RandomOrder, AWideGameStopsForMemoryBeforeItsFirstStateOutgrowsTheLimit) {
+  // 20,000 trucks: the first state's steps hold one 20,000-slot profile per mover, 1.6 GB
+  // at full size. With the limit 200 MiB above what the process holds, the list must stop
+  // at its cap and the solve report memory-limit, not allocate past the limit first.
+  const Game game = testing::paper_game(20000, 100 * 86400, 1);
+  Options options;
+  options.limits.memory_bytes = resident_bytes() + (std::size_t{200} << 20);
+  const Result r = find_solver("random-order")->solve(game, options);
+  EXPECT_EQ(r.stop, StopReason::memory_limit) << r.message;
+  // The process's peak resident size (VmHWM): what was allocated and freed again counts.
+  std::ifstream status("/proc/self/status");
+  std::size_t peak_kib = 0;
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("VmHWM:", 0) == 0) peak_kib = std::stoul(line.substr(6));
+  }
+  ASSERT_GT(peak_kib, 0u);
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer keeps freed blocks resident in its quarantine (256 MiB by default).
+  const std::size_t slack = std::size_t{320} << 20;
+#else
+  const std::size_t slack = std::size_t{64} << 20;
+#endif
+  EXPECT_LT(peak_kib * 1024, options.limits.memory_bytes + slack);
 }
 
 TEST(RandomOrder, StateLimitIsReportedNotGuessed) {
