@@ -539,15 +539,28 @@ TEST_F(Cli, ARerunSaysItResumesAndFreshStartsAfresh) {
 namespace {
 
 TEST_F(Cli, PlotDrawsWithTheInstalledScriptAndRefusesAnUnknownKind) {
-  const std::string inst = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string();
-  CommandRun solved = run("solve " + inst + " --solver logit");
-  ASSERT_EQ(solved.status, 0) << solved.err;
-  const fs::path solution = write("logit.json", solved.out);
-  CommandRun drawn = run("plot logit " + solution.string() + " --csv " + (dir_ / "branch.csv").string() + " --png " +
-                         (dir_ / "branch.png").string());
+  // A study's plots, redrawn through the command (every build has the study).
+  const fs::path config = write("c.json", R"({"format": "platoon-study/1", "vehicles": [4], "alphas": [300, 900],
+    "seeds": 3, "solvers": ["best-response", "enumerate"]})");
+  const std::string out = (dir_ / "out").string();
+  ASSERT_EQ(run("study " + config.string() + " --output " + out + " --no-plots").status, 0);
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "evolution.png"));
+  CommandRun drawn = run("plot study " + out);
   ASSERT_EQ(drawn.status, 0) << drawn.err;
-  EXPECT_GT(fs::file_size(dir_ / "branch.png"), 1000u);
-  EXPECT_EQ(slurp(dir_ / "branch.csv").rfind("subgame,point,lambda", 0), 0u);
+  EXPECT_GT(fs::file_size(dir_ / "out" / "evolution.png"), 1000u);
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "plots.json"));
+  // The logit branch's script, with its own arguments passed through.
+  if (platoon::find_solver("logit") != nullptr) {
+    const std::string inst = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string();
+    CommandRun solved = run("solve " + inst + " --solver logit");
+    ASSERT_EQ(solved.status, 0) << solved.err;
+    const fs::path solution = write("logit.json", solved.out);
+    CommandRun branch = run("plot logit " + solution.string() + " --csv " + (dir_ / "branch.csv").string() + " --png " +
+                            (dir_ / "branch.png").string());
+    ASSERT_EQ(branch.status, 0) << branch.err;
+    EXPECT_GT(fs::file_size(dir_ / "branch.png"), 1000u);
+    EXPECT_EQ(slurp(dir_ / "branch.csv").rfind("subgame,point,lambda", 0), 0u);
+  }
   CommandRun unknown = run("plot histogram x");
   EXPECT_EQ(unknown.status, 2);
   EXPECT_NE(unknown.err.find("kind: histogram not in"), std::string::npos) << unknown.err;
