@@ -131,6 +131,16 @@ struct PyInstance {
   std::shared_ptr<const Game> game;
 };
 
+/// One value per vehicle, in file order.
+template <class ValueOf>
+auto vehicle_column(const PyInstance& instance, ValueOf value_of) {
+  const std::vector<Vehicle>& vehicles = instance.game->instance().vehicles;
+  std::vector<decltype(value_of(vehicles.front()))> out;
+  out.reserve(vehicles.size());
+  for (const Vehicle& v : vehicles) out.push_back(value_of(v));
+  return out;
+}
+
 PyInstance make_instance(Instance instance) { return PyInstance{std::make_shared<const Game>(std::move(instance))}; }
 
 template <class T>
@@ -333,43 +343,28 @@ PYBIND11_MODULE(_platoon, m) {
       .def_property_readonly("name", [](const PyInstance& self) { return self.game->instance().name; })
       .def_property_readonly("vehicle_count", [](const PyInstance& self) { return self.game->vehicle_count(); })
       .def("__len__", [](const PyInstance& self) { return self.game->vehicle_count(); })
-      .def_property_readonly("ids",
-                             [](const PyInstance& self) {
-                               std::vector<std::string> out;
-                               for (const Vehicle& v : self.game->instance().vehicles) out.push_back(v.id);
-                               return out;
-                             })
+      .def_property_readonly(
+          "ids", [](const PyInstance& self) { return vehicle_column(self, [](const Vehicle& v) { return v.id; }); })
       .def_property_readonly("destinations",
                              [](const PyInstance& self) {
-                               std::vector<std::string> out;
-                               for (const Vehicle& v : self.game->instance().vehicles) {
-                                 out.push_back(self.game->network().node_name(v.destination));
-                               }
-                               return out;
+                               return vehicle_column(self, [&self](const Vehicle& v) {
+                                 return self.game->network().node_name(v.destination);
+                               });
                              })
-      .def_property_readonly("fleets",
-                             [](const PyInstance& self) {
-                               std::vector<std::string> out;
-                               for (const Vehicle& v : self.game->instance().vehicles) out.push_back(v.fleet);
-                               return out;
-                             })
+      .def_property_readonly(
+          "fleets",
+          [](const PyInstance& self) { return vehicle_column(self, [](const Vehicle& v) { return v.fleet; }); })
       .def_property_readonly("preferred",
                              [](const PyInstance& self) {
-                               std::vector<double> out;
-                               for (const Vehicle& v : self.game->instance().vehicles) out.push_back(v.preferred);
-                               return array_of(out);
+                               return array_of(vehicle_column(self, [](const Vehicle& v) { return v.preferred; }));
                              })
       .def_property_readonly("earliest",
                              [](const PyInstance& self) {
-                               std::vector<double> out;
-                               for (const Vehicle& v : self.game->instance().vehicles) out.push_back(v.earliest);
-                               return array_of(out);
+                               return array_of(vehicle_column(self, [](const Vehicle& v) { return v.earliest; }));
                              })
       .def_property_readonly("latest",
                              [](const PyInstance& self) {
-                               std::vector<double> out;
-                               for (const Vehicle& v : self.game->instance().vehicles) out.push_back(v.latest);
-                               return array_of(out);
+                               return array_of(vehicle_column(self, [](const Vehicle& v) { return v.latest; }));
                              })
       .def_property_readonly("path_lengths",
                              [](const PyInstance& self) {
