@@ -150,7 +150,8 @@ endif()
 
 # The study library: experiments over many instances, shared by the command, the fuzz
 # target, the tests and the benchmarks.
-add_library(platoon_study study/study.cpp study/study_files.cpp study/study_config.cpp study/summaries.cpp study/plots.cpp
+add_library(platoon_study study/study.cpp study/study_files.cpp study/study_config.cpp study/summaries.cpp study/comparisons.cpp
+  study/intervals.cpp study/plots.cpp
   study/merge.cpp study/worst_case.cpp)
 target_link_libraries(platoon_study PUBLIC platoon_solvers)
 # The worst-case search's global algorithms (`platoon search-worst`): NLopt, behind its own

@@ -21,11 +21,13 @@
 
 #include "model/errors.hpp"
 #include "model/evaluation.hpp"
+#include "model/game_state.hpp"
 #include "model/generator.hpp"
 #include "model/json_reader.hpp"
 #include "model/subgames.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/report_format.hpp"
+#include "study/comparisons.hpp"
 #include "study/ranks.hpp"
 
 namespace platoon {
@@ -51,7 +53,8 @@ const std::vector<std::string> kFrontColumns = {"instance",
                                                 "potential",
                                                 "non_platooning_share",
                                                 "platoons",
-                                                "bound"};
+                                                "bound",
+                                                "is_equilibrium"};
 const std::vector<std::string> kBackColumns = {"seconds",    "rounds",      "moves",  "nodes",
                                                "departures", "fingerprint", "program"};
 
@@ -181,6 +184,9 @@ struct Row {
   StopReason stop = StopReason::none;
   double seconds = 0;   ///< the solve's own time
   bool reused = false;  ///< kept from an earlier run, not solved by this one
+  /// Every NE of the instance, from an enumeration that listed them all, for the ranks of
+  /// the other rows' NE (comparison cells); null otherwise.
+  std::shared_ptr<const EquilibriumList> equilibria;
 };
 
 Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, const InstanceSpec& spec, const Game& game,
@@ -215,6 +221,7 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
   cells["non_platooning_share"] = number(ev.non_platooning_share);
   cells["platoons"] = std::to_string(ev.platoons.size());
   cells["bound"] = r.bound ? number(*r.bound) : "";
+  cells["is_equilibrium"] = improvements(game, r.profile).empty() ? "true" : "false";
   if (r.report) {
     const std::vector<std::string> own = r.report->csv_cells(game);
     for (std::size_t k = 0; k < own.size() && k < solver.solver->csv_columns.size(); ++k) {
@@ -232,7 +239,7 @@ Row solve_row(const StudyConfig& c, const std::vector<std::string>& columns, con
   cells["departures"] = departures;
   cells["fingerprint"] = row_fingerprint(c, game.instance(), solver);
   cells["program"] = program_version();
-  Row row{{}, r.status, r.stop, r.stats.seconds};
+  Row row{{}, r.status, r.stop, r.stats.seconds, false, equilibrium_list(*solver.solver, r, game)};
   for (std::size_t k = 0; k < columns.size(); ++k) row.line += (k ? "," : "") + cells[columns[k]];
   return row;
 }
@@ -297,10 +304,24 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_;
 };
 
-/// A row as a rank sends it to rank 0: "status stop seconds", a line end, the CSV line.
+/// A row as a rank sends it to rank 0: "status stop seconds", the NE list (its size, max Phi
+/// and each W, exactly), a line end, the CSV line.
 std::string encode_row(const Row& row) {
-  return std::to_string(static_cast<int>(row.status)) + " " + std::to_string(static_cast<int>(row.stop)) + " " +
-         format_number(row.seconds) + "\n" + row.line;
+  std::string head = std::to_string(static_cast<int>(row.status)) + " " + std::to_string(static_cast<int>(row.stop)) +
+                     " " + format_number(row.seconds);
+  if (row.equilibria) {
+    char buffer[32];
+    head += " " + std::to_string(row.equilibria->welfares.size());
+    std::snprintf(buffer, sizeof buffer, " %a", row.equilibria->max_potential);
+    head += buffer;
+    for (double x : row.equilibria->welfares) {
+      std::snprintf(buffer, sizeof buffer, " %a", x);
+      head += buffer;
+    }
+  } else {
+    head += " 0";
+  }
+  return head + "\n" + row.line;
 }
 
 Row decode_row(const std::string& text) {
@@ -309,7 +330,20 @@ Row decode_row(const std::string& text) {
   std::istringstream head(text.substr(0, end));
   int status = 0, stop = 0;
   Row row;
-  head >> status >> stop >> row.seconds;
+  std::size_t listed = 0;
+  head >> status >> stop >> row.seconds >> listed;
+  if (listed > 0) {
+    auto list = std::make_shared<EquilibriumList>();
+    std::string word;
+    head >> word;
+    list->max_potential = std::strtod(word.c_str(), nullptr);
+    list->welfares.resize(listed);
+    for (double& w : list->welfares) {
+      head >> word;
+      w = std::strtod(word.c_str(), nullptr);
+    }
+    row.equilibria = std::move(list);
+  }
   row.status = static_cast<Status>(status);
   row.stop = static_cast<StopReason>(stop);
   row.line = text.substr(end + 1);
@@ -410,6 +444,19 @@ std::string shard_text(const Plan& plan, StudyShard shard) {
   return j.dump() + "\n";
 }
 
+/// Whether a directory's config.json is of the same study as `config`: the pairs summary.md
+/// compares (`compare`) are not part of it, since they change no row.
+bool same_study(const std::string& stored, const std::string& config) {
+  if (stored == config) return true;
+  const auto without_pairs = [](const std::string& text) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(text, nullptr, false);
+    if (j.is_object()) j.erase("compare");
+    return j;
+  };
+  const nlohmann::ordered_json a = without_pairs(stored);
+  return !a.is_discarded() && a == without_pairs(config);
+}
+
 /// The complete lines of a file being appended to (a half-written last line is dropped).
 std::vector<std::string> complete_lines(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -429,7 +476,7 @@ std::vector<std::string> earlier_rows(const fs::path& dir, const std::string& co
                                       const std::string& header, const Plan& plan) {
   const fs::path runs = dir / "runs.csv", landed = dir / "landed.csv";
   if (!fs::exists(runs) && !fs::exists(landed)) return {};
-  if (file_bytes((dir / "config.json").string()) != config) {
+  if (!same_study(file_bytes((dir / "config.json").string()), config)) {
     throw InvalidInput(dir.string(),
                        "holds results of a different study (config.json differs); choose another --output");
   }
@@ -495,8 +542,62 @@ std::vector<std::string> reusable_rows(const Plan& plan, std::vector<std::string
   return rows;
 }
 
+/// The NE of an instance listed again, for the ranks of a row solved now when the
+/// enumeration's own row was kept from an earlier run (its list is not in runs.csv); null
+/// when the kept row did not list every NE or listing them again does not finish.
+std::shared_ptr<const EquilibriumList> relist_equilibria(const Plan& plan, std::size_t item,
+                                                         const std::vector<std::string>& cells) {
+  const StudySolver& solver = plan.solver(item);
+  const SolverEntry& entry = *solver.solver;
+  const auto at = [&](const char* name) -> const std::string& {
+    static const std::string none;
+    const auto k = static_cast<std::size_t>(std::find(plan.columns.begin(), plan.columns.end(), name) -
+                                            plan.columns.begin());
+    return k < cells.size() ? cells[k] : none;
+  };
+  if (entry.fleet_players || at("equilibrium_count_exact") != "true" || entry.option("max-listed") == nullptr) {
+    return nullptr;
+  }
+  const OptionValues resolved = entry.resolve(solver.values);
+  if (std::stod(at("equilibrium_count")) > static_cast<double>(resolved.get_integer("max-listed"))) {
+    return nullptr;
+  }
+  const Game game(make_instance(*plan.c, plan.instances[plan.instance(item)]));
+  Options options;
+  options.limits = plan.c->limits;
+  options.values = solver.values;
+  return equilibrium_list(entry, entry.solve(game, options, Hooks{}), game);
+}
+
+/// The comparison cells of one instance's rows (`rows`, its solvers in order, from item
+/// `first`): recomputed unless every row was kept from an earlier run, which computed them.
+void fill_instance_comparisons(const Plan& plan, std::size_t first, Row* rows) {
+  const std::size_t count = plan.solvers();
+  if (std::all_of(rows, rows + count, [](const Row& r) { return r.reused; })) return;
+  std::vector<std::vector<std::string>> cells;
+  std::vector<const SolverEntry*> entries;
+  std::vector<std::string> labels;
+  std::shared_ptr<const EquilibriumList> list;
+  for (std::size_t k = 0; k < count; ++k) {
+    cells.push_back(csv_cells(rows[k].line));
+    entries.push_back(plan.solver(first + k).solver);
+    labels.push_back(plan.solver(first + k).label);
+    if (rows[k].equilibria) list = rows[k].equilibria;
+  }
+  for (std::size_t k = 0; k < count && !list; ++k) {
+    if (rows[k].reused) list = relist_equilibria(plan, first + k, cells[k]);
+  }
+  fill_comparison_cells(plan.columns, entries, labels, plan.c->reference, list.get(), cells);
+  for (std::size_t k = 0; k < count; ++k) {
+    std::string line;
+    for (std::size_t c = 0; c < cells[k].size(); ++c) line += (c ? "," : "") + cells[k][c];
+    rows[k].line = std::move(line);
+  }
+}
+
 /// The rows of a run on the process that writes them: each lands in landed.csv at once
-/// (any order) and in runs.csv once every row before it has (item order).
+/// (any order) and in runs.csv once every row before it has (item order), an instance's
+/// rows together, with the comparison cells they give each other.
 class RowTable {
  public:
   RowTable(std::size_t items, std::ofstream& runs, std::ofstream& landed, const Plan& plan)
@@ -522,15 +623,21 @@ class RowTable {
     cv_.notify_all();
   }
 
-  /// Writes to runs.csv the rows next in item order; returns how many it holds.
+  /// Writes to runs.csv the instances next in item order whose rows have all landed;
+  /// returns how many rows it holds.
   std::size_t drain(StudyOutcome& outcome) {
     std::lock_guard<std::mutex> lock(mutex_);
-    while (written_ < rows_.size() && ready_[written_]) {
-      Row& row = rows_[written_];
-      runs_ << row.line << "\n";
-      if (!row.reused && row.status == Status::limit_reached) ++outcome.limit_rows;
-      std::string().swap(row.line);
-      ++written_;
+    const std::size_t count = plan_.solvers();
+    while (next_instance_landed()) {
+      fill_instance_comparisons(plan_, written_, &rows_[written_]);
+      for (std::size_t k = written_; k < written_ + count; ++k) {
+        Row& row = rows_[k];
+        runs_ << row.line << "\n";
+        if (!row.reused && row.status == Status::limit_reached) ++outcome.limit_rows;
+        std::string().swap(row.line);
+        row.equilibria.reset();
+      }
+      written_ += count;
     }
     runs_.flush();
     return written_;
@@ -540,7 +647,7 @@ class RowTable {
   template <class Predicate>
   void wait(std::chrono::microseconds timeout, Predicate also) {
     std::unique_lock<std::mutex> lock(mutex_);
-    cv_.wait_for(lock, timeout, [&] { return (written_ < rows_.size() && ready_[written_]) || also(); });
+    cv_.wait_for(lock, timeout, [&] { return next_instance_landed() || also(); });
   }
   void notify() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -555,6 +662,13 @@ class RowTable {
   }
 
  private:
+  /// Every row of the next instance to write has landed (call with the mutex held).
+  bool next_instance_landed() const {
+    const auto from = ready_.begin() + static_cast<std::ptrdiff_t>(written_);
+    return written_ < rows_.size() &&
+           std::all_of(from, from + static_cast<std::ptrdiff_t>(plan_.solvers()), [](char r) { return r != 0; });
+  }
+
   std::vector<Row> rows_;
   std::vector<char> ready_;
   std::ofstream& runs_;
@@ -894,6 +1008,7 @@ std::vector<std::string> runs_columns(const StudyConfig& config) {
       if (std::find(columns.begin(), columns.end(), name) == columns.end()) columns.push_back(name);
     }
   }
+  columns.insert(columns.end(), comparison_columns().begin(), comparison_columns().end());
   columns.insert(columns.end(), kBackColumns.begin(), kBackColumns.end());
   return columns;
 }

@@ -48,6 +48,13 @@ struct StudyConfig {
   std::shared_ptr<const SavingModel> saving;       ///< default follower kp = 5e-5
   std::shared_ptr<const DeviationCost> deviation;  ///< default linear kt = 0.015
   std::vector<StudySolver> solvers;                ///< default the five of the paper's study
+  /// The label whose rows give each instance's W* for the comparison columns (a solver
+  /// that proves W*, added to `solvers` when the config names one it does not run); empty:
+  /// any row that proves it.
+  std::string reference;
+  /// Pairs of labels whose paired comparison summary.md shows; empty: every solver against
+  /// the first that proves W* and against best-response (default_comparisons).
+  std::vector<std::pair<std::string, std::string>> compare;
   Limits limits;                                   ///< per solve; default 60 s
   bool force = false;                              ///< accept an estimated workload above the cap
   std::string instances_dir;                       ///< non-empty: solve these files instead of generating
@@ -143,8 +150,10 @@ void write_evolution(const StudyConfig& config, const std::string& dir);
 /// reports (each once, in the order of the solvers) before the timing columns.
 std::vector<std::string> runs_columns(const StudyConfig& config);
 
-/// summary.csv and summary.md from `dir`/runs.csv: per N x alpha x solver, the rows, those
-/// stopped by a limit, and the mean and 95% Student-t half-width of each figure.
+/// summary.csv, summary.md and comparisons.csv from `dir`/runs.csv alone (and the pairs to
+/// compare, from `dir`/config.json): per N x alpha x solver, the rows, those stopped by a
+/// limit, each figure's mean with its 95% interval, W against W*, which NE each solver
+/// ends at, and the paired comparisons.
 void write_summaries(const std::string& dir);
 
 /// Draws the plots of `dir` with a plot script (study/plot_study.py unless named), found

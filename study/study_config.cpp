@@ -7,6 +7,7 @@
 #include "model/instance.hpp"
 #include "model/json_reader.hpp"
 #include "solvers/report_format.hpp"
+#include "study/comparisons.hpp"
 #include "study/study.hpp"
 
 namespace platoon {
@@ -160,6 +161,45 @@ void read_fleets(const nlohmann::json& v, StudyConfig& c) {
   reader.finish();
 }
 
+bool has_label(const StudyConfig& c, const std::string& label) {
+  return std::any_of(c.solvers.begin(), c.solvers.end(), [&](const StudySolver& s) { return s.label == label; });
+}
+
+/// `reference`: a label of the study, or a solver that proves W*, which the study then runs too.
+void read_reference(const nlohmann::json& v, StudyConfig& c) {
+  if (!v.is_string()) throw InvalidInput("reference", "expected a solver label (a string)");
+  c.reference = v.get<std::string>();
+  if (has_label(c, c.reference)) return;
+  const SolverEntry& solver = require_solver(c.reference, "reference");
+  if (!proves_social_optimum(solver)) {
+    throw InvalidInput("reference", "\"" + c.reference +
+                                        "\" does not prove W*; name a label of the study or a solver that does "
+                                        "(optimum, enumerate)");
+  }
+  c.solvers.push_back({c.reference, &solver, {}});
+}
+
+/// `compare`: [["A", "B"], ...], labels of the study's solvers.
+void read_compare(const nlohmann::json& v, StudyConfig& c) {
+  const nlohmann::json& pairs = json_array(v, "compare");
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const std::string at = json_path("compare", k);
+    if (!pairs[k].is_array() || pairs[k].size() != 2 || !pairs[k][0].is_string() || !pairs[k][1].is_string()) {
+      throw InvalidInput(at, "expected a pair of solver labels, e.g. [\"logit\", \"potential-max\"]");
+    }
+    const std::string a = pairs[k][0].get<std::string>(), b = pairs[k][1].get<std::string>();
+    for (const std::string& label : {a, b}) {
+      if (!has_label(c, label)) {
+        std::string labels;
+        for (const StudySolver& s : c.solvers) labels += (labels.empty() ? "" : ", ") + s.label;
+        throw InvalidInput(at, "\"" + label + "\" is not a solver label of the study (" + labels + ")");
+      }
+    }
+    if (a == b) throw InvalidInput(at, "compares \"" + a + "\" with itself");
+    c.compare.emplace_back(a, b);
+  }
+}
+
 }  // namespace
 
 StudyConfig::StudyConfig()
@@ -197,6 +237,8 @@ StudyConfig parse_study_config(const std::string& text) {
   if (const auto* v = top.optional("saving")) c.saving = parse_saving_model(*v, "saving");
   if (const auto* v = top.optional("deviation")) c.deviation = parse_deviation_cost(*v, "deviation");
   if (const auto* v = top.optional("solvers")) c.solvers = read_study_solvers(*v);
+  if (const auto* v = top.optional("reference")) read_reference(*v, c);
+  if (const auto* v = top.optional("compare")) read_compare(*v, c);
   if (const auto* v = top.optional("limits")) read_limits(*v, c.limits);
   if (const auto* v = top.optional("example")) {
     ObjectReader ex(*v, "example");
@@ -262,6 +304,13 @@ nlohmann::ordered_json study_config_to_json(const StudyConfig& c) {
     solvers.push_back({{"solver", s.solver->name}, {"label", s.label}, {"options", std::move(options)}});
   }
   j["solvers"] = std::move(solvers);
+  // Written only when given, so the configs of earlier studies read back to the same bytes.
+  if (!c.reference.empty()) j["reference"] = c.reference;
+  if (!c.compare.empty()) {
+    nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
+    for (const auto& [a, b] : c.compare) pairs.push_back({a, b});
+    j["compare"] = std::move(pairs);
+  }
   j["limits"] = {{"time_seconds", c.limits.time_seconds},
                  {"nodes", c.limits.nodes},
                  {"memory_mib", static_cast<double>(c.limits.memory_bytes) / (1024.0 * 1024.0)}};

@@ -1,5 +1,7 @@
 // A study's directory and its files: reading and writing them whole, what a rerun resumes
 // from, what --fresh removes, and which file is the running program.
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -8,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "model/errors.hpp"
+#include "study/runs_table.hpp"
 #include "study/study.hpp"
 
 namespace platoon {
@@ -20,6 +23,30 @@ std::vector<std::string> csv_cells(const std::string& line) {
   while (std::getline(in, cell, ',')) out.push_back(cell);
   if (!line.empty() && line.back() == ',') out.emplace_back();
   return out;
+}
+
+const std::string& RunsTable::cell(std::size_t row, const char* column) const {
+  static const std::string none;
+  const auto k = static_cast<std::size_t>(std::find(columns.begin(), columns.end(), column) - columns.begin());
+  return k < columns.size() ? rows[row][k] : none;
+}
+
+double RunsTable::number(std::size_t row, const char* column) const {
+  const std::string& text = cell(row, column);
+  return text.empty() ? std::nan("") : std::stod(text);
+}
+
+RunsTable read_runs_table(const std::string& path) {
+  RunsTable table;
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line)) return table;
+  table.columns = csv_cells(line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells = csv_cells(line);
+    if (cells.size() == table.columns.size()) table.rows.push_back(std::move(cells));
+  }
+  return table;
 }
 
 namespace {

@@ -7,24 +7,17 @@
 #include <set>
 #include <sstream>
 
+#include "model/errors.hpp"
+#include "model/game.hpp"
 #include "solvers/report_format.hpp"
+#include "study/comparisons.hpp"
+#include "study/intervals.hpp"
+#include "study/runs_table.hpp"
 #include "study/study.hpp"
 
 namespace platoon {
 namespace fs = std::filesystem;
 namespace {
-
-/// Two-sided 95% Student t quantile for `df` degrees of freedom.
-double t95(std::size_t df) {
-  static const double table[] = {0,     12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
-                                 2.201, 2.179,  2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080,
-                                 2.074, 2.069,  2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
-  if (df == 0) return 0;
-  if (df <= 30) return table[df];
-  if (df <= 60) return 2.000;
-  if (df <= 120) return 1.980;
-  return 1.960;
-}
 
 // Timing last: readers compare the other columns across runs.
 const std::vector<const char*> kFigures = {"welfare",
@@ -47,12 +40,27 @@ constexpr std::size_t kWelfare = 0, kWorstWelfare = 8, kExpectedWelfare = 11, kP
 
 using GroupKey = std::tuple<int, double, std::string, std::string>;  // N, alpha (-1 for none), group, solver
 
+/// How many rows of a group say true of a yes-or-no cell, of those where it is known.
+struct Share {
+  std::size_t yes = 0, known = 0;
+  void add(const std::string& cell) {
+    if (cell.empty()) return;
+    ++known;
+    if (cell == "true") ++yes;
+  }
+  Interval interval() const { return wilson_share(yes, known); }
+};
+
 /// The rows of one group and the values of each figure (kFigures order) among them.
 struct Group {
   std::size_t rows = 0, limit_rows = 0;
   std::size_t cycle_rows = 0;           ///< dynamics that went round (the fleet game)
   std::size_t no_equilibrium_rows = 0;  ///< complete enumerations that found no NE
   std::vector<std::vector<double>> values;
+  // The comparison cells (study/comparisons.hpp).
+  std::vector<double> w_over_wstar, ne_quantile;
+  double worst_w_over_wstar = HUGE_VAL, worst_wstar_over_w = -HUGE_VAL;  ///< W*/W: +inf where W <= 0 < W*
+  Share at_wstar, equilibrium, at_best_ne, at_worst_ne, at_potential_max;
 };
 
 struct Groups {
@@ -62,23 +70,12 @@ struct Groups {
 
 /// runs.csv read into groups. A figure no solver of the study reports has no column: its
 /// cells read as empty.
-Groups read_groups(const fs::path& runs) {
-  std::ifstream in(runs);
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> columns = csv_cells(line);
-  const std::string none;
-  auto cell_of = [&](const std::vector<std::string>& cells, const char* name) -> const std::string& {
-    const auto k = static_cast<std::size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
-    return k < cells.size() ? cells[k] : none;
-  };
+Groups read_groups(const RunsTable& runs) {
   Groups out;
-  while (std::getline(in, line)) {
-    const auto cells = csv_cells(line);
-    if (cells.size() != columns.size()) continue;
-    const std::string& alpha = cell_of(cells, "alpha");
-    GroupKey key{std::stoi(cell_of(cells, "N")), alpha.empty() ? -1.0 : std::stod(alpha), cell_of(cells, "group"),
-                 cell_of(cells, "solver")};
+  for (std::size_t r = 0; r < runs.rows.size(); ++r) {
+    const auto cell = [&](const char* name) -> const std::string& { return runs.cell(r, name); };
+    const std::string& alpha = cell("alpha");
+    GroupKey key{std::stoi(cell("N")), alpha.empty() ? -1.0 : std::stod(alpha), cell("group"), cell("solver")};
     auto [it, fresh] = out.by_key.try_emplace(key);
     if (fresh) {
       out.order.push_back(key);
@@ -86,14 +83,27 @@ Groups read_groups(const fs::path& runs) {
     }
     Group& g = it->second;
     ++g.rows;
-    if (cell_of(cells, "status") == "limit-reached") ++g.limit_rows;
-    if (cell_of(cells, "status") == "cycle") ++g.cycle_rows;
-    if (cell_of(cells, "equilibrium_count") == "0" && cell_of(cells, "equilibrium_count_exact") == "true")
-      ++g.no_equilibrium_rows;
+    if (cell("status") == "limit-reached") ++g.limit_rows;
+    if (cell("status") == "cycle") ++g.cycle_rows;
+    if (cell("equilibrium_count") == "0" && cell("equilibrium_count_exact") == "true") ++g.no_equilibrium_rows;
     for (std::size_t f = 0; f < kFigures.size(); ++f) {
-      const std::string& cell = cell_of(cells, kFigures[f]);
-      if (!cell.empty()) g.values[f].push_back(std::stod(cell));
+      if (!cell(kFigures[f]).empty()) g.values[f].push_back(runs.number(r, kFigures[f]));
     }
+    if (!cell("w_star").empty()) {
+      const double ratio = runs.number(r, "w_over_wstar");
+      if (!std::isnan(ratio)) {
+        g.w_over_wstar.push_back(ratio);
+        g.worst_w_over_wstar = std::min(g.worst_w_over_wstar, ratio);
+      }
+      const double inverse = runs.number(r, "wstar_over_w");
+      g.worst_wstar_over_w = std::max(g.worst_wstar_over_w, std::isnan(inverse) ? HUGE_VAL : inverse);
+      g.at_wstar.add(runs.number(r, "welfare") >= runs.number(r, "w_star") - kTolerance ? "true" : "false");
+    }
+    g.equilibrium.add(cell("is_equilibrium"));
+    g.at_best_ne.add(cell("at_best_ne"));
+    g.at_worst_ne.add(cell("at_worst_ne"));
+    g.at_potential_max.add(cell("at_potential_max"));
+    if (!cell("ne_quantile").empty()) g.ne_quantile.push_back(runs.number(r, "ne_quantile"));
   }
   std::stable_sort(out.order.begin(), out.order.end(), [](const GroupKey& a, const GroupKey& b) {
     if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) < std::get<0>(b);
@@ -105,14 +115,8 @@ Groups read_groups(const fs::path& runs) {
 
 /// Mean and 95% Student-t half-width; NaN for no values.
 std::pair<double, double> mean_ci(const std::vector<double>& v) {
-  if (v.empty()) return {std::nan(""), std::nan("")};
-  double mean = 0;
-  for (double x : v) mean += x;
-  mean /= static_cast<double>(v.size());
-  double var = 0;
-  for (double x : v) var += (x - mean) * (x - mean);
-  const double sd = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
-  return {mean, t95(v.size() - 1) * sd / std::sqrt(static_cast<double>(v.size()))};
+  const Interval i = student_t_mean(v);
+  return {i.estimate, i.half_width()};
 }
 
 /// "12.3 ± 0.4 ms": seconds in the unit that shows their digits.
@@ -130,14 +134,10 @@ std::string duration_cell(std::pair<double, double> s) {
 /// share below 0, a price of anarchy below 1), the interval clipped to it: "0.013 [0.000, 0.039]".
 std::string figure_cell(std::pair<double, double> s, int digits, double lo = -HUGE_VAL, double hi = HUGE_VAL) {
   if (std::isnan(s.first)) return "–";
-  char buffer[96];
   if (s.first - s.second < lo || s.first + s.second > hi) {
-    std::snprintf(buffer, sizeof buffer, "%.*f [%.*f, %.*f]", digits, s.first, digits, std::max(lo, s.first - s.second),
-                  digits, std::min(hi, s.first + s.second));
-  } else {
-    std::snprintf(buffer, sizeof buffer, "%.*f ± %.*f", digits, s.first, digits, s.second);
+    return bracket_cell({s.first, std::max(lo, s.first - s.second), std::min(hi, s.first + s.second)}, digits);
   }
-  return buffer;
+  return fixed_cell(s.first, digits) + " ± " + fixed_cell(s.second, digits);
 }
 
 /// What summary.md's columns mean, at its head.
@@ -296,15 +296,121 @@ std::string fleet_table(const Groups& groups, const fs::path& dir) {
   return md.str();
 }
 
+/// The group's place in a table: its alpha, or its files' group; a generated study's
+/// groups (numbers of owners, window widths) go with the solver.
+std::pair<std::string, std::string> place_cells(const GroupKey& key, bool files) {
+  const std::string alpha = std::get<1>(key) < 0 ? "" : format_number(std::get<1>(key));
+  const std::string solver =
+      files || std::get<2>(key).empty() ? std::get<3>(key) : std::get<3>(key) + " (" + std::get<2>(key) + ")";
+  return {files ? std::get<2>(key) : alpha, solver};
+}
+
+/// Each solver's W against the instance's proven W*: nothing when no row has a W*.
+std::string optimum_table(const Groups& groups, bool files) {
+  std::ostringstream md;
+  for (const GroupKey& key : groups.order) {
+    const Group& g = groups.by_key.at(key);
+    if (g.at_wstar.known == 0) continue;
+    if (md.tellp() == 0) {
+      md << "\n## Against the social optimum W*\n\nOn the instances whose W* a solver of the study proved "
+            "(column `w_star`): the mean of W / W* with its 95% percentile-bootstrap interval (it stays in [0, 1]), "
+            "the worst W / W* and the worst W* / W (the solver's own price of anarchy on these instances; ∞ where "
+            "its W is not positive), and the share of instances where it reached W* (within 1e-9 $) with its 95% "
+            "Wilson interval.\n\n| N | "
+         << (files ? "group" : "alpha")
+         << " | solver | instances with W* | mean W / W* | worst W / W* | worst W* / W | at W* |\n"
+            "|---|---|---|---|---|---|---|---|\n";
+    }
+    const auto [place, solver] = place_cells(key, files);
+    md << "| " << std::get<0>(key) << " | " << place << " | " << solver << " | " << g.at_wstar.known << " | "
+       << bracket_cell(bootstrap_mean(g.w_over_wstar), 3) << " | " << (g.w_over_wstar.empty() ? "–" : fixed_cell(g.worst_w_over_wstar, 3)) << " | "
+       << (std::isinf(g.worst_wstar_over_w) ? "∞" : fixed_cell(g.worst_wstar_over_w, 3)) << " | " << bracket_cell(g.at_wstar.interval(), 2)
+       << " |\n";
+  }
+  return md.str();
+}
+
+/// Which NE each solver ends at, where the study's enumeration knows every NE: nothing
+/// when no row says (no enumerate, or its counts were not exact).
+std::string selection_table(const Groups& groups, bool files) {
+  std::ostringstream md;
+  for (const GroupKey& key : groups.order) {
+    const Group& g = groups.by_key.at(key);
+    if (g.at_best_ne.known == 0 || g.values[kWorstWelfare].size() > 0) continue;  // not the enumeration itself
+    if (md.tellp() == 0) {
+      md << "\n## Which equilibrium each solver ends at\n\nOn the instances whose every NE the study's "
+            "enumeration found: the share of rows whose profile is a pure NE, at a best NE and at a worst NE by W "
+            "(within 1e-9 $), and at a maximiser of the potential, each with its 95% Wilson interval; and the mean "
+            "W-quantile of the NE reached among the instance's NE (1 the best, 0 the worst, ties sharing their "
+            "middle rank; on the instances whose NE were all listed and where the row is an NE), with its 95% "
+            "percentile-bootstrap interval.\n\n| N | "
+         << (files ? "group" : "alpha")
+         << " | solver | instances | an NE | at a best NE | at a worst NE | NE quantile (rows) | at max Phi |\n"
+            "|---|---|---|---|---|---|---|---|---|\n";
+    }
+    const auto [place, solver] = place_cells(key, files);
+    md << "| " << std::get<0>(key) << " | " << place << " | " << solver << " | " << g.at_best_ne.known << " | "
+       << bracket_cell(g.equilibrium.interval(), 2) << " | " << bracket_cell(g.at_best_ne.interval(), 2) << " | "
+       << bracket_cell(g.at_worst_ne.interval(), 2) << " | " << bracket_cell(bootstrap_mean(g.ne_quantile), 2) << " ("
+       << g.ne_quantile.size() << ") | " << bracket_cell(g.at_potential_max.interval(), 2) << " |\n";
+  }
+  return md.str();
+}
+
+/// summary.csv's cells of the comparison figures: "mean,low,high" of each interval.
+void comparison_csv_cells(const Group& g, std::ostream& csv) {
+  const auto put = [&](const Interval& i) {
+    if (std::isnan(i.estimate)) {
+      csv << ",,,";
+    } else {
+      csv << "," << format_number(i.estimate) << "," << format_number(i.low) << "," << format_number(i.high);
+    }
+  };
+  put(bootstrap_mean(g.w_over_wstar));
+  csv << "," << (g.w_over_wstar.empty() ? "" : format_number(g.worst_w_over_wstar)) << ","
+      << (g.at_wstar.known == 0 ? "" : format_number(g.worst_wstar_over_w));
+  for (const Share* share : {&g.at_wstar, &g.equilibrium, &g.at_best_ne, &g.at_worst_ne, &g.at_potential_max}) {
+    put(share->interval());
+  }
+  put(bootstrap_mean(g.ne_quantile));
+}
+
+const char* const kComparisonCsvColumns =
+    ",w_over_wstar_mean,w_over_wstar_low,w_over_wstar_high,w_over_wstar_worst,wstar_over_w_worst,at_wstar_share,"
+    "at_wstar_low,at_wstar_high,equilibrium_share,equilibrium_low,equilibrium_high,at_best_ne_share,at_best_ne_low,"
+    "at_best_ne_high,at_worst_ne_share,at_worst_ne_low,at_worst_ne_high,at_potential_max_share,at_potential_max_low,"
+    "at_potential_max_high,ne_quantile_mean,ne_quantile_low,ne_quantile_high";
+
+/// The pairs the study's config names, or the default ones of its solvers; none when
+/// `dir` has no readable config.json.
+std::vector<std::pair<std::string, std::string>> compared_pairs(const fs::path& dir) {
+  const std::string text = file_bytes((dir / "config.json").string());
+  if (text.empty()) return {};
+  StudyConfig c;
+  try {
+    c = parse_study_config(text);
+  } catch (const InvalidInput&) {
+    return {};
+  }
+  if (!c.compare.empty()) return c.compare;
+  std::vector<std::string> labels;
+  std::vector<const SolverEntry*> entries;
+  for (const StudySolver& s : c.solvers) {
+    labels.push_back(s.label);
+    entries.push_back(s.solver);
+  }
+  return default_comparisons(labels, entries);
+}
+
 }  // namespace
 
 void write_summaries(const std::string& directory) {
   const fs::path dir(directory);
-  const Groups groups = read_groups(dir / "runs.csv");
+  const Groups groups = read_groups(read_runs_table((dir / "runs.csv").string()));
   std::ostringstream csv, md;
   csv << "N,alpha,group,solver,rows,limit_reached";
   for (const char* f : kFigures) csv << "," << f << "_mean," << f << "_ci95";
-  csv << "\n";
+  csv << kComparisonCsvColumns << "\n";
   const bool files = !groups.order.empty() && std::get<1>(groups.order.front()) < 0;
   md << "| N | " << (files ? "group" : "alpha")
      << " | solver | rows | limit | fuel saving | non-platooning | welfare | PoA | PoS | time per solve |\n"
@@ -323,11 +429,10 @@ void write_summaries(const std::string& directory) {
         csv << "," << format_number(stats.back().first) << "," << format_number(stats.back().second);
       }
     }
+    comparison_csv_cells(g, csv);
     csv << "\n";
-    // A generated study's groups (its numbers of owners) go with the solver.
-    const std::string solver =
-        files || std::get<2>(key).empty() ? std::get<3>(key) : std::get<3>(key) + " (" + std::get<2>(key) + ")";
-    md << "| " << std::get<0>(key) << " | " << (files ? std::get<2>(key) : alpha) << " | " << solver << " | " << g.rows
+    const auto [place, solver] = place_cells(key, files);
+    md << "| " << std::get<0>(key) << " | " << place << " | " << solver << " | " << g.rows
        << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3, 0, 1) << " | "
        << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3, 1) << " | " << figure_cell(stats[7], 3, 1)
        << " | " << duration_cell(stats[kSeconds]) << " |\n";
@@ -339,8 +444,9 @@ void write_summaries(const std::string& directory) {
                                 "`name` without a trailing seed (`-s7` or `-7`), so the files of one set-up drawn "
                                 "with different seeds are summarised together."
                               : "") +
-                       "\n\n" + md.str() + random_order_table(groups, files) + logit_table(groups, files) +
-                       fleet_table(groups, dir));
+                       "\n\n" + md.str() + optimum_table(groups, files) + selection_table(groups, files) +
+                       paired_comparison_tables(dir.string(), compared_pairs(dir), files) +
+                       random_order_table(groups, files) + logit_table(groups, files) + fleet_table(groups, dir));
 }
 
 }  // namespace platoon

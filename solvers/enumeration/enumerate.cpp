@@ -815,8 +815,9 @@ void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& ou
 }
 
 std::vector<std::string> EquilibriumSummary::csv_columns() {
-  return {"equilibrium_count", "equilibrium_count_exact",    "poa",          "pos",        "worst_welfare",
-          "worst_fuel_saving", "worst_non_platooning_share", "poa_at_least", "pos_at_most"};
+  return {"equilibrium_count", "equilibrium_count_exact",    "poa",          "pos",         "worst_welfare",
+          "worst_fuel_saving", "worst_non_platooning_share", "poa_at_least", "pos_at_most", "social_optimum",
+          "social_optimum_proven"};
 }
 
 std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
@@ -834,6 +835,9 @@ std::vector<std::string> EquilibriumSummary::csv_cells(const Game& game) const {
   // A stopped search's bounds, for studies that reach past what the count finishes.
   cells.push_back(price_of_anarchy_at_least ? format_number(*price_of_anarchy_at_least) : "");
   cells.push_back(price_of_stability_at_most ? format_number(*price_of_stability_at_most) : "");
+  // W* for the study's comparisons of every solver against it (study/comparisons.cpp).
+  cells.push_back(format_number(social_optimum));
+  cells.push_back(optimum_proven ? "true" : "false");
   return cells;
 }
 
