@@ -254,14 +254,16 @@ std::string paired_comparison_tables(const std::string& directory,
     const Interval d = student_t_mean(s.differences);
     const Interval shares[] = {wilson_share(s.better, n), wilson_share(s.equal, n), wilson_share(s.worse, n),
                                wilson_share(s.same_profile, n)};
-    const std::string alpha = pooled ? "all" : place.alpha < 0 ? "" : format_number(place.alpha);
+    std::string alpha = pooled ? "all" : place.alpha < 0 ? "" : format_number(place.alpha);
+    // A generated study's groups (numbers of owners, window widths) go with the alpha.
+    const std::string shown = files || place.group.empty() ? alpha : alpha + " (" + place.group + ")";
     csv << place.n << "," << alpha << "," << place.group << "," << pairs[p].first << "," << pairs[p].second << ","
         << n << "," << format_number(d.estimate) << "," << format_number(d.low) << "," << format_number(d.high);
     for (const Interval& i : shares) {
       csv << "," << format_number(i.estimate) << "," << format_number(i.low) << "," << format_number(i.high);
     }
     csv << "\n";
-    md << "| " << place.n << " | " << (files ? place.group : alpha) << " | " << pairs[p].first << " | "
+    md << "| " << place.n << " | " << (files ? place.group : shown) << " | " << pairs[p].first << " | "
        << pairs[p].second << " | " << n << " | " << plus_minus_cell(d, 2);
     for (const Interval& i : shares) md << " | " << bracket_cell(i, 2);
     md << " |\n";

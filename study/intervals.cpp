@@ -53,7 +53,8 @@ Interval wilson_share(std::size_t k, std::size_t n) {
   const double denominator = 1 + z * z / nn;
   const double centre = (p + z * z / (2 * nn)) / denominator;
   const double half = z * std::sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / denominator;
-  return {p, std::max(0.0, centre - half), std::min(1.0, centre + half)};
+  // Exactly 0 and 1 at the ends, where rounding would leave them a hair inside.
+  return {p, k == 0 ? 0.0 : std::max(0.0, centre - half), k == n ? 1.0 : std::min(1.0, centre + half)};
 }
 
 Interval bootstrap_mean(const std::vector<double>& v) {

@@ -169,14 +169,16 @@ bool has_label(const StudyConfig& c, const std::string& label) {
 void read_reference(const nlohmann::json& v, StudyConfig& c) {
   if (!v.is_string()) throw InvalidInput("reference", "expected a solver label (a string)");
   c.reference = v.get<std::string>();
-  if (has_label(c, c.reference)) return;
-  const SolverEntry& solver = require_solver(c.reference, "reference");
+  const auto labelled = std::find_if(c.solvers.begin(), c.solvers.end(),
+                                     [&](const StudySolver& s) { return s.label == c.reference; });
+  const SolverEntry& solver =
+      labelled != c.solvers.end() ? *labelled->solver : require_solver(c.reference, "reference");
   if (!proves_social_optimum(solver)) {
     throw InvalidInput("reference", "\"" + c.reference +
                                         "\" does not prove W*; name a label of the study or a solver that does "
                                         "(optimum, enumerate)");
   }
-  c.solvers.push_back({c.reference, &solver, {}});
+  if (labelled == c.solvers.end()) c.solvers.push_back({c.reference, &solver, {}});
 }
 
 /// `compare`: [["A", "B"], ...], labels of the study's solvers.

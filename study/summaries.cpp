@@ -409,8 +409,12 @@ void write_summaries(const std::string& directory) {
   const Groups groups = read_groups(read_runs_table((dir / "runs.csv").string()));
   std::ostringstream csv, md;
   csv << "N,alpha,group,solver,rows,limit_reached";
-  for (const char* f : kFigures) csv << "," << f << "_mean," << f << "_ci95";
-  csv << kComparisonCsvColumns << "\n";
+  // The comparison figures before the timing, which stays last.
+  for (std::size_t f = 0; f < kFigures.size(); ++f) {
+    if (f == kSeconds) csv << kComparisonCsvColumns;
+    csv << "," << kFigures[f] << "_mean," << kFigures[f] << "_ci95";
+  }
+  csv << "\n";
   const bool files = !groups.order.empty() && std::get<1>(groups.order.front()) < 0;
   md << "| N | " << (files ? "group" : "alpha")
      << " | solver | rows | limit | fuel saving | non-platooning | welfare | PoA | PoS | time per solve |\n"
@@ -422,6 +426,7 @@ void write_summaries(const std::string& directory) {
         << "," << g.limit_rows;
     std::vector<std::pair<double, double>> stats;
     for (const auto& v : g.values) {
+      if (stats.size() == kSeconds) comparison_csv_cells(g, csv);
       stats.push_back(mean_ci(v));
       if (v.empty()) {
         csv << ",,";
@@ -429,7 +434,6 @@ void write_summaries(const std::string& directory) {
         csv << "," << format_number(stats.back().first) << "," << format_number(stats.back().second);
       }
     }
-    comparison_csv_cells(g, csv);
     csv << "\n";
     const auto [place, solver] = place_cells(key, files);
     md << "| " << std::get<0>(key) << " | " << place << " | " << solver << " | " << g.rows

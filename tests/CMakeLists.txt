@@ -7,7 +7,7 @@ add_executable(platoon_tests
   $<$<TARGET_EXISTS:platoon_family_markov>:solvers/markov_test.cpp>
   $<$<TARGET_EXISTS:platoon_family_fleet>:solvers/fleet_test.cpp>
   $<$<TARGET_EXISTS:platoon_family_logit>:solvers/logit_test.cpp>
-  study/study_test.cpp study/distributed_test.cpp study/worst_case_test.cpp cli/cli_test.cpp support.cpp)
+  study/study_test.cpp study/comparisons_test.cpp study/distributed_test.cpp study/worst_case_test.cpp cli/cli_test.cpp support.cpp)
 target_include_directories(platoon_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(platoon_tests PRIVATE platoon_cli_lib GTest::gtest GTest::gtest_main)
 target_compile_definitions(platoon_tests PRIVATE

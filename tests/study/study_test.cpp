@@ -147,6 +147,26 @@ TEST_F(Study, InterruptedRunResumesToTheSameRows) {
   EXPECT_FALSE(fs::exists(base_ / "resumed" / "INCOMPLETE"));
 }
 
+TEST_F(Study, AResumeAfterTheEnumerationRanksTheNewRowsEquilibriaAlike) {
+  run("full", 2);
+  const std::string full = slurp(base_ / "full" / "runs.csv");
+  // The first instance whole and the second's first three rows (best-response,
+  // cooperative-local, enumerate) kept: potential-max's NE is ranked among NE whose list
+  // is not in runs.csv, so the resumed run must list them again.
+  std::istringstream in(full);
+  std::string line, partial;
+  for (int k = 0; k < 9 && std::getline(in, line); ++k) partial += line + "\n";
+  fs::create_directories(base_ / "resumed");
+  fs::copy_file(base_ / "full" / "config.json", base_ / "resumed" / "config.json");
+  std::ofstream(base_ / "resumed" / "runs.csv", std::ios::binary | std::ios::trunc) << partial;
+  const StudyOutcome resumed = run("resumed", 1);
+  EXPECT_EQ(resumed.resumed, 8u);
+  EXPECT_EQ(without_timing(slurp(base_ / "resumed" / "runs.csv")), without_timing(full));
+  const auto rows = testing::csv_rows(full);
+  const auto rank = static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), "ne_rank") - rows[0].begin());
+  EXPECT_FALSE(rows[9][rank].empty());  // potential-max of the second instance: ranked
+}
+
 TEST_F(Study, ResumeRecomputesRowsWhoseInstanceOrProgramChanged) {
   // An instance directory of two files, studied once.
   const fs::path files = base_ / "files";
