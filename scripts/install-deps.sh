@@ -20,6 +20,7 @@ packages=(
   python3 python3-matplotlib  # plots of the study
   pybind11-dev python3-dev python3-numpy  # the Python module (python/)
   python3-pytest python3-pandas  # its tests, and StudyResult.dataframe()
+  python3-scipy            # the tests' independent recomputation of a study's summary (Student t quantiles)
   jupyter-nbconvert python3-ipykernel python3-nbformat python3-nbclient  # the tutorials, executed by the tests
   mkdocs                   # the manual (make docs)
 )

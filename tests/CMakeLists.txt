@@ -17,6 +17,13 @@ target_compile_definitions(platoon_tests PRIVATE
 add_dependencies(platoon_tests platoon)
 gtest_discover_tests(platoon_tests DISCOVERY_TIMEOUT 60)
 
+# A study's summary.md recomputed from its runs.csv by an independent script (Debian's
+# interpreter with SciPy), to the printed digits.
+add_test(NAME study.summary_recomputed
+         COMMAND ${PLATOON_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/study/recompute_summary.py $<TARGET_FILE:platoon>
+                 ${CMAKE_BINARY_DIR}/recompute-summary)
+set_tests_properties(study.summary_recomputed PROPERTIES TIMEOUT 300)
+
 # The Python module's tests (pytest, Debian's interpreter) against the command, and the
 # tutorials executed from a clean state: a notebook that breaks fails the build.
 if(TARGET _platoon)
