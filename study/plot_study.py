@@ -309,6 +309,38 @@ def fleets(rows, out):
     save(fig, out, "fleets", info)
 
 
+def against_optimum(summary, out):
+    """Each solver's mean W / W* against alpha, one panel per N, with its bootstrap interval."""
+    if not any(r.get("w_over_wstar_mean", "") != "" for r in summary):
+        return
+    ns = panels(summary)
+    fig, axes = grid_of(len(ns))
+    info = {"panels": []}
+    solvers = list(dict.fromkeys(r["solver"] for r in summary))
+    for ax, n in zip(axes, ns):
+        panel = {"title": f"N = {n}, {seeds_per_point(summary, n)} seeds per alpha", "series": []}
+        for solver in solvers:
+            rows = sorted((r for r in summary if r["solver"] == solver and int(r["N"]) == n and r["alpha"] != ""
+                           and r["w_over_wstar_mean"] != ""), key=lambda r: float(r["alpha"]))
+            if not rows:
+                continue
+            x = [float(r["alpha"]) for r in rows]
+            y = [float(r["w_over_wstar_mean"]) for r in rows]
+            low = [float(r["w_over_wstar_low"]) for r in rows]
+            high = [float(r["w_over_wstar_high"]) for r in rows]
+            ax.errorbar(x, y, yerr=[[m - lo for m, lo in zip(y, low)], [hi - m for m, hi in zip(y, high)]],
+                        capsize=2, label=label_of(solver), **style_of(solver))
+            panel["series"].append({"label": label_of(solver), "x": x, "y": y, "low": low, "high": high})
+        ax.axhline(1.0, color="grey", lw=0.8)
+        ax.set_title(panel["title"] + "\nmean W / W*, error bars: 95% bootstrap interval", fontsize=9)
+        ax.set_xlabel("alpha (s): preferred times U(0, alpha)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        info["panels"].append(panel)
+    axes[0].set_ylabel("W / W* (1: the social optimum)")
+    save(fig, out, "w_over_wstar", info)
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
@@ -326,6 +358,7 @@ def main():
         alpha_figure(summary, out, "fig4b_non_platooning", "non_platooning_share", "worst_non_platooning_share",
                      "average share of non-platooning vehicles")
         prices(summary, out)
+        against_optimum(summary, out)
     else:
         per_instance_prices(runs, out)
     performance_profile(runs, out)

@@ -329,13 +329,17 @@ def _config_text(config: Any) -> tuple[str, str]:
 
 class StudyResult:
     """A finished study: ``rows`` (runs.csv as dicts, numbers as numbers, empty cells None),
-    ``summary`` (summary.md), ``output`` (its directory), ``dataframe()`` (pandas), and the
-    outcome's counts (``info``: rows, resumed, changed, limit_rows, seconds, ...)."""
+    ``groups`` (summary.csv: per N x alpha x solver, means, shares and their intervals),
+    ``comparisons`` (comparisons.csv: the paired comparisons), ``summary`` (summary.md),
+    ``output`` (its directory), ``dataframe()`` (pandas), and the outcome's counts (``info``:
+    rows, resumed, changed, limit_rows, seconds, ...)."""
 
     def __init__(self, info: dict):
         self.info = info
         self.output = info["output"]
         self.rows = _read_rows(_os.path.join(self.output, "runs.csv"))
+        self.groups = _read_rows(_os.path.join(self.output, "summary.csv"))
+        self.comparisons = _read_rows(_os.path.join(self.output, "comparisons.csv"))
         summary = _os.path.join(self.output, "summary.md")
         self.summary = open(summary).read() if _os.path.exists(summary) else ""
 

@@ -30,6 +30,8 @@ class StudyResult:
     info: dict[str, Any]
     output: str
     rows: list[dict[str, Any]]
+    groups: list[dict[str, Any]]
+    comparisons: list[dict[str, Any]]
     summary: str
     def __init__(self, info: dict[str, Any]) -> None: ...
     def dataframe(self) -> Any: ...

@@ -394,6 +394,32 @@ def test_a_study_from_a_dict_gives_the_commands_rows(command, tmp_path):
     assert len(frame) == len(result.rows) and "welfare" in frame.columns
 
 
+def test_a_studys_comparisons_follow_from_its_rows(tmp_path):
+    config = {"format": "platoon-study/1", "vehicles": [5], "alphas": [300, 1200], "seeds": 6,
+              "solvers": ["best-response", "potential-max"], "reference": "optimum",
+              "compare": [["best-response", "potential-max"]]}
+    result = platoon.study(config, output=tmp_path / "c", progress=False)
+    assert len(result.rows) == 2 * 6 * 3  # the reference was added
+    by_instance = {}
+    for row in result.rows:
+        by_instance.setdefault(row["instance"], {})[row["solver"]] = row
+    for rows in by_instance.values():
+        w_star = rows["optimum"]["welfare"]
+        for row in rows.values():
+            assert row["w_star"] == pytest.approx(w_star, abs=1e-12)
+            assert row["w_over_wstar"] <= 1 + 1e-12
+    pooled = [c for c in result.comparisons if c["alpha"] == "all"]
+    assert len(pooled) == 1 and pooled[0]["instances"] == 12
+    differences = [rows["best-response"]["welfare"] - rows["potential-max"]["welfare"]
+                   for rows in by_instance.values()]
+    assert pooled[0]["mean_difference"] == pytest.approx(sum(differences) / len(differences), abs=1e-12)
+    assert pooled[0]["better"] == sum(d > 1e-9 for d in differences) / 12
+    groups = [g for g in result.groups if g["solver"] == "best-response"]
+    assert len(groups) == 2 and all(0 <= g["w_over_wstar_low"] <= g["w_over_wstar_mean"] <= g["w_over_wstar_high"] <= 1
+                                    for g in groups)
+    assert "## Paired comparisons" in result.summary
+
+
 def test_a_bad_study_config_names_the_key(tmp_path):
     with pytest.raises(platoon.InvalidInput) as error:
         platoon.study({"format": "platoon-study/1", "vehicles": [4], "seeds": 1, "colour": 1},
