@@ -184,8 +184,10 @@ struct Place {
 
 struct PairSample {
   std::vector<double> differences;
+  std::vector<double> time_ratios;  ///< seconds(A) / seconds(B), where both are positive
   std::size_t better = 0, equal = 0, worse = 0, same_profile = 0;
-  void add(double a, double b, bool same) {
+  void add(double a, double b, bool same, double seconds_a, double seconds_b) {
+    if (seconds_a > 0 && seconds_b > 0) time_ratios.push_back(seconds_a / seconds_b);
     const double d = a - b;
     differences.push_back(d);
     if (d > kTolerance) {
@@ -198,6 +200,14 @@ struct PairSample {
     if (same) ++same_profile;
   }
 };
+
+/// The median (the mean of the middle two of an even count); NaN for none.
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 == 1 ? v[m] : (v[m - 1] + v[m]) / 2;
+}
 
 }  // namespace
 
@@ -220,11 +230,12 @@ std::string paired_comparison_tables(const std::string& directory,
       if (a == rows.by_label.end() || b == rows.by_label.end()) continue;
       const double wa = runs.number(a->second, "welfare"), wb = runs.number(b->second, "welfare");
       const bool same = runs.cell(a->second, "departures") == runs.cell(b->second, "departures");
-      samples[{p, key.first}].add(wa, wb, same);
+      const double ta = runs.number(a->second, "seconds"), tb = runs.number(b->second, "seconds");
+      samples[{p, key.first}].add(wa, wb, same, ta, tb);
       if (!files) {
         Place pooled = key.first;
         pooled.alpha = HUGE_VAL;
-        samples[{p, pooled}].add(wa, wb, same);
+        samples[{p, pooled}].add(wa, wb, same, ta, tb);
       }
     }
   }
@@ -237,15 +248,16 @@ std::string paired_comparison_tables(const std::string& directory,
   }
   std::ostringstream csv, md;
   csv << "N,alpha,group,a,b,instances,mean_difference,difference_low,difference_high,better,better_low,better_high,"
-         "equal,equal_low,equal_high,worse,worse_low,worse_high,same_profile,same_profile_low,same_profile_high\n";
+         "equal,equal_low,equal_high,worse,worse_low,worse_high,same_profile,same_profile_low,same_profile_high,"
+         "median_time_ratio\n";
   md << "\n## Paired comparisons\n\nEach pair (A, B) on the instances both solved, limit-stopped rows included: the "
         "mean difference W(A) − W(B) in $ with its paired 95% interval (Student t on the per-instance "
         "differences), the shares of instances where A's W is above B's by more than 1e-9 $ (A better), within "
         "1e-9 $ (equal) or below it (A worse), and the share where both end at the same profile, each with its "
-        "95% Wilson interval."
+        "95% Wilson interval; and the median over the instances of A's solve time over B's."
      << (files ? "" : " `all` pools every alpha of an N.") << "\n\n| N | " << (files ? "group" : "alpha")
-     << " | A | B | instances | mean W(A) − W(B) | A better | equal | A worse | same profile |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n";
+     << " | A | B | instances | mean W(A) − W(B) | A better | equal | A worse | same profile | time A / B |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [key, s] : samples) {
     const auto& [p, place] = key;
     const bool pooled = std::isinf(place.alpha);
@@ -262,11 +274,14 @@ std::string paired_comparison_tables(const std::string& directory,
     for (const Interval& i : shares) {
       csv << "," << format_number(i.estimate) << "," << format_number(i.low) << "," << format_number(i.high);
     }
-    csv << "\n";
+    const double ratio = median(s.time_ratios);
+    csv << "," << (std::isnan(ratio) ? "" : format_number(ratio)) << "\n";
     md << "| " << place.n << " | " << (files ? place.group : shown) << " | " << pairs[p].first << " | "
        << pairs[p].second << " | " << n << " | " << plus_minus_cell(d, 2);
     for (const Interval& i : shares) md << " | " << bracket_cell(i, 2);
-    md << " |\n";
+    char time[32] = "–";
+    if (!std::isnan(ratio)) std::snprintf(time, sizeof time, "%.3g", ratio);
+    md << " | " << time << " |\n";
   }
   write_atomically((dir / "comparisons.csv").string(), csv.str());
   return md.str();

@@ -246,11 +246,16 @@ def main():
             if a not in mine or b not in mine:
                 continue
             for place in ((int(n), float(alpha)), (int(n), math.inf)):
+                ta, tb = float(mine[a]["seconds"]), float(mine[b]["seconds"])
                 places.setdefault(place, []).append((float(mine[a]["welfare"]) - float(mine[b]["welfare"]),
-                                                     mine[a]["departures"] == mine[b]["departures"]))
+                                                     mine[a]["departures"] == mine[b]["departures"],
+                                                     ta / tb if ta > 0 and tb > 0 else None))
         for place in sorted(places):
             sample = places[place]
-            d = [x for x, _ in sample]
+            d = [x for x, _, _ in sample]
+            ratios = sorted(r for _, _, r in sample if r is not None)
+            k = len(ratios) // 2
+            ratio = (ratios[k] if len(ratios) % 2 else (ratios[k - 1] + ratios[k]) / 2) if ratios else None
             n = len(d)
             m, h = student(d)
             expected_rows.append([str(place[0]), "all" if math.isinf(place[1]) else "%g" % place[1], a, b, str(n),
@@ -258,7 +263,8 @@ def main():
                                   bracket(wilson(sum(1 for x in d if x > TOL), n), 2),
                                   bracket(wilson(sum(1 for x in d if abs(x) <= TOL), n), 2),
                                   bracket(wilson(sum(1 for x in d if x < -TOL), n), 2),
-                                  bracket(wilson(sum(1 for _, same in sample if same), n), 2)])
+                                  bracket(wilson(sum(1 for _, same, _ in sample if same), n), 2),
+                                  "–" if ratio is None else "%.3g" % ratio])
     check_rows("paired table", expected_rows, printed.get("Paired comparisons", []))
 
     for p in problems[:20]:
