@@ -18,14 +18,13 @@ namespace platoon {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& comparison_columns() {
-  static const std::vector<std::string> columns = {"w_star",      "w_over_wstar", "wstar_over_w",
+  static const std::vector<std::string> columns = {"w_star",        "w_over_wstar",     "wstar_over_w",
                                                    "max_potential", "at_potential_max", "ne_rank",
-                                                   "ne_quantile", "at_best_ne",   "at_worst_ne"};
+                                                   "ne_quantile",   "at_best_ne",       "at_worst_ne"};
   return columns;
 }
 
-std::shared_ptr<const EquilibriumList> equilibrium_list(const SolverEntry& solver, const Result& result,
-                                                        const Game&) {
+std::shared_ptr<const EquilibriumList> equilibrium_list(const SolverEntry& solver, const Result& result, const Game&) {
   if (solver.fleet_players) return nullptr;  // fleet-level NE are not the vehicles'
   const auto* summary = result.report_as<EquilibriumSummary>();
   if (summary == nullptr || !summary->complete || !summary->listed_all || summary->equilibria.empty()) return nullptr;
@@ -40,9 +39,8 @@ std::shared_ptr<const EquilibriumList> equilibrium_list(const SolverEntry& solve
 }
 
 bool proves_social_optimum(const SolverEntry& solver) {
-  return solver.maximises == Maximises::welfare ||
-         std::find(solver.csv_columns.begin(), solver.csv_columns.end(), "social_optimum_proven") !=
-             solver.csv_columns.end();
+  return solver.maximises == Maximises::welfare || std::find(solver.csv_columns.begin(), solver.csv_columns.end(),
+                                                             "social_optimum_proven") != solver.csv_columns.end();
 }
 
 namespace {
@@ -89,6 +87,7 @@ void fill_comparison_cells(const std::vector<std::string>& columns, const std::v
                            const std::vector<std::string>& labels, const std::string& reference,
                            const EquilibriumList* list, std::vector<std::vector<std::string>>& rows) {
   std::vector<RowCells> cells;
+  cells.reserve(rows.size());
   for (auto& row : rows) cells.emplace_back(columns, row);
   double w_star = std::nan(""), max_potential = std::nan(""), best_ne = std::nan(""), worst_ne = std::nan("");
   const auto raise = [](double& to, double x) { to = std::isnan(to) ? x : std::max(to, x); };
@@ -134,14 +133,14 @@ void fill_comparison_cells(const std::vector<std::string>& columns, const std::v
     if (list != nullptr && equilibrium) {
       const std::vector<double>& ws = list->welfares;
       const auto below = static_cast<std::size_t>(std::lower_bound(ws.begin(), ws.end(), w - kTolerance) - ws.begin());
-      const auto above =
-          static_cast<std::size_t>(ws.end() - std::upper_bound(ws.begin(), ws.end(), w + kTolerance));
+      const auto above = static_cast<std::size_t>(ws.end() - std::upper_bound(ws.begin(), ws.end(), w + kTolerance));
       const std::size_t n = ws.size();
       const std::size_t ties = n - below - above;  // this NE among them
       row.set("ne_rank", std::to_string(above + 1));
       // Mid-rank: 1 at the best NE, 0 at the worst, ties sharing their middle.
       const double quantile =
-          n <= 1 ? 1.0 : (static_cast<double>(below) + (static_cast<double>(ties) - 1) / 2) / static_cast<double>(n - 1);
+          n <= 1 ? 1.0
+                 : (static_cast<double>(below) + (static_cast<double>(ties) - 1) / 2) / static_cast<double>(n - 1);
       row.set("ne_quantile", format_number(std::clamp(quantile, 0.0, 1.0)));
     }
   }
@@ -211,10 +210,10 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-std::string paired_comparison_tables(const std::string& directory,
-                                     const std::vector<std::pair<std::string, std::string>>& pairs, bool files) {
+std::string paired_comparison_tables(const RunsTable& runs,
+                                     const std::vector<std::pair<std::string, std::string>>& pairs,
+                                     const std::string& directory, bool files) {
   const fs::path dir(directory);
-  const RunsTable runs = read_runs_table((dir / "runs.csv").string());
   // Instances keyed by place and name (a draw studied with several owner counts is one
   // instance per count: the group tells them apart).
   std::map<std::pair<Place, std::string>, InstanceRows> instances;
@@ -269,8 +268,8 @@ std::string paired_comparison_tables(const std::string& directory,
     std::string alpha = pooled ? "all" : place.alpha < 0 ? "" : format_number(place.alpha);
     // A generated study's groups (numbers of owners, window widths) go with the alpha.
     const std::string shown = files || place.group.empty() ? alpha : alpha + " (" + place.group + ")";
-    csv << place.n << "," << alpha << "," << place.group << "," << pairs[p].first << "," << pairs[p].second << ","
-        << n << "," << format_number(d.estimate) << "," << format_number(d.low) << "," << format_number(d.high);
+    csv << place.n << "," << alpha << "," << place.group << "," << pairs[p].first << "," << pairs[p].second << "," << n
+        << "," << format_number(d.estimate) << "," << format_number(d.low) << "," << format_number(d.high);
     for (const Interval& i : shares) {
       csv << "," << format_number(i.estimate) << "," << format_number(i.low) << "," << format_number(i.high);
     }

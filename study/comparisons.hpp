@@ -44,9 +44,12 @@ bool proves_social_optimum(const SolverEntry& solver);
 std::vector<std::pair<std::string, std::string>> default_comparisons(const std::vector<std::string>& labels,
                                                                      const std::vector<const SolverEntry*>& solvers);
 
-/// summary.md's tables of the paired comparisons of `pairs` (labels) on `dir`/runs.csv, and
-/// comparisons.csv beside it; empty when no pair has rows.
-std::string paired_comparison_tables(const std::string& dir,
-                                     const std::vector<std::pair<std::string, std::string>>& pairs, bool files);
+struct RunsTable;
+
+/// summary.md's table of the paired comparisons of `pairs` (labels) in a study's `runs`,
+/// and comparisons.csv in its directory `dir`; empty when no pair has rows.
+std::string paired_comparison_tables(const RunsTable& runs,
+                                     const std::vector<std::pair<std::string, std::string>>& pairs,
+                                     const std::string& dir, bool files);
 
 }  // namespace platoon

@@ -60,7 +60,8 @@ Interval wilson_share(std::size_t k, std::size_t n) {
 Interval bootstrap_mean(const std::vector<double>& v) {
   if (v.empty()) return {kNaN, kNaN, kNaN};
   const double mean = mean_of(v);
-  if (v.size() == 1) return {mean, mean, mean};
+  // Every resample of a constant sample is that constant (W / W* of the optimum itself).
+  if (std::all_of(v.begin(), v.end(), [&](double x) { return x == v.front(); })) return {mean, mean, mean};
   std::uint64_t state = kBootstrapSeed;
   const std::uint64_t n = v.size();
   std::vector<double> means(kBootstrapResamples);

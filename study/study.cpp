@@ -551,8 +551,8 @@ std::shared_ptr<const EquilibriumList> relist_equilibria(const Plan& plan, std::
   const SolverEntry& entry = *solver.solver;
   const auto at = [&](const char* name) -> const std::string& {
     static const std::string none;
-    const auto k = static_cast<std::size_t>(std::find(plan.columns.begin(), plan.columns.end(), name) -
-                                            plan.columns.begin());
+    const auto k =
+        static_cast<std::size_t>(std::find(plan.columns.begin(), plan.columns.end(), name) - plan.columns.begin());
     return k < cells.size() ? cells[k] : none;
   };
   if (entry.fleet_players || at("equilibrium_count_exact") != "true" || entry.option("max-listed") == nullptr) {

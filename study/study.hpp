@@ -55,11 +55,11 @@ struct StudyConfig {
   /// Pairs of labels whose paired comparison summary.md shows; empty: every solver against
   /// the first that proves W* and against best-response (default_comparisons).
   std::vector<std::pair<std::string, std::string>> compare;
-  Limits limits;                                   ///< per solve; default 60 s
-  bool force = false;                              ///< accept an estimated workload above the cap
-  std::string instances_dir;                       ///< non-empty: solve these files instead of generating
-  bool skip_bad_files = false;                     ///< leave out files that are not valid instances
-  std::ostream* warnings = nullptr;                ///< where to say what was left out (not part of the study)
+  Limits limits;                     ///< per solve; default 60 s
+  bool force = false;                ///< accept an estimated workload above the cap
+  std::string instances_dir;         ///< non-empty: solve these files instead of generating
+  bool skip_bad_files = false;       ///< leave out files that are not valid instances
+  std::ostream* warnings = nullptr;  ///< where to say what was left out (not part of the study)
   /// The paper's convergence example for the evolution figure (0 vehicles: none).
   int example_vehicles = 5;
   double example_alpha = 15000;

@@ -169,8 +169,8 @@ bool has_label(const StudyConfig& c, const std::string& label) {
 void read_reference(const nlohmann::json& v, StudyConfig& c) {
   if (!v.is_string()) throw InvalidInput("reference", "expected a solver label (a string)");
   c.reference = v.get<std::string>();
-  const auto labelled = std::find_if(c.solvers.begin(), c.solvers.end(),
-                                     [&](const StudySolver& s) { return s.label == c.reference; });
+  const auto labelled =
+      std::find_if(c.solvers.begin(), c.solvers.end(), [&](const StudySolver& s) { return s.label == c.reference; });
   const SolverEntry& solver =
       labelled != c.solvers.end() ? *labelled->solver : require_solver(c.reference, "reference");
   if (!proves_social_optimum(solver)) {
@@ -190,12 +190,11 @@ void read_compare(const nlohmann::json& v, StudyConfig& c) {
       throw InvalidInput(at, "expected a pair of solver labels, e.g. [\"logit\", \"potential-max\"]");
     }
     const std::string a = pairs[k][0].get<std::string>(), b = pairs[k][1].get<std::string>();
-    for (const std::string& label : {a, b}) {
-      if (!has_label(c, label)) {
-        std::string labels;
-        for (const StudySolver& s : c.solvers) labels += (labels.empty() ? "" : ", ") + s.label;
-        throw InvalidInput(at, "\"" + label + "\" is not a solver label of the study (" + labels + ")");
-      }
+    const std::string unknown = !has_label(c, a) ? a : !has_label(c, b) ? b : "";
+    if (!unknown.empty()) {
+      std::string labels;
+      for (const StudySolver& s : c.solvers) labels.append(labels.empty() ? "" : ", ").append(s.label);
+      throw InvalidInput(at, "\"" + unknown + "\" is not a solver label of the study (" + labels + ")");
     }
     if (a == b) throw InvalidInput(at, "compares \"" + a + "\" with itself");
     c.compare.emplace_back(a, b);

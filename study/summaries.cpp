@@ -57,8 +57,10 @@ struct Group {
   std::size_t cycle_rows = 0;           ///< dynamics that went round (the fleet game)
   std::size_t no_equilibrium_rows = 0;  ///< complete enumerations that found no NE
   std::vector<std::vector<double>> values;
-  // The comparison cells (study/comparisons.hpp).
+  // The comparison cells (study/comparisons.hpp), and the bootstrap intervals of their
+  // means (computed once: summary.csv and summary.md both show them).
   std::vector<double> w_over_wstar, ne_quantile;
+  Interval w_over_wstar_mean{}, ne_quantile_mean{};
   double worst_w_over_wstar = HUGE_VAL, worst_wstar_over_w = -HUGE_VAL;  ///< W*/W: +inf where W <= 0 < W*
   Share at_wstar, equilibrium, at_best_ne, at_worst_ne, at_potential_max;
 };
@@ -104,6 +106,10 @@ Groups read_groups(const RunsTable& runs) {
     g.at_worst_ne.add(cell("at_worst_ne"));
     g.at_potential_max.add(cell("at_potential_max"));
     if (!cell("ne_quantile").empty()) g.ne_quantile.push_back(runs.number(r, "ne_quantile"));
+  }
+  for (auto& [key, g] : out.by_key) {
+    g.w_over_wstar_mean = bootstrap_mean(g.w_over_wstar);
+    g.ne_quantile_mean = bootstrap_mean(g.ne_quantile);
   }
   std::stable_sort(out.order.begin(), out.order.end(), [](const GroupKey& a, const GroupKey& b) {
     if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) < std::get<0>(b);
@@ -313,7 +319,8 @@ std::string optimum_table(const Groups& groups, bool files) {
     if (g.at_wstar.known == 0) continue;
     if (md.tellp() == 0) {
       md << "\n## Against the social optimum W*\n\nOn the instances whose W* a solver of the study proved "
-            "(column `w_star`): the mean of W / W* with its 95% percentile-bootstrap interval (it stays in [0, 1]), "
+            "(column `w_star`): the mean of W / W* with its 95% percentile-bootstrap interval (within the sample's "
+            "range), "
             "the worst W / W* and the worst W* / W (the solver's own price of anarchy on these instances; ∞ where "
             "its W is not positive), and the share of instances where it reached W* (within 1e-9 $) with its 95% "
             "Wilson interval.\n\n| N | "
@@ -323,9 +330,10 @@ std::string optimum_table(const Groups& groups, bool files) {
     }
     const auto [place, solver] = place_cells(key, files);
     md << "| " << std::get<0>(key) << " | " << place << " | " << solver << " | " << g.at_wstar.known << " | "
-       << bracket_cell(bootstrap_mean(g.w_over_wstar), 3) << " | " << (g.w_over_wstar.empty() ? "–" : fixed_cell(g.worst_w_over_wstar, 3)) << " | "
-       << (std::isinf(g.worst_wstar_over_w) ? "∞" : fixed_cell(g.worst_wstar_over_w, 3)) << " | " << bracket_cell(g.at_wstar.interval(), 2)
-       << " |\n";
+       << bracket_cell(g.w_over_wstar_mean, 3) << " | "
+       << (g.w_over_wstar.empty() ? "–" : fixed_cell(g.worst_w_over_wstar, 3)) << " | "
+       << (std::isinf(g.worst_wstar_over_w) ? "∞" : fixed_cell(g.worst_wstar_over_w, 3)) << " | "
+       << bracket_cell(g.at_wstar.interval(), 2) << " |\n";
   }
   return md.str();
 }
@@ -351,7 +359,7 @@ std::string selection_table(const Groups& groups, bool files) {
     const auto [place, solver] = place_cells(key, files);
     md << "| " << std::get<0>(key) << " | " << place << " | " << solver << " | " << g.at_best_ne.known << " | "
        << bracket_cell(g.equilibrium.interval(), 2) << " | " << bracket_cell(g.at_best_ne.interval(), 2) << " | "
-       << bracket_cell(g.at_worst_ne.interval(), 2) << " | " << bracket_cell(bootstrap_mean(g.ne_quantile), 2) << " ("
+       << bracket_cell(g.at_worst_ne.interval(), 2) << " | " << bracket_cell(g.ne_quantile_mean, 2) << " ("
        << g.ne_quantile.size() << ") | " << bracket_cell(g.at_potential_max.interval(), 2) << " |\n";
   }
   return md.str();
@@ -366,13 +374,13 @@ void comparison_csv_cells(const Group& g, std::ostream& csv) {
       csv << "," << format_number(i.estimate) << "," << format_number(i.low) << "," << format_number(i.high);
     }
   };
-  put(bootstrap_mean(g.w_over_wstar));
+  put(g.w_over_wstar_mean);
   csv << "," << (g.w_over_wstar.empty() ? "" : format_number(g.worst_w_over_wstar)) << ","
       << (g.at_wstar.known == 0 ? "" : format_number(g.worst_wstar_over_w));
   for (const Share* share : {&g.at_wstar, &g.equilibrium, &g.at_best_ne, &g.at_worst_ne, &g.at_potential_max}) {
     put(share->interval());
   }
-  put(bootstrap_mean(g.ne_quantile));
+  put(g.ne_quantile_mean);
 }
 
 const char* const kComparisonCsvColumns =
@@ -406,7 +414,8 @@ std::vector<std::pair<std::string, std::string>> compared_pairs(const fs::path& 
 
 void write_summaries(const std::string& directory) {
   const fs::path dir(directory);
-  const Groups groups = read_groups(read_runs_table((dir / "runs.csv").string()));
+  const RunsTable runs = read_runs_table((dir / "runs.csv").string());
+  const Groups groups = read_groups(runs);
   std::ostringstream csv, md;
   csv << "N,alpha,group,solver,rows,limit_reached";
   // The comparison figures before the timing, which stays last.
@@ -436,8 +445,8 @@ void write_summaries(const std::string& directory) {
     }
     csv << "\n";
     const auto [place, solver] = place_cells(key, files);
-    md << "| " << std::get<0>(key) << " | " << place << " | " << solver << " | " << g.rows
-       << " | " << g.limit_rows << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3, 0, 1) << " | "
+    md << "| " << std::get<0>(key) << " | " << place << " | " << solver << " | " << g.rows << " | " << g.limit_rows
+       << " | " << figure_cell(stats[1], 2) << " | " << figure_cell(stats[4], 3, 0, 1) << " | "
        << figure_cell(stats[0], 2) << " | " << figure_cell(stats[6], 3, 1) << " | " << figure_cell(stats[7], 3, 1)
        << " | " << duration_cell(stats[kSeconds]) << " |\n";
   }
@@ -449,7 +458,7 @@ void write_summaries(const std::string& directory) {
                                 "with different seeds are summarised together."
                               : "") +
                        "\n\n" + md.str() + optimum_table(groups, files) + selection_table(groups, files) +
-                       paired_comparison_tables(dir.string(), compared_pairs(dir), files) +
+                       paired_comparison_tables(runs, compared_pairs(dir), dir.string(), files) +
                        random_order_table(groups, files) + logit_table(groups, files) + fleet_table(groups, dir));
 }
 

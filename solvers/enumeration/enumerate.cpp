@@ -815,8 +815,8 @@ void EquilibriumSummary::write_json(const Game& game, nlohmann::ordered_json& ou
 }
 
 std::vector<std::string> EquilibriumSummary::csv_columns() {
-  return {"equilibrium_count", "equilibrium_count_exact",    "poa",          "pos",         "worst_welfare",
-          "worst_fuel_saving", "worst_non_platooning_share", "poa_at_least", "pos_at_most", "social_optimum",
+  return {"equilibrium_count",    "equilibrium_count_exact",    "poa",          "pos",         "worst_welfare",
+          "worst_fuel_saving",    "worst_non_platooning_share", "poa_at_least", "pos_at_most", "social_optimum",
           "social_optimum_proven"};
 }
 
