@@ -181,6 +181,16 @@ void read_reference(const nlohmann::json& v, StudyConfig& c) {
   if (labelled == c.solvers.end()) c.solvers.push_back({c.reference, &solver, {}});
 }
 
+[[noreturn]] void refuse_label(const StudyConfig& c, const std::string& at, const std::string& label) {
+  std::string labels;
+  for (const StudySolver& s : c.solvers) labels.append(labels.empty() ? "" : ", ").append(s.label);
+  throw InvalidInput(at, "\"" + label + "\" is not a solver label of the study (" + labels + ")");
+}
+
+[[noreturn]] void refuse_self_pair(const std::string& at, const std::string& label) {
+  throw InvalidInput(at, "compares \"" + label + "\" with itself");
+}
+
 /// `compare`: [["A", "B"], ...], labels of the study's solvers.
 void read_compare(const nlohmann::json& v, StudyConfig& c) {
   const nlohmann::json& pairs = json_array(v, "compare");
@@ -190,13 +200,9 @@ void read_compare(const nlohmann::json& v, StudyConfig& c) {
       throw InvalidInput(at, "expected a pair of solver labels, e.g. [\"logit\", \"potential-max\"]");
     }
     const std::string a = pairs[k][0].get<std::string>(), b = pairs[k][1].get<std::string>();
-    const std::string unknown = !has_label(c, a) ? a : !has_label(c, b) ? b : "";
-    if (!unknown.empty()) {
-      std::string labels;
-      for (const StudySolver& s : c.solvers) labels.append(labels.empty() ? "" : ", ").append(s.label);
-      throw InvalidInput(at, "\"" + unknown + "\" is not a solver label of the study (" + labels + ")");
-    }
-    if (a == b) throw InvalidInput(at, "compares \"" + a + "\" with itself");
+    if (!has_label(c, a)) refuse_label(c, at, a);
+    if (!has_label(c, b)) refuse_label(c, at, b);
+    if (a == b) refuse_self_pair(at, a);
     c.compare.emplace_back(a, b);
   }
 }
