@@ -27,8 +27,11 @@ class SubgameSearch {
         count_past_list_(count_past_list),
         f_(game.marginals(Objective::utility)),
         counts_(static_cast<std::size_t>(sub.slot_span()) * static_cast<std::size_t>(sub.edge_count), 0),
+        reach_(counts_.size(), 0),
+        pending_(static_cast<std::size_t>(sub.slot_span())),
         slot_(static_cast<std::size_t>(sub.size()), -1),
-        stay_(static_cast<std::size_t>(sub.size()), 0.0) {}
+        stay_(static_cast<std::size_t>(sub.size()), 0.0),
+        cap_stay_(static_cast<std::size_t>(sub.size()), 0.0) {}
 
   /// Fills `out`; false when a limit stopped the search (the watch says which) or when
   /// more than max-listed NE were found (then `overflowed`, and `out` lists the first
@@ -80,6 +83,7 @@ class SubgameSearch {
       const int s = slot_[static_cast<std::size_t>(m)];
       if (inside) {
         stay_[static_cast<std::size_t>(m)] = v;
+        cap_stay_[static_cast<std::size_t>(m)] = v;
         if (before[static_cast<std::size_t>(m)] > v + kTolerance) return false;
         if (floor_after(m, k) > v + kTolerance) return false;
       } else if (s >= 0) {
@@ -97,7 +101,7 @@ class SubgameSearch {
   bool waiting_can_stay(int k, std::uint64_t waiting, std::uint64_t undecided, const std::vector<double>& best_now) {
     for (std::uint64_t w = waiting; w != 0; w &= w - 1) {
       const int m = std::countr_zero(w);
-      if (!may_reach(m, k, undecided, best_now[static_cast<std::size_t>(m)])) return false;
+      if (!may_reach(m, k, undecided, sub_.all & ~undecided, best_now[static_cast<std::size_t>(m)])) return false;
     }
     return true;
   }
@@ -108,32 +112,45 @@ class SubgameSearch {
   /// non-decreasing saving table the decided members cap more: a decided m that could take
   /// the slot would gain f(n+1) >= f(n) on each edge it shares with r, so r's savings on
   /// that shared prefix are at most what m's staying allows.
-  bool may_reach(int r, int k, std::uint64_t undecided, double wanted) {
+  /// `undecided` (a superset of) the members that may still leave after k, `decided` those
+  /// whose stay_ is final.
+  bool may_reach(int r, int k, std::uint64_t undecided, std::uint64_t decided, double wanted) {
+    return may_reach(r, k, undecided, decided, wanted, stay_);
+  }
+  /// The same with `stays` (at least each decided member's utility) as their caps.
+  bool may_reach(int r, int k, std::uint64_t undecided, std::uint64_t decided, double wanted,
+                 const std::vector<double>& stays) {
     const auto& path = sub_.paths[static_cast<std::size_t>(r)];
     const auto& lengths = sub_.lengths[static_cast<std::size_t>(r)];
-    const std::uint64_t decided = sub_.all & ~undecided;
     suffix_.resize(path.size() + 1);
+    // Only the members that share an edge with r cap its savings there.
+    const std::uint64_t cappers = decided & sharers_[static_cast<std::size_t>(r)];
+    std::uint64_t last_rivals = ~std::uint64_t{0};
     for (int t = k + 1; t <= window_end(r); ++t) {
       const std::uint64_t rivals = undecided & ~(std::uint64_t{1} << r) & sub_.in_window[static_cast<std::size_t>(t)];
-      suffix_[path.size()] = 0;
-      for (std::size_t j = path.size(); j-- > 0;) {
-        suffix_[j] =
-            suffix_[j + 1] +
-            game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
+      if (rivals != last_rivals) {  // in a crowd every window holds t: the same suffix
+        last_rivals = rivals;
+        suffix_[path.size()] = 0;
+        for (std::size_t j = path.size(); j-- > 0;) {
+          suffix_[j] =
+              suffix_[j + 1] +
+              game_.best_share(1 + std::popcount(sub_.users[static_cast<std::size_t>(path[j])] & rivals)) * lengths[j];
+        }
       }
+      const double needed = wanted - kTolerance + sub_.deviation(r, t);
       double cap = suffix_[0];
       if (nondecreasing_) {
-        for (std::uint64_t d = decided & sub_.in_window[static_cast<std::size_t>(t)]; d != 0 && cap > -1e300;
+        for (std::uint64_t d = cappers & sub_.in_window[static_cast<std::size_t>(t)]; d != 0 && cap >= needed;
              d &= d - 1) {
           const int m = std::countr_zero(d);
           const std::size_t pair =
               static_cast<std::size_t>(m) * static_cast<std::size_t>(sub_.size()) + static_cast<std::size_t>(r);
           const double allowed =
-              stay_[static_cast<std::size_t>(m)] + kTolerance + sub_.deviation(m, t) - off_path_[pair];
+              stays[static_cast<std::size_t>(m)] + kTolerance + sub_.deviation(m, t) - off_path_[pair];
           cap = std::min(cap, allowed + suffix_[static_cast<std::size_t>(shared_[pair])]);
         }
       }
-      if (cap - sub_.deviation(r, t) >= wanted - kTolerance) return true;
+      if (cap >= needed) return true;
     }
     return false;
   }
@@ -144,6 +161,7 @@ class SubgameSearch {
     const std::size_t n = static_cast<std::size_t>(sub_.size());
     shared_.assign(n * n, 0);
     off_path_.assign(n * n, 0.0);
+    sharers_.assign(n, 0);
     for (std::size_t m = 0; m < n; ++m) {
       for (std::size_t r = 0; r < n; ++r) {
         const auto& a = sub_.paths[m];
@@ -151,6 +169,7 @@ class SubgameSearch {
         std::size_t j = 0;
         while (j < a.size() && j < b.size() && a[j] == b[j]) ++j;
         shared_[m * n + r] = static_cast<int>(j);
+        if (j > 0) sharers_[m] |= std::uint64_t{1} << r;
         for (std::size_t q = j; q < a.size(); ++q) off_path_[m * n + r] += game_.saving(1) * sub_.lengths[m][q];
       }
     }
@@ -197,10 +216,17 @@ class SubgameSearch {
     const std::uint64_t must = available & sub_.ends[static_cast<std::size_t>(k)];
     std::vector<int> free;
     for (std::uint64_t rest = available & ~must; rest != 0; rest &= rest - 1) free.push_back(std::countr_zero(rest));
+    std::vector<std::uint64_t>& pending = pending_[static_cast<std::size_t>(k)];
+    pending.assign(free.size() + 1, 0);
+    for (std::size_t j = free.size(); j-- > 0;) pending[j] = pending[j + 1] | (std::uint64_t{1} << free[j]);
     for (std::uint64_t m = must; m != 0; m &= m - 1) {
       place(std::countr_zero(m), k, 1);
       slot_[static_cast<std::size_t>(std::countr_zero(m))] = k;
     }
+    // The platoons at k if every free member joined: what the group can still reach.
+    int* reach = reach_at(k);
+    std::copy(counts_at(k), counts_at(k) + sub_.edge_count, reach);
+    for (int m : free) lift(m, k, 1);
     const bool ok = choose(k, free, 0, must, available & ~must);
     for (std::uint64_t m = must; m != 0; m &= m - 1) {
       place(std::countr_zero(m), k, -1);
@@ -227,13 +253,79 @@ class SubgameSearch {
     // could still find later: the whole subtree of choices below goes at once.
     const bool may_wait = best_before_[static_cast<std::size_t>(k)][static_cast<std::size_t>(m)] <=
                           ceiling_after(m, k, undecided_) + kTolerance;
-    if (may_wait && !choose(k, free, next + 1, group, waiting)) return false;
+    if (may_wait) {
+      lift(m, k, -1);
+      const bool ok =
+          !waiters_can_stay(k, bit, group) || !group_can_stay(k, group) || choose(k, free, next + 1, group, waiting);
+      lift(m, k, 1);
+      if (!ok) return false;
+    }
     place(m, k, 1);
     slot_[static_cast<std::size_t>(m)] = k;
-    const bool ok = !earlier_stay(k) || choose(k, free, next + 1, group | bit, waiting & ~bit);
+    // Only the waiters that share an edge with m see their offer at k or their rivals change.
+    const std::uint64_t decided_to_wait =
+        waiting & ~bit & ~pending_[static_cast<std::size_t>(k)][next + 1] & sharers_[static_cast<std::size_t>(m)];
+    const bool ok = !earlier_stay(k) || !waiters_can_stay(k, decided_to_wait, group | bit) ||
+                    choose(k, free, next + 1, group | bit, waiting & ~bit);
     place(m, k, -1);
     slot_[static_cast<std::size_t>(m)] = -1;
     return ok;
+  }
+
+  /// With a non-decreasing table, a member of the group at slot index k gets at most what
+  /// it would if every free member still undecided joined (reach_): when even that is
+  /// below a decided slot's value for it, or below what any later slot of its window
+  /// surely gives, no completion of the group is an NE.
+  bool group_can_stay(int k, std::uint64_t group) {
+    if (!nondecreasing_) return true;
+    const std::vector<double>& before = best_before_[static_cast<std::size_t>(k)];
+    for (std::uint64_t g = group; g != 0; g &= g - 1) {
+      const int m = std::countr_zero(g);
+      const double most = reachable_value(m, k);
+      if (before[static_cast<std::size_t>(m)] > most + kTolerance || floor_after(m, k) > most + kTolerance) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  /// Member m's utility at slot index k if every free member still undecided joined.
+  double reachable_value(int m, int k) {
+    const int* reach = reach_at(k);
+    const auto& path = sub_.paths[static_cast<std::size_t>(m)];
+    const auto& lengths = sub_.lengths[static_cast<std::size_t>(m)];
+    double most = -sub_.deviation(m, k);
+    for (std::size_t j = 0; j < path.size(); ++j) most += f_[static_cast<std::size_t>(reach[path[j]] - 1)] * lengths[j];
+    return most;
+  }
+
+  /// With a non-decreasing table, a member that waits at slot index k must later get at
+  /// least what joining the group there gives, and the group only grows: when it cannot
+  /// reach what the group so far offers it (may_reach, with only the members decided
+  /// before k as caps), no completion of the group is an NE.
+  bool waiters_can_stay(int k, std::uint64_t waiters, std::uint64_t group) {
+    if (!nondecreasing_ || waiters == 0) return true;
+    const std::vector<double>& before = best_before_[static_cast<std::size_t>(k)];
+    // The group's members cap the later platoons too, at the most they may still get at k.
+    for (std::uint64_t g = group; g != 0; g &= g - 1) {
+      const int m = std::countr_zero(g);
+      cap_stay_[static_cast<std::size_t>(m)] = reachable_value(m, k);
+    }
+    const std::uint64_t caps = (sub_.all & ~undecided_) | group;
+    for (std::uint64_t w = waiters; w != 0; w &= w - 1) {
+      const int m = std::countr_zero(w);
+      const double wanted = std::max(before[static_cast<std::size_t>(m)], value(m, k, false));
+      if (!may_reach(m, k, undecided_ & ~group, caps, wanted, cap_stay_)) return false;
+    }
+    return true;
+  }
+
+  int* reach_at(int k) {
+    return reach_.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(sub_.edge_count);
+  }
+  void lift(int m, int k, int delta) {
+    int* c = reach_at(k);
+    for (int e : sub_.paths[static_cast<std::size_t>(m)]) c[e] += delta;
   }
 
   /// With a non-decreasing table, a member decided before slot index k gains at least what
@@ -288,13 +380,20 @@ class SubgameSearch {
   const bool count_past_list_;
   const std::vector<double>& f_;  // f(m + 1) at index m
   std::vector<int> counts_;       // per slot index and local edge
-  std::vector<int> slot_;         // per member: slot index, -1 undecided
-  std::vector<double> stay_;      // per decided member: its utility
-  std::uint64_t undecided_ = 0;   // members without a slot yet
+  std::vector<int> reach_;        // the same with every free member still undecided joined
+  // pending_[k][j]: the free members of slot index k from position j on (not decided yet).
+  std::vector<std::vector<std::uint64_t>> pending_;
+  std::vector<int> slot_;     // per member: slot index, -1 undecided
+  std::vector<double> stay_;  // per decided member: its utility
+  // Per member: stay_ once decided (set with it); at the slot being chosen, the most a
+  // member of the group there may still get.
+  std::vector<double> cap_stay_;
+  std::uint64_t undecided_ = 0;  // members without a slot yet
   // best_before_[k][m]: m's best value at a decided slot before slot index k (m undecided).
   std::vector<std::vector<double>> best_before_;
   const bool nondecreasing_ = game_.saving_nondecreasing();
-  std::vector<int> shared_;  // per pair, see prepare_pairs
+  std::vector<int> shared_;             // per pair, see prepare_pairs
+  std::vector<std::uint64_t> sharers_;  // per member: the members whose paths share an edge with its
   std::vector<double> off_path_;
   std::vector<double> suffix_;
   LocalSet* out_ = nullptr;

@@ -700,6 +700,85 @@ TEST(Exact, CrowdedPaperWindowsAgreeWithBruteForce) {
   }
 }
 
+/// A random small game made a crowd: preferred times on a coarse grid within 60 s and
+/// windows so wide that every vehicle may take every slot (random trees, non-monotone
+/// tables, asymmetric costs: random_small_instance's kinds).
+Game crowded_small_game(Rng& rng) {
+  for (;;) {
+    Instance instance = testing::random_small_instance(rng, 7, 7);
+    for (Vehicle& v : instance.vehicles) {
+      v.preferred = 15.0 * static_cast<double>(rng.below(5));
+      v.earliest = v.preferred - 1000;
+      v.latest = v.preferred + 1000;
+    }
+    Game game(instance);
+    if (game.vehicle_count() >= 4 && testing::profile_count(game) <= 40000) return game;
+  }
+}
+
+TEST(Exact, CrowdedRandomGamesAgreeWithBruteForce) {
+  // Every window meets every other: the search's bounds on what waiting members and the
+  // group being formed can still reach do the most here, and must never cut an NE.
+  Rng rng(42);
+  int non_monotone = 0;
+  for (int g = 0; g < 120; ++g) {
+    const Game game = crowded_small_game(rng);
+    for (int i = 0; i < game.vehicle_count(); ++i) {
+      ASSERT_EQ(game.first_slot(i), 0);
+      ASSERT_EQ(game.last_slot(i), game.slot_count() - 1) << "a crowd: every slot in every window";
+    }
+    non_monotone += !game.saving_nondecreasing();
+    const BruteForce truth = brute_force(game);
+    const Result en = solve(game, "enumerate");
+    ASSERT_EQ(en.status, Status::optimal);
+    std::set<Profile> found;
+    for (const Equilibrium& e : en.report_as<EquilibriumSummary>()->equilibria) found.insert(e.profile);
+    EXPECT_EQ(found, truth.equilibria) << "game " << g;
+  }
+  EXPECT_GT(non_monotone, 10);
+  EXPECT_LT(non_monotone, 110);
+}
+
+/// k trucks to one destination at each of `times` (a ring of identical trucks), every
+/// window holding every time, the paper's kp and kt.
+Game identical_crowd(int k, const std::vector<double>& times) {
+  std::string vehicles;
+  int id = 0;
+  for (double t : times) {
+    for (int j = 0; j < k; ++j) {
+      vehicles += std::string(vehicles.empty() ? "" : ",") + R"({"id":")" + std::to_string(++id) +
+                  R"(","destination":"v2","preferred":)" + format_number(t) + R"(,"window":[-500,600]})";
+    }
+  }
+  return testing::game_from_json(R"({"format":"platoon-instance/1",
+    "network":{"origin":"v1","edges":[{"from":"v1","to":"v2","length":200000}]},
+    "saving":{"model":"follower","kp":5e-5},"deviation":{"model":"linear","kt":0.015},
+    "vehicles":[)" + vehicles + "]}");
+}
+
+TEST(Exact, IdenticalTrucksHaveOneEquilibriumPerSlotAsCountedByHand) {
+  // Trucks to one destination: one that moves from a group of n1 to one of n2 >= n1 gains
+  // at least kp L (1/n2 - 1/(n2 + 1)) >= kp L / (N (N - 1)) = 10 $ / 380 = 0.026 $ (N <= 20)
+  // and loses at most 0.015 $/s x 1.2 s = 0.018 $ (slots 0.3 s apart): so an NE has them
+  // all together, at any of the m slots, and every such profile is one (alone anywhere
+  // saves nothing). m NE.
+  for (const auto& [k, m] : std::vector<std::pair<int, int>>{{1, 3}, {2, 4}, {3, 5}, {4, 5}, {10, 2}}) {
+    std::vector<double> times;
+    for (int j = 0; j < m; ++j) times.push_back(0.3 * j);
+    const Game game = identical_crowd(k, times);
+    ASSERT_EQ(game.slot_count(), m);
+    const Result en = solve(game, "enumerate");
+    ASSERT_EQ(en.status, Status::optimal) << k << " x " << m;
+    const EquilibriumSummary& sum = *en.report_as<EquilibriumSummary>();
+    EXPECT_EQ(sum.exact_count.text(), std::to_string(m)) << k << " x " << m;
+    for (const Equilibrium& e : sum.equilibria) {
+      EXPECT_EQ(std::set<int>(e.profile.begin(), e.profile.end()).size(), 1u) << "all together";
+    }
+    if (testing::profile_count(game) <= 100000)
+      EXPECT_EQ(brute_force(game).equilibria.size(), static_cast<std::size_t>(m));
+  }
+}
+
 /// The objective's edge term per metre for a platoon of n, from its marginals.
 std::vector<double> platoon_terms(const Game& game, Objective objective) {
   std::vector<double> term(1, 0.0);
@@ -1206,7 +1285,11 @@ TEST(ExactCount, AStoppedEnumerationBoundsThePriceOfAnarchyAndOfStability) {
   const EquilibriumSummary& truth = *full.report_as<EquilibriumSummary>();
   ASSERT_TRUE(truth.price_of_anarchy && truth.price_of_stability);
   int stopped = 0;
-  for (std::int64_t nodes : {2000, 20000, 200000}) {
+  // Node limits at fractions of what the complete search takes, so they stop it however
+  // fast the search becomes.
+  const std::int64_t whole = full.stats.nodes;
+  ASSERT_GT(whole, 1000);
+  for (std::int64_t nodes : {whole / 100, whole / 10, whole / 2}) {
     Options options;
     options.limits.nodes = nodes;
     const Result r = find_solver("enumerate")->solve(game, options);
