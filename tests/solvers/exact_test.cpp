@@ -774,8 +774,9 @@ TEST(Exact, IdenticalTrucksHaveOneEquilibriumPerSlotAsCountedByHand) {
     for (const Equilibrium& e : sum.equilibria) {
       EXPECT_EQ(std::set<int>(e.profile.begin(), e.profile.end()).size(), 1u) << "all together";
     }
-    if (testing::profile_count(game) <= 100000)
+    if (testing::profile_count(game) <= 100000) {
       EXPECT_EQ(brute_force(game).equilibria.size(), static_cast<std::size_t>(m));
+    }
   }
 }
 
