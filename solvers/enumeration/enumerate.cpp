@@ -44,13 +44,18 @@ class SubgameSearch {
     best_before_.assign(static_cast<std::size_t>(sub_.slot_span()) + 1,
                         std::vector<double>(static_cast<std::size_t>(sub_.size()), -1e308));
     prepare_pairs();
-    // Members with the longest paths decided first at each slot: they share the most, so
-    // their choices cut the most (a crowd of 20 at alpha 100: 2.9 times fewer steps).
+    // A search that runs to its end (counting past a full list) decides the members with
+    // the longest paths first at each slot: they share the most, so their choices cut the
+    // most (a crowd of 20 at alpha 100: 2.9 times faster); the list it keeps is still the
+    // file order's first (record). One that may give up at a full list, for the frontier to
+    // count the rest, lists what it met first, so it takes them in file order.
     branch_order_.resize(static_cast<std::size_t>(sub_.size()));
     for (int m = 0; m < sub_.size(); ++m) branch_order_[static_cast<std::size_t>(m)] = m;
-    std::stable_sort(branch_order_.begin(), branch_order_.end(), [&](int a, int b) {
-      return sub_.paths[static_cast<std::size_t>(a)].size() > sub_.paths[static_cast<std::size_t>(b)].size();
-    });
+    if (count_past_list_) {
+      std::stable_sort(branch_order_.begin(), branch_order_.end(), [&](int a, int b) {
+        return sub_.paths[static_cast<std::size_t>(a)].size() > sub_.paths[static_cast<std::size_t>(b)].size();
+      });
+    }
     const bool ok = at_slot(0, 0);
     // The NE in the order of a search of the members in file order (stable listings and
     // ties between equal W, whatever order the search takes them in).
