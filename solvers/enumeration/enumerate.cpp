@@ -44,6 +44,20 @@ class SubgameSearch {
     best_before_.assign(static_cast<std::size_t>(sub_.slot_span()) + 1,
                         std::vector<double>(static_cast<std::size_t>(sub_.size()), -1e308));
     prepare_pairs();
+    // cheapest_after_[m][k]: the slot index after k in m's window where its deviation is
+    // least (-1: none).
+    const std::size_t span = static_cast<std::size_t>(sub_.slot_span());
+    cheapest_after_.assign(static_cast<std::size_t>(sub_.size()) * span, -1);
+    for (int m = 0; m < sub_.size(); ++m) {
+      int best = -1;
+      for (int k = sub_.slot_span() - 1; k >= 0; --k) {
+        cheapest_after_[static_cast<std::size_t>(m) * span + static_cast<std::size_t>(k)] = best;
+        if (k >= window_start(m) && k <= window_end(m) &&
+            (best < 0 || sub_.deviation(m, k) <= sub_.deviation(m, best))) {
+          best = k;
+        }
+      }
+    }
     // A search that runs to its end (counting past a full list) decides the members with
     // the longest paths first at each slot: they share the most, so their choices cut the
     // most (a crowd of 20 at alpha 100: 2.9 times faster); the list it keeps is still the
@@ -164,7 +178,7 @@ class SubgameSearch {
     // Only the members that share an edge with r cap its savings there.
     const std::uint64_t cappers = decided & sharers_[static_cast<std::size_t>(r)];
     std::uint64_t last_rivals = ~std::uint64_t{0};
-    for (int t = k + 1; t <= window_end(r); ++t) {
+    const auto reaches = [&](int t) {
       const std::uint64_t rivals = undecided & ~(std::uint64_t{1} << r) & sub_.in_window[static_cast<std::size_t>(t)];
       if (rivals != last_rivals) {  // in a crowd every window holds t: the same suffix
         last_rivals = rivals;
@@ -188,7 +202,15 @@ class SubgameSearch {
           cap = std::min(cap, allowed + suffix_[static_cast<std::size_t>(shared_[pair])]);
         }
       }
-      if (cap >= needed) return true;
+      return cap >= needed;
+    };
+    // The slot after k where r pays least first: where a reachable one usually is.
+    const int cheapest = cheapest_after_[static_cast<std::size_t>(r) * static_cast<std::size_t>(sub_.slot_span()) +
+                                         static_cast<std::size_t>(k)];
+    if (cheapest < 0) return false;
+    if (reaches(cheapest)) return true;
+    for (int t = k + 1; t <= window_end(r); ++t) {
+      if (t != cheapest && reaches(t)) return true;
     }
     return false;
   }
@@ -306,7 +328,7 @@ class SubgameSearch {
     // Only the waiters that share an edge with m see their offer at k or their rivals change.
     const std::uint64_t decided_to_wait =
         waiting & ~bit & ~pending_[static_cast<std::size_t>(k)][next + 1] & sharers_[static_cast<std::size_t>(m)];
-    const bool ok = !earlier_stay(k) || !waiters_can_stay(k, decided_to_wait, group | bit) ||
+    const bool ok = !group_can_stay(k, bit) || !earlier_stay(k) || !waiters_can_stay(k, decided_to_wait, group | bit) ||
                     choose(k, free, next + 1, group | bit, waiting & ~bit);
     place(m, k, -1);
     slot_[static_cast<std::size_t>(m)] = -1;
@@ -464,6 +486,7 @@ class SubgameSearch {
   bool listed_is_heap_ = false;                    // the full list kept as a heap by canonical_less
   bool best_found_ = false, worst_found_ = false;  // out_'s best and worst are this search's
   std::vector<int> branch_order_;                  // members in the order each slot decides them
+  std::vector<int> cheapest_after_;                // per member and slot index, see run()
 };
 
 /// The sub-game's exact count and its best and worst NE by the frontier program (its
