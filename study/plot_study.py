@@ -122,6 +122,16 @@ def alpha_figure(summary, out, name, figure, worst, ylabel):
     save(fig, out, name, info)
 
 
+def finish_panel(ax, info, panel, subtitle, xlabel="alpha (s): preferred times U(0, alpha)"):
+    """A ratio panel's common end: the line at 1, its titles, grid and legend, and its entry in plots.json."""
+    ax.axhline(1.0, color="grey", lw=0.8)
+    ax.set_title(panel["title"] + "\n" + subtitle, fontsize=9)
+    ax.set_xlabel(xlabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    info["panels"].append(panel)
+
+
 def prices(summary, out):
     if not any(r["solver"] == "enumerate" and r["poa_mean"] != "" for r in summary):
         return
@@ -135,12 +145,7 @@ def prices(summary, out):
             x, y, ci = series(summary, n, "enumerate", figure)
             ax.errorbar(x, y, yerr=ci, marker=marker, ms=3, capsize=2, label=label)
             panel["series"].append({"label": label, "x": x, "y": y})
-        ax.axhline(1.0, color="grey", lw=0.8)
-        ax.set_title(panel["title"] + "\nmean, error bars: 95% CI of the mean", fontsize=9)
-        ax.set_xlabel("alpha (s)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        info["panels"].append(panel)
+        finish_panel(ax, info, panel, "mean, error bars: 95% CI of the mean", "alpha (s)")
     axes[0].set_ylabel("ratio")
     save(fig, out, "poa_pos", info)
 
@@ -309,6 +314,34 @@ def fleets(rows, out):
     save(fig, out, "fleets", info)
 
 
+def prices_by_n(summary, out):
+    """PoA and PoS against alpha, one line per N (the figure the paper could not draw)."""
+    rows = [r for r in summary if r["solver"] == "enumerate" and r["alpha"] != "" and r["poa_mean"] != ""]
+    ns = sorted({int(r["N"]) for r in rows})
+    if len(ns) < 2:
+        return
+    stopped = {(int(r["N"]), float(r["alpha"])) for r in rows if int(r["limit_reached"]) > 0}
+    fig, axes = plt.subplots(1, 2, figsize=(11.2, 4.4), squeeze=False)
+    info = {"panels": [], "left_out": sorted(stopped)}
+    for ax, (figure, title) in zip(axes[0], (("poa", "price of anarchy  W* / min NE W"),
+                                             ("pos", "price of stability  W* / max NE W"))):
+        panel = {"title": title, "series": []}
+        for n in ns:
+            x, y, ci = series(summary, n, "enumerate", figure)
+            # A mean over only the seeds that finished would be biased: such alphas are left out.
+            points = [(a, b, c) for a, b, c in zip(x, y, ci) if not math.isnan(b) and (n, a) not in stopped]
+            if not points:
+                continue
+            x, y, ci = zip(*points)
+            label = f"N = {n} ({seeds_per_point(summary, n)} seeds per alpha)"
+            ax.errorbar(x, y, yerr=ci, marker="o", ms=3, capsize=2, label=label)
+            panel["series"].append({"label": label, "x": list(x), "y": list(y)})
+        finish_panel(ax, info, panel, "mean over the seeds, error bars: 95% CI of the mean; (N, alpha) where a "
+                     "solve hit the limit left out")
+    axes[0][0].set_ylabel("ratio")
+    save(fig, out, "poa_pos_by_n", info)
+
+
 def against_optimum(summary, out):
     """Each solver's mean W / W* against alpha, one panel per N, with its bootstrap interval."""
     if not any(r.get("w_over_wstar_mean", "") != "" for r in summary):
@@ -331,12 +364,7 @@ def against_optimum(summary, out):
             ax.errorbar(x, y, yerr=[[m - lo for m, lo in zip(y, low)], [hi - m for m, hi in zip(y, high)]],
                         capsize=2, label=label_of(solver), **style_of(solver))
             panel["series"].append({"label": label_of(solver), "x": x, "y": y, "low": low, "high": high})
-        ax.axhline(1.0, color="grey", lw=0.8)
-        ax.set_title(panel["title"] + "\nmean W / W*, error bars: 95% bootstrap interval", fontsize=9)
-        ax.set_xlabel("alpha (s): preferred times U(0, alpha)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        info["panels"].append(panel)
+        finish_panel(ax, info, panel, "mean W / W*, error bars: 95% bootstrap interval")
     axes[0].set_ylabel("W / W* (1: the social optimum)")
     save(fig, out, "w_over_wstar", info)
 
@@ -358,6 +386,7 @@ def main():
         alpha_figure(summary, out, "fig4b_non_platooning", "non_platooning_share", "worst_non_platooning_share",
                      "average share of non-platooning vehicles")
         prices(summary, out)
+        prices_by_n(summary, out)
         against_optimum(summary, out)
     else:
         per_instance_prices(runs, out)
