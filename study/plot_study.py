@@ -320,7 +320,8 @@ def prices_by_n(summary, out):
     ns = sorted({int(r["N"]) for r in rows})
     if len(ns) < 2:
         return
-    stopped = {(int(r["N"]), float(r["alpha"])) for r in rows if int(r["limit_reached"]) > 0}
+    stopped = {(int(r["N"]), float(r["alpha"])) for r in summary
+               if r["solver"] == "enumerate" and r["alpha"] != "" and int(r["limit_reached"]) > 0}
     fig, axes = plt.subplots(1, 2, figsize=(11.2, 4.4), squeeze=False)
     info = {"panels": [], "left_out": sorted(stopped)}
     for ax, (figure, title) in zip(axes[0], (("poa", "price of anarchy  W* / min NE W"),
@@ -336,8 +337,7 @@ def prices_by_n(summary, out):
             label = f"N = {n} ({seeds_per_point(summary, n)} seeds per alpha)"
             ax.errorbar(x, y, yerr=ci, marker="o", ms=3, capsize=2, label=label)
             panel["series"].append({"label": label, "x": list(x), "y": list(y)})
-        finish_panel(ax, info, panel, "mean over the seeds, error bars: 95% CI of the mean; (N, alpha) where a "
-                     "solve hit the limit left out")
+        finish_panel(ax, info, panel, "mean, 95% CI; where a limit stopped a solve: left out")
     axes[0][0].set_ylabel("ratio")
     save(fig, out, "poa_pos_by_n", info)
 
