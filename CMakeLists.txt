@@ -113,7 +113,8 @@ endfunction()
 platoon_solver_family(best_response SOURCES solvers/best_response/best_response.cpp)
 platoon_solver_family(exact SOURCES solvers/exact/dynamic_program.cpp solvers/exact/lagrangian.cpp solvers/exact/local_moves.cpp
                       DEPENDS best_response)
-platoon_solver_family(enumeration SOURCES solvers/enumeration/enumerate.cpp solvers/enumeration/equilibrium_frontier.cpp DEPENDS exact best_response)
+platoon_solver_family(enumeration SOURCES solvers/enumeration/enumerate.cpp solvers/enumeration/listing_search.cpp
+  solvers/enumeration/equilibrium_frontier.cpp DEPENDS exact best_response)
 platoon_solver_family(milp SOURCES solvers/milp/milp.cpp DEPENDS best_response
                       OPTION PLATOON_WITH_CBC PACKAGES cbc osi-clp)
 platoon_solver_family(markov SOURCES solvers/markov/revision_chain.cpp solvers/markov/sparse_lu.cpp
