@@ -226,7 +226,7 @@ TEST(ComparisonConfig, RefusesWhatItCannotCompareByName) {
 
 TEST(ComparisonConfig, DefaultPairsAreEverySolverAgainstTheOptimumAndBestResponse) {
   const StudyConfig c = parse_study_config(
-      R"({"format": "platoon-study/1", "solvers": ["logit", "best-response", "optimum", "enumerate"]})");
+      R"({"format": "platoon-study/1", "solvers": ["cooperative-local", "best-response", "optimum", "enumerate"]})");
   std::vector<std::string> labels;
   std::vector<const SolverEntry*> entries;
   for (const StudySolver& s : c.solvers) {
@@ -234,10 +234,10 @@ TEST(ComparisonConfig, DefaultPairsAreEverySolverAgainstTheOptimumAndBestRespons
     entries.push_back(s.solver);
   }
   using Pairs = std::vector<std::pair<std::string, std::string>>;
-  EXPECT_EQ(default_comparisons(labels, entries), (Pairs{{"logit", "optimum"},
+  EXPECT_EQ(default_comparisons(labels, entries), (Pairs{{"cooperative-local", "optimum"},
                                                          {"best-response", "optimum"},
                                                          {"enumerate", "optimum"},
-                                                         {"logit", "best-response"},
+                                                         {"cooperative-local", "best-response"},
                                                          {"enumerate", "best-response"}}));
 }
 
