@@ -61,7 +61,7 @@ add_library(platoon_model
   model/road_tree.cpp model/json_reader.cpp model/instance.cpp model/game.cpp model/players.cpp
   model/evaluation.cpp model/game_state.cpp model/generator.cpp model/subgames.cpp model/nfg_export.cpp
   model/exact_payoffs.cpp
-  model/mixed_profile.cpp)
+  model/mixed_profile.cpp model/road_network.cpp model/network_game.cpp)
 target_include_directories(platoon_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(platoon_model PUBLIC Boost::boost nlohmann_json::nlohmann_json)
 
@@ -72,6 +72,11 @@ target_link_libraries(platoon_solver_core PUBLIC platoon_model Threads::Threads)
 # The registry: names to plug-ins, for the command, the study, the tests and the benchmarks.
 add_library(platoon_solvers solvers/registry.cpp)
 target_link_libraries(platoon_solvers PUBLIC platoon_solver_core)
+
+# The network game's solvers (docs/explanation/network-game.md): not yet behind the
+# registry, whose entries take the one-origin game.
+add_library(platoon_network solvers/network/network_dynamics.cpp)
+target_link_libraries(platoon_network PUBLIC platoon_model)
 
 # A solver family: one folder under solvers/ and one call here (plus its line in
 # solvers/registry.cpp). OPTION is the CMake option guarding its third-party engine (the

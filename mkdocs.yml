@@ -41,5 +41,6 @@ nav:
       - What the answers promise: explanation/guarantees.md
       - How the solvers work: explanation/solvers.md
       - Where this differs from the paper: explanation/paper.md
+      - The network game (hubs): explanation/network-game.md
   - Benchmarks: benchmarks.md
   - Developers: developers.md
