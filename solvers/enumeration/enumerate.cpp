@@ -484,18 +484,22 @@ std::optional<Profile> join_equilibria(const Game& game, const std::vector<std::
   summary.best_welfare = evaluate(game, best).welfare;
   summary.worst_welfare = evaluate(game, worst).welfare;
   summary.worst = worst;
+  // The maximiser sums W in its own order: where the best NE is a social optimum its W
+  // from scratch may lie an ulp above the proven W* (PoS 0.9999999999999998). W* is at
+  // least the W of every profile.
+  if (optimum.proven) summary.social_optimum = std::max(summary.social_optimum, summary.best_welfare);
   if (summary.complete && optimum.proven) {
-    summary.price_of_anarchy = welfare_ratio(optimum.value, summary.worst_welfare);
-    summary.price_of_stability = welfare_ratio(optimum.value, summary.best_welfare);
+    summary.price_of_anarchy = welfare_ratio(summary.social_optimum, summary.worst_welfare);
+    summary.price_of_stability = welfare_ratio(summary.social_optimum, summary.best_welfare);
   } else {
     // The worst NE's W is at most the worst known's, the best NE's at least the best known's.
     // W* is at least the best known NE's W, whatever the maximiser had time for.
     const double optimum_at_least = std::max(optimum.value, summary.best_welfare);
     if (summary.worst_welfare > 0) summary.price_of_anarchy_at_least = optimum_at_least / summary.worst_welfare;
     if (summary.best_proven && optimum.proven) {
-      summary.price_of_stability = welfare_ratio(optimum.value, summary.best_welfare);
+      summary.price_of_stability = welfare_ratio(summary.social_optimum, summary.best_welfare);
     } else if (summary.best_welfare > 0) {
-      summary.price_of_stability_at_most = optimum.bound / summary.best_welfare;
+      summary.price_of_stability_at_most = std::max(optimum.bound, summary.best_welfare) / summary.best_welfare;
     }
   }
   return best;
