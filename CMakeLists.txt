@@ -61,7 +61,7 @@ add_library(platoon_model
   model/road_tree.cpp model/json_reader.cpp model/instance.cpp model/game.cpp model/players.cpp
   model/evaluation.cpp model/game_state.cpp model/generator.cpp model/subgames.cpp model/nfg_export.cpp
   model/exact_payoffs.cpp
-  model/mixed_profile.cpp model/road_network.cpp model/network_game.cpp)
+  model/mixed_profile.cpp model/road_network.cpp model/network_game.cpp model/network_instance.cpp)
 target_include_directories(platoon_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(platoon_model PUBLIC Boost::boost nlohmann_json::nlohmann_json)
 
@@ -196,8 +196,8 @@ configure_file(study/plot_search.py ${CMAKE_BINARY_DIR}/share/platoon/plot_searc
 configure_file(study/plot_hub.py ${CMAKE_BINARY_DIR}/share/platoon/plot_hub.py COPYONLY)
 configure_file(study/plot_logit.py ${CMAKE_BINARY_DIR}/share/platoon/plot_logit.py COPYONLY)
 
-add_library(platoon_cli_lib cli/commands.cpp cli/analyze.cpp cli/solver_flags.cpp)
-target_link_libraries(platoon_cli_lib PUBLIC platoon_study CLI11::CLI11)
+add_library(platoon_cli_lib cli/commands.cpp cli/analyze.cpp cli/solver_flags.cpp cli/network.cpp)
+target_link_libraries(platoon_cli_lib PUBLIC platoon_study platoon_network CLI11::CLI11)
 if(TARGET platoon_family_markov)
   target_compile_definitions(platoon_cli_lib PRIVATE PLATOON_HAS_MARKOV=1)
 endif()

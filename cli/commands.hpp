@@ -38,6 +38,16 @@ struct EvaluateArgs {
 };
 int run_evaluate(const EvaluateArgs& args, std::ostream& out);
 
+/// `platoon network`: the network game of one `platoon-network/1` file, by Algorithm 1
+/// (`best-response`) or every pure NE by brute force (`enumerate`, up to max_profiles).
+struct NetworkArgs {
+  std::string file;
+  std::string solver = "best-response";
+  std::string format = "json";
+  double max_profiles = 1e6;
+};
+int run_network(const NetworkArgs& args, std::ostream& out);
+
 /// Every registered solver with its description and option table: "text" or "markdown".
 int run_list_solvers(std::ostream& out, const std::string& format = "text");
 /// One solver's options, for `platoon solve --solver NAME --help`.

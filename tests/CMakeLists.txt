@@ -3,7 +3,7 @@ include(GoogleTest)
 add_executable(platoon_tests
   model/road_tree_test.cpp model/instance_test.cpp model/potential_test.cpp
   model/game_state_test.cpp model/hand_worked_test.cpp model/nfg_export_test.cpp model/numerics_test.cpp
-  model/players_test.cpp model/mixed_profile_test.cpp model/network_game_test.cpp solvers/best_response_test.cpp solvers/exact_test.cpp solvers/conformance_test.cpp
+  model/players_test.cpp model/mixed_profile_test.cpp model/network_game_test.cpp model/network_instance_test.cpp solvers/best_response_test.cpp solvers/exact_test.cpp solvers/conformance_test.cpp
   $<$<TARGET_EXISTS:platoon_family_markov>:solvers/markov_test.cpp>
   $<$<TARGET_EXISTS:platoon_family_fleet>:solvers/fleet_test.cpp>
   $<$<TARGET_EXISTS:platoon_family_logit>:solvers/logit_test.cpp>

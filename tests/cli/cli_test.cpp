@@ -265,6 +265,38 @@ TEST_F(Cli, EnumerateReportsEquilibriaAndPrices) {
   EXPECT_GE(s["social_optimum"].get<double>() + 1e-9, s["welfare"].get<double>());
 }
 
+TEST_F(Cli, NetworkGameByAlgorithmOneAndByBruteForce) {
+  const std::string corridor = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "network" / "corridor.json").string();
+  CommandRun r = run("network " + corridor);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto br = nlohmann::json::parse(r.out);
+  EXPECT_EQ(br["format"], "platoon-network-solution/1");
+  EXPECT_EQ(br["status"], "equilibrium");
+  ASSERT_EQ(br["trucks"].size(), 6u);
+  double welfare = 0;
+  for (const auto& t : br["trucks"]) welfare += t["utility"].get<double>();
+  EXPECT_NEAR(welfare, br["welfare"].get<double>(), 1e-9);
+  // Trucks 1, 2 and 3 wait at h2 (or leave it) together: 2,600 s in Algorithm 1's NE.
+  EXPECT_EQ(br["trucks"][0]["hubs"][0]["departure"], br["trucks"][2]["departure"]);
+  r = run("network " + corridor + " --solver enumerate");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto all = nlohmann::json::parse(r.out);
+  EXPECT_EQ(all["equilibria"].size(), all["equilibrium_count"].get<std::size_t>());
+  EXPECT_EQ(all["profiles"], 33000);
+  bool found = false;  // Algorithm 1's NE is among them
+  for (const auto& e : all["equilibria"]) found = found || e["trucks"] == br["trucks"];
+  EXPECT_TRUE(found);
+  // Refusals: exit 2, one line naming the file, nothing on stdout.
+  r = run("network " + corridor + " --solver enumerate --max-profiles 100");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_NE(r.err.find("more than --max-profiles 100"), std::string::npos) << r.err;
+  r = run("network " + (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("format: expected \"platoon-network/1\""), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+}
+
 TEST_F(Cli, FleetSolversReportACycleAndAGameWithoutFleetEquilibria) {
   if (platoon::find_solver("fleet-enumerate") == nullptr) GTEST_SKIP() << "built without the fleet family";
   const fs::path instances = fs::path(PLATOON_SOURCE_DIR) / "instances";

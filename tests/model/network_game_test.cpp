@@ -84,12 +84,12 @@ void expect_one_hub_is_one_origin(const Instance& instance, bool all_profiles, i
 
 TEST(NetworkGame, OneHubIsTheOneOriginGameOnEveryInstanceFile) {
   int files = 0;
-  // Every instance file, the worst-case search's finds included (not its configs, nor the
-  // networks directory of bare road trees).
+  // Every instance file, the worst-case search's finds included (not their configs, the
+  // bare road trees of networks/ nor the network game's files of network/).
   for (const auto& entry :
        std::filesystem::recursive_directory_iterator(std::string(PLATOON_SOURCE_DIR) + "/instances")) {
     if (entry.path().extension() != ".json" || entry.path().filename() == "config.json" ||
-        entry.path().parent_path().filename() == "networks")
+        entry.path().parent_path().filename() == "networks" || entry.path().parent_path().filename() == "network")
       continue;
     SCOPED_TRACE(entry.path().string());
     const Instance instance = load_instance(entry.path().string());

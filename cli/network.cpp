@@ -1,0 +1,104 @@
+// `platoon network`: the network game of one file (docs/explanation/network-game.md).
+#include <iomanip>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "model/errors.hpp"
+#include "model/network_instance.hpp"
+#include "solvers/network/network_dynamics.hpp"
+
+namespace platoon::cli {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+/// A plan profile with every truck's departures and figures.
+Json plans_json(const NetworkGame& game, const PlanProfile& profile) {
+  const NetworkEvaluation ev = evaluate(game, profile);
+  const RoadNetwork& net = game.instance().network;
+  Json trucks = Json::array();
+  for (int i = 0; i < game.truck_count(); ++i) {
+    const TruckPlan& plan = profile[static_cast<std::size_t>(i)];
+    Json hubs = Json::array();
+    for (std::size_t j = 0; j < plan.departures.size(); ++j) {
+      const int node = net.edge(game.truck(i).route[static_cast<std::size_t>(game.waits_at(i)[j])]).from;
+      hubs.push_back({{"hub", net.node_name(node)}, {"departure", plan.departures[j]}});
+    }
+    trucks.push_back({{"id", game.truck(i).id},
+                      {"departure", game.slot_time(i, plan.origin_slot)},
+                      {"hubs", hubs},
+                      {"fuel_saving", ev.fuel_savings[static_cast<std::size_t>(i)]},
+                      {"cost", ev.costs[static_cast<std::size_t>(i)]},
+                      {"utility", ev.utilities[static_cast<std::size_t>(i)]}});
+  }
+  return {{"trucks", trucks},
+          {"welfare", ev.welfare},
+          {"fuel_saving", ev.fuel_saving},
+          {"cost", ev.cost},
+          {"potential", ev.potential}};
+}
+
+void plans_text(const NetworkGame& game, const PlanProfile& profile, std::ostream& out) {
+  const NetworkEvaluation ev = evaluate(game, profile);
+  const RoadNetwork& net = game.instance().network;
+  out << std::fixed;
+  for (int i = 0; i < game.truck_count(); ++i) {
+    const TruckPlan& plan = profile[static_cast<std::size_t>(i)];
+    out << "  truck " << game.truck(i).id << ": leaves " << net.node_name(game.truck(i).origin) << " at "
+        << std::setprecision(1) << game.slot_time(i, plan.origin_slot) << " s";
+    for (std::size_t j = 0; j < plan.departures.size(); ++j) {
+      const int node = net.edge(game.truck(i).route[static_cast<std::size_t>(game.waits_at(i)[j])]).from;
+      out << ", " << net.node_name(node) << " at " << plan.departures[j] << " s";
+    }
+    out << std::setprecision(4) << "; u = " << ev.utilities[static_cast<std::size_t>(i)] << " $\n";
+  }
+  out << std::setprecision(4) << "  welfare " << ev.welfare << " $ = fuel saving " << ev.fuel_saving << " $ - cost "
+      << ev.cost << " $, potential " << ev.potential << " $\n";
+}
+
+}  // namespace
+
+int run_network(const NetworkArgs& args, std::ostream& out) {
+  const NetworkGame game(load_network_instance(args.file));
+  Json doc;
+  doc["format"] = "platoon-network-solution/1";
+  doc["instance"] = game.instance().name;
+  doc["solver"] = args.solver;
+  std::ostringstream text;
+  text << "instance " << game.instance().name << ": " << game.truck_count() << " trucks, "
+       << game.instance().network.node_count() << " nodes, " << game.instance().network.edge_count() << " edges\n";
+  if (args.solver == "best-response") {
+    const NetworkDynamics dynamics = network_sweep_dynamics(game);
+    doc["status"] = dynamics.converged ? "equilibrium" : "limit-reached";
+    const Json figures = plans_json(game, dynamics.profile);
+    for (const auto& [key, value] : figures.items()) doc[key] = value;
+    doc["stats"] = {{"rounds", dynamics.rounds}, {"moves", dynamics.moves}};
+    text << "Algorithm 1: " << (dynamics.converged ? "an NE" : "stopped") << " after " << dynamics.rounds << " rounds, "
+         << dynamics.moves << " moves\n";
+    plans_text(game, dynamics.profile, text);
+  } else {
+    const NetworkEquilibria all = network_equilibria_by_brute_force(game, args.max_profiles);
+    if (!all.complete) {
+      std::ostringstream why;
+      why << "has " << std::setprecision(3) << all.profiles << " plan profiles, more than --max-profiles "
+          << args.max_profiles << " that the brute force tries";
+      throw InvalidInput(args.file, why.str());
+    }
+    doc["status"] = "optimal";
+    doc["profiles"] = all.profiles;
+    doc["equilibrium_count"] = all.equilibria.size();
+    Json list = Json::array();
+    for (const PlanProfile& p : all.equilibria) list.push_back(plans_json(game, p));
+    doc["equilibria"] = std::move(list);
+    text << all.equilibria.size() << " pure NE among " << std::setprecision(0) << std::fixed << all.profiles
+         << " plan profiles\n";
+    for (std::size_t k = 0; k < all.equilibria.size(); ++k) {
+      text << "NE " << k + 1 << ":\n";
+      plans_text(game, all.equilibria[k], text);
+    }
+  }
+  out << (args.format == "text" ? text.str() : doc.dump(2) + "\n");
+  return 0;
+}
+
+}  // namespace platoon::cli
