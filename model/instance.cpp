@@ -84,44 +84,21 @@ std::shared_ptr<const DeviationCost> parse_deviation_cost(const nlohmann::json& 
 namespace {
 
 std::vector<Vehicle> read_vehicles(ObjectReader& top, const RoadTree& network) {
-  const json& list = json_array(top.required("vehicles"), "vehicles");
-  if (list.empty()) throw InvalidInput("vehicles", "needs at least one vehicle");
-  if (list.size() > kMaxVehicles) {
-    throw InvalidInput("vehicles", "has " + std::to_string(list.size()) + " vehicles, more than the limit of " +
-                                       std::to_string(kMaxVehicles));
-  }
+  const json& list = read_truck_list(top, "vehicles", "vehicle");
   std::vector<Vehicle> vehicles;
   vehicles.reserve(list.size());
   std::unordered_map<std::string, std::size_t> seen;
   for (std::size_t k = 0; k < list.size(); ++k) {
-    const std::string at = json_path("vehicles", k);
-    ObjectReader v(list[k], at);
+    ObjectReader v(list[k], json_path("vehicles", k));
     Vehicle out;
-    out.id = v.required_string("id");
-    if (out.id.empty()) throw InvalidInput(v.path_of("id"), "must be a non-empty string");
-    if (auto [it, fresh] = seen.emplace(out.id, k); !fresh) {
-      throw InvalidInput(v.path_of("id"),
-                         "duplicate id \"" + out.id + "\" (also vehicles[" + std::to_string(it->second) + "])");
-    }
+    out.id = read_unique_id(v, "vehicles", k, seen);
     const std::string destination = v.required_string("destination");
     out.destination = network.find_node(destination);
     if (out.destination < 0) throw InvalidInput(v.path_of("destination"), "unknown node \"" + destination + "\"");
     if (out.destination == network.root()) {
       throw InvalidInput(v.path_of("destination"), "is the origin \"" + destination + "\"");
     }
-    out.preferred = v.required_number("preferred");
-    const json& window = json_array(v.required("window"), v.path_of("window"));
-    if (window.size() != 2) throw InvalidInput(v.path_of("window"), "must be [earliest, latest]");
-    out.earliest = json_number(window[0], json_path(v.path_of("window"), 0));
-    out.latest = json_number(window[1], json_path(v.path_of("window"), 1));
-    if (out.earliest > out.latest) {
-      throw InvalidInput(v.path_of("window"),
-                         "earliest " + number_text(out.earliest) + " is after latest " + number_text(out.latest));
-    }
-    if (out.preferred < out.earliest || out.preferred > out.latest) {
-      throw InvalidInput(v.path_of("window"), "preferred " + number_text(out.preferred) + " lies outside [" +
-                                                  number_text(out.earliest) + ", " + number_text(out.latest) + "]");
-    }
+    read_preferred_window(v, out.preferred, out.earliest, out.latest);
     out.fleet = v.optional_string("fleet", "");
     v.finish();
     vehicles.push_back(std::move(out));
@@ -178,14 +155,53 @@ void check_magnitudes(const Instance& instance) {
   }
 }
 
-Instance load_instance(const std::string& file) {
-  const std::string text = read_text_file(file, kMaxInstanceBytes);
-  try {
-    return parse_instance(text, file == "-" ? std::string("stdin") : std::filesystem::path(file).stem().string());
-  } catch (const InvalidInput& e) {
-    throw InvalidInput(file + ": " + (e.path().empty() ? "(top)" : e.path()), e.reason());
+const json& read_truck_list(ObjectReader& top, const std::string& key, const std::string& noun) {
+  const json& list = json_array(top.required(key), key);
+  if (list.empty()) throw InvalidInput(key, "needs at least one " + noun);
+  if (list.size() > kMaxVehicles) {
+    throw InvalidInput(key, "has " + std::to_string(list.size()) + " " + noun + "s, more than the limit of " +
+                                std::to_string(kMaxVehicles));
+  }
+  return list;
+}
+
+std::string read_unique_id(ObjectReader& entry, const std::string& key, std::size_t k,
+                           std::unordered_map<std::string, std::size_t>& seen) {
+  std::string id = entry.required_string("id");
+  if (id.empty()) throw InvalidInput(entry.path_of("id"), "must be a non-empty string");
+  if (auto [it, fresh] = seen.emplace(id, k); !fresh) {
+    throw InvalidInput(entry.path_of("id"), "duplicate id \"" + id + "\" (also " + json_path(key, it->second) + ")");
+  }
+  return id;
+}
+
+void read_preferred_window(ObjectReader& entry, double& preferred, double& earliest, double& latest) {
+  preferred = entry.required_number("preferred");
+  const std::string at = entry.path_of("window");
+  const json& window = json_array(entry.required("window"), at);
+  if (window.size() != 2) throw InvalidInput(at, "must be [earliest, latest]");
+  earliest = json_number(window[0], json_path(at, 0));
+  latest = json_number(window[1], json_path(at, 1));
+  if (earliest > latest) {
+    throw InvalidInput(at, "earliest " + number_text(earliest) + " is after latest " + number_text(latest));
+  }
+  if (preferred < earliest || preferred > latest) {
+    throw InvalidInput(at, "preferred " + number_text(preferred) + " lies outside [" + number_text(earliest) + ", " +
+                               number_text(latest) + "]");
   }
 }
+
+std::string read_instance_text(const std::string& file) { return read_text_file(file, kMaxInstanceBytes); }
+
+std::string default_instance_name(const std::string& file) {
+  return file == "-" ? std::string("stdin") : std::filesystem::path(file).stem().string();
+}
+
+InvalidInput error_in_file(const std::string& file, const InvalidInput& e) {
+  return InvalidInput(file + ": " + (e.path().empty() ? "(top)" : e.path()), e.reason());
+}
+
+Instance load_instance(const std::string& file) { return load_file_with(file, parse_instance); }
 
 std::string instance_to_json(const Instance& instance) {
   nlohmann::ordered_json out;

@@ -4,9 +4,11 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "model/deviation_cost.hpp"
+#include "model/errors.hpp"
 #include "model/road_tree.hpp"
 #include "model/saving_model.hpp"
 
@@ -60,7 +62,41 @@ void check_magnitudes(const Instance& instance);
 /// Reads and parses a file; the default name is the file name without `.json`.
 Instance load_instance(const std::string& file);
 
+/// What every loader does: reads `file` (`-`: standard input) within kMaxInstanceBytes and
+/// calls parse(text, default name: the file's stem, or "stdin"), an InvalidInput then
+/// prefixed with the file's name.
+template <class Parse>
+auto load_file_with(const std::string& file, Parse parse);
+
 /// The instance as `platoon-instance/1` JSON text (round-trip precision).
 std::string instance_to_json(const Instance& instance);
+
+class ObjectReader;
+
+/// The readers every file of trucks shares (`platoon-instance/1`, `platoon-network/1`).
+/// The non-empty list at `key` of `top`, at most kMaxVehicles long (`noun`: "vehicle").
+const nlohmann::json& read_truck_list(ObjectReader& top, const std::string& key, const std::string& noun);
+/// The member `id` of entry k of the list `key`: non-empty and not taken before (`seen`).
+std::string read_unique_id(ObjectReader& entry, const std::string& key, std::size_t k,
+                           std::unordered_map<std::string, std::size_t>& seen);
+/// `preferred` and `window` [earliest, latest] holding it.
+void read_preferred_window(ObjectReader& entry, double& preferred, double& earliest, double& latest);
+
+/// A file's text (`-`: standard input), at most kMaxInstanceBytes; InvalidInput naming it.
+std::string read_instance_text(const std::string& file);
+/// The default name of a file's instance: its stem, or "stdin" for `-`.
+std::string default_instance_name(const std::string& file);
+/// `file: path` for an error found inside the file.
+InvalidInput error_in_file(const std::string& file, const InvalidInput& e);
+
+template <class Parse>
+auto load_file_with(const std::string& file, Parse parse) {
+  const std::string text = read_instance_text(file);
+  try {
+    return parse(text, default_instance_name(file));
+  } catch (const InvalidInput& e) {
+    throw error_in_file(file, e);
+  }
+}
 
 }  // namespace platoon

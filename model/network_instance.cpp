@@ -1,7 +1,6 @@
 #include "model/network_instance.hpp"
 
 #include <algorithm>
-#include <filesystem>
 #include <unordered_map>
 
 #include "model/errors.hpp"
@@ -49,22 +48,13 @@ RoadNetwork read_network(ObjectReader& top) {
 }
 
 std::vector<NetworkTruck> read_trucks(ObjectReader& top, const RoadNetwork& net) {
-  const json& list = json_array(top.required("trucks"), "trucks");
-  if (list.empty()) throw InvalidInput("trucks", "needs at least one truck");
-  if (list.size() > kMaxVehicles) {
-    throw InvalidInput("trucks", "has " + std::to_string(list.size()) + " trucks, more than the limit of " +
-                                     std::to_string(kMaxVehicles));
-  }
+  const json& list = read_truck_list(top, "trucks", "truck");
   std::vector<NetworkTruck> trucks;
   std::unordered_map<std::string, std::size_t> seen;
   for (std::size_t k = 0; k < list.size(); ++k) {
     ObjectReader t(list[k], json_path("trucks", k));
     NetworkTruck out;
-    out.id = t.required_string("id");
-    if (out.id.empty()) throw InvalidInput(t.path_of("id"), "must be a non-empty string");
-    if (auto [it, fresh] = seen.emplace(out.id, k); !fresh)
-      throw InvalidInput(t.path_of("id"),
-                         "duplicate id \"" + out.id + "\" (also trucks[" + std::to_string(it->second) + "])");
+    out.id = read_unique_id(t, "trucks", k, seen);
     out.origin = node_at(net, t.required("origin"), t.path_of("origin"));
     out.destination = node_at(net, t.required("destination"), t.path_of("destination"));
     if (out.origin == out.destination) throw InvalidInput(t.path_of("destination"), "is the truck's origin");
@@ -79,15 +69,7 @@ std::vector<NetworkTruck> read_trucks(ObjectReader& top, const RoadNetwork& net)
     } else {
       out.route = net.shortest_route(out.origin, out.destination, t.path());
     }
-    out.preferred = t.required_number("preferred");
-    const json& window = json_array(t.required("window"), t.path_of("window"));
-    if (window.size() != 2) throw InvalidInput(t.path_of("window"), "must be [earliest, latest]");
-    out.earliest = json_number(window[0], json_path(t.path_of("window"), 0));
-    out.latest = json_number(window[1], json_path(t.path_of("window"), 1));
-    if (out.preferred < out.earliest || out.preferred > out.latest) {
-      throw InvalidInput(t.path_of("window"), "preferred " + shortest_text(out.preferred) + " lies outside [" +
-                                                  shortest_text(out.earliest) + ", " + shortest_text(out.latest) + "]");
-    }
+    read_preferred_window(t, out.preferred, out.earliest, out.latest);
     out.max_wait = t.optional_number("max_wait", 0.0, 0.0);
     out.fleet = t.optional_string("fleet", "");
     t.finish();
@@ -144,15 +126,7 @@ NetworkInstance parse_network_instance(const std::string& text, const std::strin
   return instance;
 }
 
-NetworkInstance load_network_instance(const std::string& file) {
-  const std::string text = read_text_file(file, kMaxInstanceBytes);
-  try {
-    return parse_network_instance(text,
-                                  file == "-" ? std::string("stdin") : std::filesystem::path(file).stem().string());
-  } catch (const InvalidInput& e) {
-    throw InvalidInput(file + ": " + (e.path().empty() ? "(top)" : e.path()), e.reason());
-  }
-}
+NetworkInstance load_network_instance(const std::string& file) { return load_file_with(file, parse_network_instance); }
 
 std::string network_instance_to_json(const NetworkInstance& instance) {
   nlohmann::ordered_json out;
