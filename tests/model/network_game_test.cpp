@@ -225,6 +225,54 @@ TEST(NetworkGame, IsAnExactPotentialGameOnRandomNetworks) {
   EXPECT_GT(paper_broken, 50);
 }
 
+TEST(NetworkGame, TheBestResponseProgramChoosesAsTheBruteForceOnRandomNetworks) {
+  // Every truck of 5 random profiles of 1,000 random networks: the same plan, ties and the
+  // rule to stay included; and Algorithm 1 by either ends at the same NE.
+  Rng rng(7);
+  int networks = 0, responses = 0, moved = 0, waited = 0;
+  while (networks < 1000) {
+    NetworkInstance instance = random_network(rng);
+    if (instance.trucks.empty()) continue;
+    const NetworkGame game(std::move(instance));
+    ++networks;
+    std::vector<std::vector<TruckPlan>> plans;
+    for (int i = 0; i < game.truck_count(); ++i) plans.push_back(game.plans(i));
+    for (int k = 0; k < 5; ++k) {
+      PlanProfile profile;
+      for (const auto& own : plans) profile.push_back(own[static_cast<std::size_t>(rng.below(own.size()))]);
+      const NetworkState state(game, profile);
+      for (int i = 0; i < game.truck_count(); ++i) {
+        const TruckPlan fast = network_best_response(game, state, i);
+        ASSERT_EQ(fast, network_best_response_by_brute_force(game, profile, i))
+            << "network " << networks << " truck " << i;
+        ASSERT_NEAR(state.utility(i, fast), network_utility(game, profile, i, fast), 1e-12);
+        ++responses;
+        if (!(fast == profile[static_cast<std::size_t>(i)])) ++moved;
+        // A slot's first plan waits nowhere: any other waits somewhere.
+        const auto& own = plans[static_cast<std::size_t>(i)];
+        const auto first =
+            std::find_if(own.begin(), own.end(), [&](const TruckPlan& p) { return p.origin_slot == fast.origin_slot; });
+        if (!(*first == fast)) ++waited;
+      }
+    }
+    // Algorithm 1 with the brute-force response, sweep by sweep, ends where the program's does.
+    PlanProfile profile;
+    for (int i = 0; i < game.truck_count(); ++i) profile.push_back(game.preferred_plan(i));
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (int i = 0; i < game.truck_count(); ++i) {
+        TruckPlan next = network_best_response_by_brute_force(game, profile, i);
+        if (next == profile[static_cast<std::size_t>(i)]) continue;
+        profile[static_cast<std::size_t>(i)] = std::move(next);
+        changed = true;
+      }
+    }
+    ASSERT_EQ(network_sweep_dynamics(game).profile, profile);
+  }
+  EXPECT_GT(moved, responses / 10);  // the responses are not mostly "stay"
+  EXPECT_GT(waited, 20);             // and some wait at a hub (37 of about 15,000 here)
+}
+
 /// A corridor a -> b -> c, b a hub: truck 1 from a to c passes b at 600 s; truck 2 starts at
 /// b, preferring 660 s. The second edge is 100 km: a platoon of two saves each
 /// 5e-5 / 2 * 100000 = 2.5 $ there.
