@@ -61,7 +61,7 @@ add_library(platoon_model
   model/road_tree.cpp model/json_reader.cpp model/instance.cpp model/game.cpp model/players.cpp
   model/evaluation.cpp model/game_state.cpp model/generator.cpp model/subgames.cpp model/nfg_export.cpp
   model/exact_payoffs.cpp
-  model/mixed_profile.cpp model/road_network.cpp model/network_game.cpp model/network_instance.cpp)
+  model/mixed_profile.cpp model/road_network.cpp model/network_game.cpp model/network_instance.cpp model/network_generator.cpp)
 target_include_directories(platoon_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(platoon_model PUBLIC Boost::boost nlohmann_json::nlohmann_json)
 

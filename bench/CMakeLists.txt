@@ -1,6 +1,6 @@
-add_executable(platoon_bench dynamics_bench.cpp search_bench.cpp)
+add_executable(platoon_bench dynamics_bench.cpp search_bench.cpp network_bench.cpp)
 find_package(benchmark REQUIRED)
-target_link_libraries(platoon_bench PRIVATE platoon_study benchmark::benchmark)
+target_link_libraries(platoon_bench PRIVATE platoon_study platoon_network benchmark::benchmark)
 # The Markov chain benchmarks need the family built (PLATOON_WITH_SUITESPARSE).
 if(TARGET platoon_family_markov)
   target_sources(platoon_bench PRIVATE markov_bench.cpp)

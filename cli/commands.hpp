@@ -10,6 +10,7 @@
 
 #include "cli/solver_flags.hpp"
 #include "model/generator.hpp"
+#include "model/network_generator.hpp"
 #include "solvers/solver.hpp"
 
 namespace platoon::cli {
@@ -47,6 +48,8 @@ struct NetworkArgs {
   double max_profiles = 1e6;
 };
 int run_network(const NetworkArgs& args, std::ostream& out);
+/// `platoon network generate`: a corridor day as platoon-network/1 JSON.
+int run_network_generate(const CorridorOptions& options, std::ostream& out);
 
 /// Every registered solver with its description and option table: "text" or "markdown".
 int run_list_solvers(std::ostream& out, const std::string& format = "text");

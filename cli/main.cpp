@@ -29,6 +29,7 @@ struct Arguments {
   SolveArgs solve;
   EvaluateArgs evaluate;
   NetworkArgs network;
+  platoon::CorridorOptions corridor;
   StudyArgs study;
   MergeArgs merge;
   AnalyzeArgs analyze;
@@ -267,18 +268,39 @@ int run_command(int argc, char** argv) {
       ->check(CLI::IsMember({"study", "dynamics", "search", "hub", "logit"}));
   // The script's own arguments pass through untouched (its --help lists them).
   plot->allow_extras();
-  auto* network = app.add_subcommand(
-      "network", "the network game of a platoon-network/1 file: Algorithm 1, or every pure NE by brute force");
-  network->add_option("file", args.network.file, "network game file (platoon-network/1)")->required();
-  network->add_option("--solver", args.network.solver, "best-response (Algorithm 1) or enumerate (brute force)")
+  auto* network = app.add_subcommand("network", "the network game: trucks meeting at hubs of a road network");
+  network->require_subcommand(1);
+  auto* network_solve =
+      network->add_subcommand("solve", "a platoon-network/1 file by Algorithm 1, or every pure NE by brute force");
+  network_solve->add_option("file", args.network.file, "network game file (platoon-network/1)")->required();
+  network_solve->add_option("--solver", args.network.solver, "best-response (Algorithm 1) or enumerate (brute force)")
       ->check(CLI::IsMember({"best-response", "enumerate"}))
       ->capture_default_str();
-  network->add_option("--max-profiles", args.network.max_profiles, "enumerate: most plan profiles it tries")
+  network_solve->add_option("--max-profiles", args.network.max_profiles, "enumerate: most plan profiles it tries")
       ->check(CLI::Range(1.0, 1e9))
       ->capture_default_str();
-  network->add_option("--format", args.network.format, "json or text")
+  network_solve->add_option("--format", args.network.format, "json or text")
       ->check(CLI::IsMember({"json", "text"}))
       ->capture_default_str();
+  auto* network_generate =
+      network->add_subcommand("generate", "print a random day of trucks on a corridor of hubs (platoon-network/1)");
+  platoon::CorridorOptions& corridor = args.corridor;
+  network_generate->add_option("--hubs", corridor.hubs, "hubs on the corridor")
+      ->check(CLI::Range(2, 10000))
+      ->capture_default_str();
+  network_generate->add_option("--trucks", corridor.trucks, "trucks in the day")
+      ->check(CLI::Range(1, 5000000))
+      ->capture_default_str();
+  network_generate->add_option("--window", corridor.window, "seconds either side of the preferred time at the origin")
+      ->check(CLI::Range(0.0, 1e7))
+      ->capture_default_str();
+  network_generate->add_option("--max-wait", corridor.max_wait, "seconds each truck may wait in all at later hubs")
+      ->check(CLI::Range(0.0, 1e7))
+      ->capture_default_str();
+  network_generate->add_option("--waiting-cost", corridor.waiting_cost, "$ per second waited at a hub")
+      ->check(CLI::Range(0.0, 1e3))
+      ->capture_default_str();
+  network_generate->add_option("--seed", corridor.seed, "random seed")->capture_default_str();
   auto* solvers = app.add_subcommand("solvers", "list the registered solvers and their options");
   solvers->add_option("--format", args.solvers_format, "text, or markdown (the manual's solver reference)")
       ->check(CLI::IsMember({"text", "markdown"}))
@@ -305,7 +327,8 @@ int run_command(int argc, char** argv) {
     if (*solve) return run_solve(args.solve, std::cout, &g_interrupted);
     if (*evaluate) return run_evaluate(args.evaluate, std::cout);
     if (*solvers) return run_list_solvers(std::cout, args.solvers_format);
-    if (*network) return run_network(args.network, std::cout);
+    if (*network_solve) return run_network(args.network, std::cout);
+    if (*network_generate) return run_network_generate(args.corridor, std::cout);
     if (*plot) return platoon::run_plot_script("plot_" + args.plot_kind + ".py", plot->remaining(), std::cerr);
     if (*export_nfg) return run_export_nfg(args.nfg_file, args.nfg_output, args.nfg_rational, std::cout);
     if (*study) return run_study_command(args.study, std::cerr, &g_interrupted);

@@ -101,4 +101,9 @@ int run_network(const NetworkArgs& args, std::ostream& out) {
   return 0;
 }
 
+int run_network_generate(const CorridorOptions& options, std::ostream& out) {
+  out << network_instance_to_json(generate_corridor(options));
+  return 0;
+}
+
 }  // namespace platoon::cli

@@ -267,7 +267,7 @@ TEST_F(Cli, EnumerateReportsEquilibriaAndPrices) {
 
 TEST_F(Cli, NetworkGameByAlgorithmOneAndByBruteForce) {
   const std::string corridor = (fs::path(PLATOON_SOURCE_DIR) / "instances" / "network" / "corridor.json").string();
-  CommandRun r = run("network " + corridor);
+  CommandRun r = run("network solve " + corridor);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto br = nlohmann::json::parse(r.out);
   EXPECT_EQ(br["format"], "platoon-network-solution/1");
@@ -278,7 +278,7 @@ TEST_F(Cli, NetworkGameByAlgorithmOneAndByBruteForce) {
   EXPECT_NEAR(welfare, br["welfare"].get<double>(), 1e-9);
   // Trucks 1, 2 and 3 wait at h2 (or leave it) together: 2,600 s in Algorithm 1's NE.
   EXPECT_EQ(br["trucks"][0]["hubs"][0]["departure"], br["trucks"][2]["departure"]);
-  r = run("network " + corridor + " --solver enumerate");
+  r = run("network solve " + corridor + " --solver enumerate");
   ASSERT_EQ(r.status, 0) << r.err;
   const auto all = nlohmann::json::parse(r.out);
   EXPECT_EQ(all["equilibria"].size(), all["equilibrium_count"].get<std::size_t>());
@@ -287,14 +287,25 @@ TEST_F(Cli, NetworkGameByAlgorithmOneAndByBruteForce) {
   for (const auto& e : all["equilibria"]) found = found || e["trucks"] == br["trucks"];
   EXPECT_TRUE(found);
   // Refusals: exit 2, one line naming the file, nothing on stdout.
-  r = run("network " + corridor + " --solver enumerate --max-profiles 100");
+  r = run("network solve " + corridor + " --solver enumerate --max-profiles 100");
   EXPECT_EQ(r.status, 2);
   EXPECT_TRUE(r.out.empty());
   EXPECT_NE(r.err.find("more than --max-profiles 100"), std::string::npos) << r.err;
-  r = run("network " + (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string());
+  r = run("network solve " + (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("format: expected \"platoon-network/1\""), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+  // A generated corridor day: the same text for the same seed, and it solves.
+  r = run("network generate --hubs 4 --trucks 50 --seed 3");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(run("network generate --hubs 4 --trucks 50 --seed 3").out, r.out);
+  EXPECT_NE(run("network generate --hubs 4 --trucks 50 --seed 4").out, r.out);
+  const fs::path day = write("day.json", r.out);
+  r = run("network solve " + day.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["trucks"].size(), 50u);
+  r = run("network generate --hubs 1");
+  EXPECT_EQ(r.status, 2);
 }
 
 TEST_F(Cli, FleetSolversReportACycleAndAGameWithoutFleetEquilibria) {

@@ -9,6 +9,7 @@
 #include "model/errors.hpp"
 #include "model/evaluation.hpp"
 #include "model/game_state.hpp"
+#include "model/network_generator.hpp"
 #include "solvers/best_response/best_response.hpp"
 #include "solvers/enumeration/enumerate.hpp"
 #include "solvers/network/network_dynamics.hpp"
@@ -271,6 +272,34 @@ TEST(NetworkGame, TheBestResponseProgramChoosesAsTheBruteForceOnRandomNetworks) 
   }
   EXPECT_GT(moved, responses / 10);  // the responses are not mostly "stay"
   EXPECT_GT(waited, 20);             // and some wait at a hub (37 of about 15,000 here)
+}
+
+TEST(NetworkGame, AlgorithmOneEndsAtAnEquilibriumOnCorridorDays) {
+  // Days of 300 trucks on 3 and 6 hubs: the program's Algorithm 1 ends at a profile that
+  // the plan-by-plan NE check accepts, with platoons and, on 6 hubs, trucks that wait.
+  for (const int hubs : {3, 6}) {
+    CorridorOptions options;
+    options.hubs = hubs;
+    options.trucks = 300;
+    options.seed = static_cast<std::uint64_t>(hubs);
+    const NetworkGame game(generate_corridor(options));
+    const NetworkDynamics dynamics = network_sweep_dynamics(game);
+    ASSERT_TRUE(dynamics.converged);
+    EXPECT_TRUE(is_network_equilibrium(game, dynamics.profile));
+    const NetworkEvaluation ev = evaluate(game, dynamics.profile);
+    EXPECT_GT(ev.fuel_saving, 0);
+    int waiting = 0;
+    for (int i = 0; i < game.truck_count(); ++i) {
+      const TruckPlan& plan = dynamics.profile[static_cast<std::size_t>(i)];
+      const std::vector<TruckPlan> plans = game.plans(i);
+      const auto first = std::find_if(plans.begin(), plans.end(),
+                                      [&](const TruckPlan& p) { return p.origin_slot == plan.origin_slot; });
+      if (!(*first == plan)) ++waiting;
+    }
+    // On 3 hubs none waits (17 of 300 on 6): a truck can as well leave its origin at the
+    // time another passes it, and waiting pays only further on.
+    if (hubs == 6) EXPECT_GT(waiting, 5);
+  }
 }
 
 /// A corridor a -> b -> c, b a hub: truck 1 from a to c passes b at 600 s; truck 2 starts at
