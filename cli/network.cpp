@@ -90,8 +90,16 @@ int run_network(const NetworkArgs& args, std::ostream& out) {
     Json list = Json::array();
     for (const PlanProfile& p : all.equilibria) list.push_back(plans_json(game, p));
     doc["equilibria"] = std::move(list);
+    doc["social_optimum"] = all.optimum_welfare;
+    doc["max_potential"] = all.max_potential;
+    doc["price_of_anarchy"] = all.price_of_anarchy ? Json(*all.price_of_anarchy) : Json(nullptr);
+    doc["price_of_stability"] = all.price_of_stability ? Json(*all.price_of_stability) : Json(nullptr);
     text << all.equilibria.size() << " pure NE among " << std::setprecision(0) << std::fixed << all.profiles
-         << " plan profiles\n";
+         << " plan profiles\n"
+         << std::setprecision(4) << "W* " << all.optimum_welfare << " $, max potential " << all.max_potential << " $";
+    if (all.price_of_anarchy) text << ", PoA " << *all.price_of_anarchy;
+    if (all.price_of_stability) text << ", PoS " << *all.price_of_stability;
+    text << "\n";
     for (std::size_t k = 0; k < all.equilibria.size(); ++k) {
       text << "NE " << k + 1 << ":\n";
       plans_text(game, all.equilibria[k], text);

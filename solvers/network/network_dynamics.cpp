@@ -1,5 +1,6 @@
 #include "solvers/network/network_dynamics.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <tuple>
@@ -223,12 +224,36 @@ NetworkEquilibria network_equilibria_by_brute_force(const NetworkGame& game, dou
   PlanProfile profile(n);
   for (;;) {
     for (std::size_t i = 0; i < n; ++i) profile[i] = plans[i][pick[i]];
-    if (is_network_equilibrium(game, profile)) out.equilibria.push_back(profile);
+    const NetworkEvaluation ev = evaluate(game, profile);
+    if (ev.welfare > out.optimum_welfare) {
+      out.optimum_welfare = ev.welfare;
+      out.social_optimum = profile;
+    }
+    if (ev.potential > out.max_potential) {
+      out.max_potential = ev.potential;
+      out.potential_maximiser = profile;
+    }
+    if (is_network_equilibrium(game, profile)) {
+      out.equilibria.push_back(profile);
+      out.best_welfare = std::max(out.best_welfare, ev.welfare);
+      out.worst_welfare = std::min(out.worst_welfare, ev.welfare);
+    }
     // The last truck fastest: the first truck's plans slowest.
     std::size_t i = n;
     while (i > 0 && ++pick[i - 1] == plans[i - 1].size()) pick[--i] = 0;
-    if (i == 0) return out;
+    if (i == 0) break;
   }
+  // SPEC §2: W* / W where W > 0; 1 where W* = 0; none otherwise.
+  const auto ratio = [&](double welfare) -> std::optional<double> {
+    if (welfare > 0) return out.optimum_welfare / welfare;
+    if (std::abs(out.optimum_welfare) <= kTolerance) return 1.0;
+    return std::nullopt;
+  };
+  if (!out.equilibria.empty()) {
+    out.price_of_anarchy = ratio(out.worst_welfare);
+    out.price_of_stability = ratio(out.best_welfare);
+  }
+  return out;
 }
 
 }  // namespace platoon

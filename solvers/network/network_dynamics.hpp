@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -69,11 +70,17 @@ struct NetworkDynamics {
 NetworkDynamics network_sweep_dynamics(const NetworkGame& game, int max_rounds = 100000);
 
 /// Every pure NE by trying every plan profile, in the order of the plans (the first truck
-/// slowest); empty and `complete` false when there are more than `max_profiles`.
+/// slowest), with W* and max Phi over all of them and PoA, PoS (SPEC §2's rule for
+/// non-positive denominators); empty and `complete` false when there are more than
+/// `max_profiles`.
 struct NetworkEquilibria {
   std::vector<PlanProfile> equilibria;
   double profiles = 0;  ///< how many plan profiles there are
   bool complete = true;
+  PlanProfile social_optimum, potential_maximiser;  ///< the first of each in that order
+  double optimum_welfare = -1e308, max_potential = -1e308;
+  double best_welfare = -1e308, worst_welfare = 1e308;  ///< over the NE
+  std::optional<double> price_of_anarchy, price_of_stability;
 };
 NetworkEquilibria network_equilibria_by_brute_force(const NetworkGame& game, double max_profiles = 2e6);
 

@@ -57,14 +57,28 @@ void expect_one_hub_is_one_origin(const Instance& instance, bool all_profiles, i
   if (all_profiles) {
     const long long count = testing::profile_count(game);
     std::vector<Profile> one_ne;
+    double w_star = -1e308, phi_max = -1e308, best = -1e308, worst = 1e308;
     for (long long code = 0; code < count; ++code) {
       const Profile p = testing::decode_profile(game, code);
       expect_same_figures(game, net, p);
-      if (improvements(game, p).empty()) one_ne.push_back(p);
+      const Evaluation ev = evaluate(game, p);
+      w_star = std::max(w_star, ev.welfare);
+      phi_max = std::max(phi_max, ev.potential);
+      if (improvements(game, p).empty()) {
+        one_ne.push_back(p);
+        best = std::max(best, ev.welfare);
+        worst = std::min(worst, ev.welfare);
+      }
     }
     const NetworkEquilibria network_ne = network_equilibria_by_brute_force(net);
     ASSERT_TRUE(network_ne.complete);
     ASSERT_EQ(network_ne.equilibria.size(), one_ne.size());
+    EXPECT_NEAR(network_ne.optimum_welfare, w_star, 1e-9);
+    EXPECT_NEAR(network_ne.max_potential, phi_max, 1e-9);
+    EXPECT_NEAR(network_ne.best_welfare, best, 1e-9);
+    EXPECT_NEAR(network_ne.worst_welfare, worst, 1e-9);
+    // The potential maximiser is an NE (a potential game).
+    EXPECT_TRUE(is_network_equilibrium(net, network_ne.potential_maximiser));
   } else {
     Rng rng(seed);
     for (int k = 0; k < samples; ++k) {
@@ -184,7 +198,7 @@ NetworkInstance random_network(Rng& rng) {
 TEST(NetworkGame, IsAnExactPotentialGameOnRandomNetworks) {
   // Phi(s') - Phi(s) = u_i(s') - u_i(s) for every unilateral change, on 1,000 networks.
   Rng rng(99);
-  int networks = 0, changes = 0, met = 0, waits = 0, paper_broken = 0;
+  int networks = 0, changes = 0, met = 0, waits = 0, paper_broken = 0, enumerated = 0;
   while (networks < 1000) {
     NetworkInstance instance = random_network(rng);
     if (instance.trucks.empty()) continue;
@@ -215,15 +229,27 @@ TEST(NetworkGame, IsAnExactPotentialGameOnRandomNetworks) {
         ++paper_broken;
       profile = std::move(moved);
     }
-    // Algorithm 1 ends at an NE (a finite potential game).
+    // Algorithm 1 ends at an NE (a finite potential game), and so does the potential's
+    // maximiser; W* is at least every NE's W.
     const NetworkDynamics dynamics = network_sweep_dynamics(game);
     ASSERT_TRUE(dynamics.converged);
     ASSERT_TRUE(is_network_equilibrium(game, dynamics.profile));
+    const NetworkEquilibria all = network_equilibria_by_brute_force(game, 5000);
+    if (all.complete) {
+      ++enumerated;
+      ASSERT_FALSE(all.equilibria.empty());
+      EXPECT_TRUE(is_network_equilibrium(game, all.potential_maximiser));
+      EXPECT_NE(std::find(all.equilibria.begin(), all.equilibria.end(), dynamics.profile), all.equilibria.end());
+      EXPECT_GE(all.optimum_welfare + 1e-9, all.best_welfare);
+      EXPECT_GE(all.best_welfare, all.worst_welfare);
+      if (all.price_of_anarchy && all.price_of_stability) EXPECT_GE(*all.price_of_anarchy, *all.price_of_stability);
+    }
   }
   EXPECT_EQ(changes, 5000);
   EXPECT_GT(met, 200);    // platoons do form: the property is not checked on lone trucks only
   EXPECT_GT(waits, 100);  // and trucks may wait at hubs for others
   EXPECT_GT(paper_broken, 50);
+  EXPECT_GT(enumerated, 500);
 }
 
 TEST(NetworkGame, TheBestResponseProgramChoosesAsTheBruteForceOnRandomNetworks) {
