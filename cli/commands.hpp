@@ -48,6 +48,11 @@ struct NetworkArgs {
   double max_profiles = 1e6;
 };
 int run_network(const NetworkArgs& args, std::ostream& out);
+/// What `platoon network solve` prints as JSON (`platoon-network-solution/1`), and its text
+/// report into `text` when given; `where` names the input in the refusal of a game too
+/// large for the brute force. The command and the Python module both call it.
+nlohmann::ordered_json network_solution(const NetworkGame& game, const std::string& solver, double max_profiles,
+                                        const std::string& where, std::string* text = nullptr);
 /// `platoon network generate`: a corridor day as platoon-network/1 JSON.
 int run_network_generate(const CorridorOptions& options, std::ostream& out);
 

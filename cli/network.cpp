@@ -58,16 +58,16 @@ void plans_text(const NetworkGame& game, const PlanProfile& profile, std::ostrea
 
 }  // namespace
 
-int run_network(const NetworkArgs& args, std::ostream& out) {
-  const NetworkGame game(load_network_instance(args.file));
+nlohmann::ordered_json network_solution(const NetworkGame& game, const std::string& solver, double max_profiles,
+                                        const std::string& where, std::string* text_out) {
   Json doc;
   doc["format"] = "platoon-network-solution/1";
   doc["instance"] = game.instance().name;
-  doc["solver"] = args.solver;
+  doc["solver"] = solver;
   std::ostringstream text;
   text << "instance " << game.instance().name << ": " << game.truck_count() << " trucks, "
        << game.instance().network.node_count() << " nodes, " << game.instance().network.edge_count() << " edges\n";
-  if (args.solver == "best-response") {
+  if (solver == "best-response") {
     const NetworkDynamics dynamics = network_sweep_dynamics(game);
     doc["status"] = dynamics.converged ? "equilibrium" : "limit-reached";
     const Json figures = plans_json(game, dynamics.profile);
@@ -76,13 +76,13 @@ int run_network(const NetworkArgs& args, std::ostream& out) {
     text << "Algorithm 1: " << (dynamics.converged ? "an NE" : "stopped") << " after " << dynamics.rounds << " rounds, "
          << dynamics.moves << " moves\n";
     plans_text(game, dynamics.profile, text);
-  } else {
-    const NetworkEquilibria all = network_equilibria_by_brute_force(game, args.max_profiles);
+  } else if (solver == "enumerate") {
+    const NetworkEquilibria all = network_equilibria_by_brute_force(game, max_profiles);
     if (!all.complete) {
       std::ostringstream why;
-      why << "has " << std::setprecision(3) << all.profiles << " plan profiles, more than --max-profiles "
-          << args.max_profiles << " that the brute force tries";
-      throw InvalidInput(args.file, why.str());
+      why << "has " << std::setprecision(3) << all.profiles << " plan profiles, more than the " << std::setprecision(0)
+          << std::fixed << max_profiles << " (max-profiles) that the brute force tries";
+      throw InvalidInput(where, why.str());
     }
     doc["status"] = "optimal";
     doc["profiles"] = all.profiles;
@@ -104,8 +104,18 @@ int run_network(const NetworkArgs& args, std::ostream& out) {
       text << "NE " << k + 1 << ":\n";
       plans_text(game, all.equilibria[k], text);
     }
+  } else {
+    throw InvalidInput("solver", "unknown network solver \"" + solver + "\" (expected best-response or enumerate)");
   }
-  out << (args.format == "text" ? text.str() : doc.dump(2) + "\n");
+  if (text_out != nullptr) *text_out = text.str();
+  return doc;
+}
+
+int run_network(const NetworkArgs& args, std::ostream& out) {
+  const NetworkGame game(load_network_instance(args.file));
+  std::string text;
+  const Json doc = network_solution(game, args.solver, args.max_profiles, args.file, &text);
+  out << (args.format == "text" ? text : doc.dump(2) + "\n");
   return 0;
 }
 

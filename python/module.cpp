@@ -22,6 +22,8 @@
 #include "model/errors.hpp"
 #include "model/generator.hpp"
 #include "model/json_reader.hpp"
+#include "model/network_generator.hpp"
+#include "model/network_instance.hpp"
 #include "model/nfg_export.hpp"
 #include "model/subgames.hpp"
 #include "solvers/enumeration/enumerate.hpp"
@@ -650,6 +652,32 @@ PYBIND11_MODULE(_platoon, m) {
         return out;
       },
       py::arg("config"), py::arg("config_label"), py::arg("output"), py::arg("threads"), py::arg("plots"));
+
+  // The network game (docs/explanation/network-game.md): a file or a document in, the
+  // command's JSON out.
+  m.def(
+      "_network_solve",
+      [](const std::string& source, bool is_text, const std::string& solver, double max_profiles) {
+        const NetworkInstance instance =
+            is_text ? parse_network_instance(source, "network") : load_network_instance(source);
+        const NetworkGame game(instance);
+        return json_to_python(cli::network_solution(game, solver, max_profiles, is_text ? "network" : source));
+      },
+      py::arg("source"), py::arg("is_text"), py::arg("solver"), py::arg("max_profiles"));
+  m.def(
+      "_network_generate",
+      [](int hubs, int trucks, double window, double max_wait, double waiting_cost, std::uint64_t seed) {
+        CorridorOptions o;
+        o.hubs = hubs;
+        o.trucks = trucks;
+        o.window = window;
+        o.max_wait = max_wait;
+        o.waiting_cost = waiting_cost;
+        o.seed = seed;
+        return json_to_python(Json::parse(network_instance_to_json(generate_corridor(o))));
+      },
+      py::arg("hubs"), py::arg("trucks"), py::arg("window"), py::arg("max_wait"), py::arg("waiting_cost"),
+      py::arg("seed"));
 
   m.def("_read_config_file", [](const std::string& path) { return read_text_file(path, std::size_t{16} << 20); });
   m.def("_program_version", &program_version);

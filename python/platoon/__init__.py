@@ -34,6 +34,7 @@ from ._platoon import InvalidInput, Instance, Result
 __all__ = [
     "InvalidInput", "Instance", "Result", "StudyResult", "load", "from_json", "from_data", "generate",
     "solvers", "solver", "solve", "evaluate", "export_nfg", "analyze_dynamics", "study", "search_worst",
+    "network_solve", "network_generate",
 ]
 __version__ = "0.1"
 
@@ -162,6 +163,37 @@ def generate(vehicles: int, alpha: float, *, network: str = "paper", nodes: int 
         raise _invalid("seed", f"must be a whole number in [0, 2^64), got {seed!r}")
     return _platoon._generate(network, 13 if nodes is None else int(nodes), int(vehicles), float(alpha),
                               float(window), seed, int(fleets), fleet_split, shares)
+
+
+def network_solve(network: Mapping[str, Any] | str | _os.PathLike, solver: str = "best-response", *,
+                  max_profiles: float = 1e6) -> dict:
+    """The network game (trucks meeting at hubs; the manual's "The network game" page) of a
+    ``platoon-network/1`` file or document (a dict or JSON text), as ``platoon network
+    solve`` reports it: solver "best-response" (Algorithm 1) or "enumerate" (every pure NE
+    with W*, max potential, PoA and PoS, by brute force over at most ``max_profiles`` plan
+    profiles)."""
+    if solver not in ("best-response", "enumerate"):
+        raise _invalid("solver", f"unknown network solver {solver!r} (expected best-response or enumerate)")
+    if isinstance(network, Mapping):
+        return _platoon._network_solve(_json.dumps(network, allow_nan=False), True, solver, float(max_profiles))
+    text = _os.fspath(network)
+    if text.lstrip().startswith("{"):
+        return _platoon._network_solve(text, True, solver, float(max_profiles))
+    return _platoon._network_solve(text, False, solver, float(max_profiles))
+
+
+def network_generate(hubs: int = 10, trucks: int = 1000, *, window: float = 500.0, max_wait: float = 600.0,
+                     waiting_cost: float = 0.015, seed: int = 1) -> dict:
+    """A day of trucks on a corridor of hubs as a ``platoon-network/1`` document (a dict),
+    the same draw as ``platoon network generate`` with the same arguments."""
+    if not isinstance(seed, int) or seed < 0 or seed >= 2**64:
+        raise _invalid("seed", f"must be a whole number in [0, 2^64), got {seed!r}")
+    if int(hubs) < 2:
+        raise _invalid("hubs", "a corridor needs at least 2 hubs")
+    if int(trucks) < 1:
+        raise _invalid("trucks", "needs at least 1 truck")
+    return _platoon._network_generate(int(hubs), int(trucks), float(window), float(max_wait), float(waiting_cost),
+                                      seed)
 
 
 def _instance(value: Instance | str | _os.PathLike) -> Instance:

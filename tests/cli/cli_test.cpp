@@ -290,7 +290,7 @@ TEST_F(Cli, NetworkGameByAlgorithmOneAndByBruteForce) {
   r = run("network solve " + corridor + " --solver enumerate --max-profiles 100");
   EXPECT_EQ(r.status, 2);
   EXPECT_TRUE(r.out.empty());
-  EXPECT_NE(r.err.find("more than --max-profiles 100"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("more than the 100 (max-profiles)"), std::string::npos) << r.err;
   r = run("network solve " + (fs::path(PLATOON_SOURCE_DIR) / "instances" / "paper-5-vehicles.json").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("format: expected \"platoon-network/1\""), std::string::npos) << r.err;

@@ -565,3 +565,47 @@ def test_cmake_install_puts_the_module_where_python_finds_it(tmp_path):
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "2"
+
+
+# ---------------------------------------------------------------------------------------
+# The network game
+
+
+CORRIDOR = SOURCE / "instances" / "network" / "corridor.json"
+
+
+@pytest.mark.parametrize("solver", ["best-response", "enumerate"])
+def test_network_solve_gives_the_commands_json(command, solver):
+    ours = platoon.network_solve(CORRIDOR, solver)
+    assert ours == command.json("network", "solve", CORRIDOR, "--solver", solver)
+    # A document or its text gives the same, its name aside (a file's name is its stem).
+    doc = json.loads(CORRIDOR.read_text())
+    assert platoon.network_solve(doc, solver) == ours
+    assert platoon.network_solve(CORRIDOR.read_text(), solver) == ours
+    if solver == "enumerate":
+        assert ours["equilibrium_count"] == len(ours["equilibria"]) == 6
+        assert ours["price_of_anarchy"] >= ours["price_of_stability"] >= 1
+
+
+def test_network_generate_is_the_commands_draw(command):
+    day = platoon.network_generate(4, 50, seed=3)
+    assert day == command.json("network", "generate", "--hubs", 4, "--trucks", 50, "--seed", 3)
+    assert day != platoon.network_generate(4, 50, seed=4)
+    solved = platoon.network_solve(day)
+    assert solved["status"] == "equilibrium"
+    assert abs(sum(t["utility"] for t in solved["trucks"]) - solved["welfare"]) < 1e-9
+
+
+def test_network_refusals_name_where(command):
+    with pytest.raises(platoon.InvalidInput) as bad:
+        platoon.network_solve(CORRIDOR, "enumerate", max_profiles=10)
+    assert "more than the 10 (max-profiles)" in str(bad.value)
+    with pytest.raises(platoon.InvalidInput) as bad:
+        platoon.network_solve({"format": "platoon-network/1"})
+    assert bad.value.path == "network"
+    with pytest.raises(platoon.InvalidInput) as bad:
+        platoon.network_solve(CORRIDOR, "optimum")
+    assert bad.value.path == "solver"
+    with pytest.raises(platoon.InvalidInput) as bad:
+        platoon.network_generate(hubs=1)
+    assert bad.value.path == "hubs"
