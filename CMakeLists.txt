@@ -223,7 +223,7 @@ endif()
 
 if(PLATOON_FUZZ)
   add_executable(platoon_fuzz fuzz/fuzz_inputs.cpp)
-  target_link_libraries(platoon_fuzz PRIVATE platoon_study)
+  target_link_libraries(platoon_fuzz PRIVATE platoon_study platoon_network)
   target_link_options(platoon_fuzz PRIVATE -fsanitize=fuzzer)
   if(TARGET platoon_family_markov)
     target_compile_definitions(platoon_fuzz PRIVATE PLATOON_HAS_MARKOV=1)

@@ -2,7 +2,8 @@
 // The first byte picks the loader: 0 instance (then evaluation, dynamics, exact search
 // under small limits, every registered solver, the logit chain of small games), 1 study
 // config, 2 solution file against a fixed small game, 3 worst-case search config (then
-// one evaluation of each objective at the box's centre for small N).
+// one evaluation of each objective at the box's centre for small N), 4 network game file
+// (then Algorithm 1 under a round limit, and the brute force where it is small).
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -11,6 +12,8 @@
 #include "model/evaluation.hpp"
 #include "model/game_state.hpp"
 #include "model/instance.hpp"
+#include "model/network_instance.hpp"
+#include "solvers/network/network_dynamics.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solution_json.hpp"
 #include "study/study.hpp"
@@ -70,13 +73,23 @@ void exercise_search_config(const std::string& text) {
   }
 }
 
+void exercise_network(const std::string& text) {
+  const NetworkGame game(parse_network_instance(text, "fuzz"));
+  if (game.truck_count() > 30 || game.instance().network.edge_count() > 200) return;
+  for (int i = 0; i < game.truck_count(); ++i)
+    if (game.plan_count(i) > 1e4) return;  // the dynamics' programs stay small
+  const NetworkDynamics dynamics = network_sweep_dynamics(game, 20);
+  (void)evaluate(game, dynamics.profile);
+  (void)network_equilibria_by_brute_force(game, 2000);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
   const std::string text(reinterpret_cast<const char*>(data) + 1, size - 1);
   try {
-    switch (data[0] % 4) {
+    switch (data[0] % 5) {
       case 0:
         exercise_instance(text);
         break;
@@ -88,6 +101,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         break;
       case 3:
         exercise_search_config(text);
+        break;
+      case 4:
+        exercise_network(text);
         break;
     }
   } catch (const InvalidInput&) {

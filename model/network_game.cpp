@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 
 #include "model/errors.hpp"
 #include "model/game.hpp"
@@ -152,6 +153,33 @@ std::vector<TruckPlan> NetworkGame::plans(int i) const {
     extend(extend, 0, slot_time(i, s), 0, 0.0);
   }
   return out;
+}
+
+double NetworkGame::plan_count(int i) const {
+  const NetworkTruck& t = truck(i);
+  const RoadNetwork& net = instance_.network;
+  const std::vector<int>& hubs = waits_at(i);
+  // The plans from hub j on, left of the wait and time being what plans() has there.
+  std::map<std::tuple<std::size_t, double, double>, double> memo;
+  const auto count = [&](const auto& self, std::size_t j, double time, std::size_t k, double waited) -> double {
+    if (j == hubs.size()) return 1.0;
+    const auto key = std::make_tuple(j, time, waited);
+    if (const auto it = memo.find(key); it != memo.end()) return it->second;
+    double arrival = time;
+    for (std::size_t q = k; q < static_cast<std::size_t>(hubs[j]); ++q) arrival += net.edge(t.route[q]).travel_time;
+    const std::size_t at = static_cast<std::size_t>(hubs[j]);
+    double n = self(self, j + 1, arrival, at, waited);
+    const std::vector<double>& later = hub_times(net.edge(t.route[at]).from);
+    for (auto it = std::upper_bound(later.begin(), later.end(), arrival); it != later.end(); ++it) {
+      if (*it - arrival > t.max_wait - waited) break;
+      n += self(self, j + 1, *it, at, waited + (*it - arrival));
+    }
+    memo.emplace(key, n);
+    return n;
+  };
+  double total = 0;
+  for (int s = first_slot(i); s <= last_slot(i); ++s) total += count(count, 0, slot_time(i, s), 0, 0.0);
+  return total;
 }
 
 TruckPlan NetworkGame::preferred_plan(int i) const {

@@ -85,6 +85,9 @@ class NetworkGame {
   /// The plans of truck i, in the order that decides ties (docs): by origin slot, then by
   /// departure at each hub in turn, leaving on arrival first.
   std::vector<TruckPlan> plans(int i) const;
+  /// How many plans truck i has (plans(i).size(), counted without listing them: a truck
+  /// with many hubs on its way can have more than can be listed).
+  double plan_count(int i) const;
   /// The plan that leaves at its preferred slot and waits nowhere.
   TruckPlan preferred_plan(int i) const;
   /// Throws InvalidInput unless `plan` is one of plans(i).

@@ -209,16 +209,15 @@ NetworkDynamics network_sweep_dynamics(const NetworkGame& game, int max_rounds) 
 
 NetworkEquilibria network_equilibria_by_brute_force(const NetworkGame& game, double max_profiles) {
   NetworkEquilibria out;
-  std::vector<std::vector<TruckPlan>> plans;
+  // Counted before any is listed: one truck alone may have more plans than fit in memory.
   out.profiles = 1;
-  for (int i = 0; i < game.truck_count(); ++i) {
-    plans.push_back(game.plans(i));
-    out.profiles *= static_cast<double>(plans.back().size());
-  }
+  for (int i = 0; i < game.truck_count(); ++i) out.profiles *= game.plan_count(i);
   if (out.profiles > max_profiles) {
     out.complete = false;
     return out;
   }
+  std::vector<std::vector<TruckPlan>> plans;
+  for (int i = 0; i < game.truck_count(); ++i) plans.push_back(game.plans(i));
   const std::size_t n = plans.size();
   std::vector<std::size_t> pick(n, 0);
   PlanProfile profile(n);

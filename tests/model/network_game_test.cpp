@@ -208,6 +208,7 @@ TEST(NetworkGame, IsAnExactPotentialGameOnRandomNetworks) {
     PlanProfile profile;
     for (int i = 0; i < game.truck_count(); ++i) {
       plans.push_back(game.plans(i));
+      ASSERT_EQ(game.plan_count(i), static_cast<double>(plans.back().size()));
       if (plans.back().size() > static_cast<std::size_t>(game.last_slot(i) - game.first_slot(i) + 1)) ++waits;
       profile.push_back(plans.back()[static_cast<std::size_t>(rng.below(plans.back().size()))]);
     }
