@@ -195,15 +195,23 @@ NetworkInstance random_network(Rng& rng) {
   return out;
 }
 
-TEST(NetworkGame, IsAnExactPotentialGameOnRandomNetworks) {
-  // Phi(s') - Phi(s) = u_i(s') - u_i(s) for every unilateral change, on 1,000 networks.
-  Rng rng(99);
-  int networks = 0, changes = 0, met = 0, waits = 0, paper_broken = 0, enumerated = 0;
-  while (networks < 1000) {
+/// visit(game, rng) on `count` random networks with at least one truck, drawn from `seed`.
+template <class Visit>
+void on_random_networks(std::uint64_t seed, int count, Visit visit) {
+  Rng rng(seed);
+  for (int drawn = 0; drawn < count;) {
     NetworkInstance instance = random_network(rng);
     if (instance.trucks.empty()) continue;
     const NetworkGame game(std::move(instance));
-    ++networks;
+    ++drawn;
+    visit(game, rng);
+  }
+}
+
+TEST(NetworkGame, IsAnExactPotentialGameOnRandomNetworks) {
+  // Phi(s') - Phi(s) = u_i(s') - u_i(s) for every unilateral change, on 1,000 networks.
+  int changes = 0, met = 0, waits = 0, paper_broken = 0, enumerated = 0;
+  on_random_networks(99, 1000, [&](const NetworkGame& game, Rng& rng) {
     std::vector<std::vector<TruckPlan>> plans;
     PlanProfile profile;
     for (int i = 0; i < game.truck_count(); ++i) {
@@ -245,7 +253,7 @@ TEST(NetworkGame, IsAnExactPotentialGameOnRandomNetworks) {
       EXPECT_GE(all.best_welfare, all.worst_welfare);
       if (all.price_of_anarchy && all.price_of_stability) EXPECT_GE(*all.price_of_anarchy, *all.price_of_stability);
     }
-  }
+  });
   EXPECT_EQ(changes, 5000);
   EXPECT_GT(met, 200);    // platoons do form: the property is not checked on lone trucks only
   EXPECT_GT(waits, 100);  // and trucks may wait at hubs for others
@@ -256,13 +264,8 @@ TEST(NetworkGame, IsAnExactPotentialGameOnRandomNetworks) {
 TEST(NetworkGame, TheBestResponseProgramChoosesAsTheBruteForceOnRandomNetworks) {
   // Every truck of 5 random profiles of 1,000 random networks: the same plan, ties and the
   // rule to stay included; and Algorithm 1 by either ends at the same NE.
-  Rng rng(7);
-  int networks = 0, responses = 0, moved = 0, waited = 0;
-  while (networks < 1000) {
-    NetworkInstance instance = random_network(rng);
-    if (instance.trucks.empty()) continue;
-    const NetworkGame game(std::move(instance));
-    ++networks;
+  int responses = 0, moved = 0, waited = 0;
+  on_random_networks(7, 1000, [&](const NetworkGame& game, Rng& rng) {
     std::vector<std::vector<TruckPlan>> plans;
     for (int i = 0; i < game.truck_count(); ++i) plans.push_back(game.plans(i));
     for (int k = 0; k < 5; ++k) {
@@ -271,8 +274,7 @@ TEST(NetworkGame, TheBestResponseProgramChoosesAsTheBruteForceOnRandomNetworks) 
       const NetworkState state(game, profile);
       for (int i = 0; i < game.truck_count(); ++i) {
         const TruckPlan fast = network_best_response(game, state, i);
-        ASSERT_EQ(fast, network_best_response_by_brute_force(game, profile, i))
-            << "network " << networks << " truck " << i;
+        ASSERT_EQ(fast, network_best_response_by_brute_force(game, profile, i)) << "truck " << i;
         ASSERT_NEAR(state.utility(i, fast), network_utility(game, profile, i, fast), 1e-12);
         ++responses;
         if (!(fast == profile[static_cast<std::size_t>(i)])) ++moved;
@@ -296,7 +298,7 @@ TEST(NetworkGame, TheBestResponseProgramChoosesAsTheBruteForceOnRandomNetworks) 
       }
     }
     ASSERT_EQ(network_sweep_dynamics(game).profile, profile);
-  }
+  });
   EXPECT_GT(moved, responses / 10);  // the responses are not mostly "stay"
   EXPECT_GT(waited, 20);             // and some wait at a hub (37 of about 15,000 here)
 }
