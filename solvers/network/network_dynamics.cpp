@@ -216,8 +216,8 @@ NetworkEquilibria network_equilibria_by_brute_force(const NetworkGame& game, dou
     out.complete = false;
     return out;
   }
-  std::vector<std::vector<TruckPlan>> plans;
-  for (int i = 0; i < game.truck_count(); ++i) plans.push_back(game.plans(i));
+  std::vector<std::vector<TruckPlan>> plans(static_cast<std::size_t>(game.truck_count()));
+  for (int i = 0; i < game.truck_count(); ++i) plans[static_cast<std::size_t>(i)] = game.plans(i);
   const std::size_t n = plans.size();
   std::vector<std::size_t> pick(n, 0);
   PlanProfile profile(n);
